@@ -1,0 +1,8 @@
+"""Finger-Eye application: CLI, TUI, presenter, sessions."""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("finger-eye")
+except PackageNotFoundError:  # running from a source tree that was not installed
+    __version__ = "0.0.0"

@@ -1,0 +1,125 @@
+"""The one liblouis wrapper: text to braille cells with the text<->braille position maps.
+
+Text is translated in context (a line or a sentence) and sliced per word with liblouis' position
+maps, so each word carries the capital and numeric indicators and contractions it has in context.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+from app.errors import MissingDependency, UsageError
+from drivers.cells import Cell, from_unicode, to_unicode
+
+TABLES: dict[tuple[str, int], str] = {
+    ("ueb", 1): "en-ueb-g1.ctb",
+    ("ueb", 2): "en-ueb-g2.ctb",
+    ("ebae", 1): "en-us-g1.ctb",
+    ("ebae", 2): "en-us-g2.ctb",
+}
+
+
+@dataclass(frozen=True)
+class BrailleWord:
+    """One word of the text and the braille it has in context."""
+
+    text: str
+    start: int  # position in the input text
+    end: int
+    cells: tuple[Cell, ...]
+
+    @property
+    def unicode(self) -> str:
+        return to_unicode(self.cells)
+
+
+@dataclass(frozen=True)
+class Translation:
+    text: str
+    cells: tuple[Cell, ...]
+    input_pos: tuple[int, ...]  # for each braille cell, the input character it came from
+    output_pos: tuple[int, ...]  # for each input character, its first braille cell
+    words: tuple[BrailleWord, ...]
+
+    @property
+    def unicode(self) -> str:
+        return to_unicode(self.cells)
+
+
+def _louis() -> Any:
+    try:
+        import louis
+    except ImportError as exc:
+        raise MissingDependency(
+            "liblouis' Python module is missing: install Debian's python3-louis "
+            "(never PyPI's unrelated 'louis')"
+        ) from exc
+    if not hasattr(louis, "translate"):
+        raise MissingDependency("the 'louis' module found is not liblouis: remove PyPI's 'louis'")
+    return louis
+
+
+def table_for(grade: int, code: str = "ueb") -> str:
+    key = (code.lower(), int(grade))
+    if key not in TABLES:
+        raise UsageError(f"no braille table for code {code!r} grade {grade}: use ueb|ebae, 1|2")
+    return TABLES[key]
+
+
+@lru_cache(maxsize=8)
+def _check_table(table: str) -> None:
+    louis = _louis()
+    try:
+        louis.checkTable([table])
+    except RuntimeError as exc:
+        raise MissingDependency(
+            f"liblouis table {table} is missing: install liblouis-data"
+        ) from exc
+
+
+_WORD = re.compile(r"\S+")
+
+
+class BrailleTranslator:
+    """Translate text with one liblouis table (UEB grade 2 by default)."""
+
+    def __init__(self, grade: int = 2, code: str = "ueb") -> None:
+        self.grade = int(grade)
+        self.code = code.lower()
+        self.table = table_for(self.grade, self.code)
+        _check_table(self.table)
+        self._louis = _louis()
+
+    def translate(self, text: str) -> Translation:
+        louis = self._louis
+        if not text:
+            return Translation("", (), (), (), ())
+        out, in_pos, out_pos, _cursor = louis.translate(
+            [self.table], text, mode=louis.dotsIO | louis.ucBrl
+        )
+        cells = tuple(from_unicode(out))
+        in_pos_t = tuple(int(p) for p in in_pos[: len(cells)])
+        out_pos_t = tuple(int(p) for p in out_pos[: len(text)])
+        words = tuple(self._slice_words(text, cells, in_pos_t))
+        return Translation(text, cells, in_pos_t, out_pos_t, words)
+
+    @staticmethod
+    def _slice_words(
+        text: str, cells: tuple[Cell, ...], in_pos: tuple[int, ...]
+    ) -> list[BrailleWord]:
+        words = []
+        for m in _WORD.finditer(text):
+            start, end = m.start(), m.end()
+            # Every braille cell whose source character lies inside the word belongs to it;
+            # indicators (capital, numeric) map to the first character of what they mark.
+            word_cells = tuple(
+                c for c, src in zip(cells, in_pos, strict=False) if start <= src < end and c != 0
+            )
+            words.append(BrailleWord(m.group(), start, end, word_cells))
+        return words
+
+    def translate_words(self, text: str) -> list[BrailleWord]:
+        return list(self.translate(text).words)

@@ -1,0 +1,67 @@
+"""The `fingereye` command line: subcommands, exit codes, one-line errors."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+from collections.abc import Sequence
+
+from app import __version__, logs, paths
+from app.commands import register_all
+from app.errors import ExitCode, exit_code_for
+
+log = logging.getLogger(__name__)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        sys.stderr.write(f"fingereye: {message}\n")
+        raise SystemExit(ExitCode.USAGE)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="fingereye",
+        description="Finger-Eye: printed words under your fingertip as braille and speech.",
+    )
+    parser.add_argument("--version", action="version", version=f"fingereye {__version__}")
+    parser.add_argument("--home", metavar="DIR", help="keep profiles, sessions and logs in DIR")
+    parser.add_argument("--verbose", action="store_true", help="more detail in the log file")
+    sub: argparse._SubParsersAction[argparse.ArgumentParser] = parser.add_subparsers(
+        dest="command", metavar="COMMAND", parser_class=_Parser
+    )
+    register_all(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    # Tesseract spawns one thread per core by default, which is 3-4x slower on a 2-core board.
+    os.environ.setdefault("OMP_THREAD_LIMIT", "1")
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.home:
+        paths.set_home(args.home)
+    logs.configure(args.verbose)
+    handler = getattr(args, "handler", None)
+    if handler is None:
+        parser.print_help(sys.stderr)
+        return ExitCode.USAGE
+    try:
+        return int(handler(args) or ExitCode.OK)
+    except KeyboardInterrupt:
+        sys.stderr.write("fingereye: interrupted\n")
+        return ExitCode.INTERRUPTED
+    except BrokenPipeError:
+        return ExitCode.OK
+    except Exception as exc:  # every error ends as one line and an exit code, never a traceback
+        code = exit_code_for(exc)
+        log.exception("command %s failed", args.command)
+        sys.stderr.write(f"fingereye: {exc}\n")
+        return int(code)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""`fingereye demo`: the main job on the embedded default."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from app.demo import page_words, run_demo, sample_page_path
+from app.errors import BadInput, ExitCode
+from app.output import emit_json, warn
+from drivers.braille_out.base import NullBraille, TerminalBraille
+from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("demo", help="read the bundled sample page to the glove and speech")
+    p.add_argument("--headless", action="store_true", help="no full-screen interface")
+    p.add_argument("--seconds", type=float, help="stop after this many seconds")
+    p.add_argument("--wpm", type=int, default=60, help="reading speed in words per minute")
+    p.add_argument("--grade", type=int, choices=[1, 2], default=2)
+    p.add_argument("--no-speech", action="store_true", help="braille only")
+    p.add_argument("--page", help="read this page image instead of the sample")
+    p.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> ExitCode:
+    if not 10 <= args.wpm <= 400:
+        raise BadInput(f"reading speed {args.wpm} wpm is outside 10-400")
+    if args.seconds is not None and args.seconds <= 0:
+        raise BadInput("--seconds must be positive")
+    page = args.page or sample_page_path()
+    words = page_words(page, args.grade)
+    speech: SpeechOutput
+    if args.no_speech or not EspeakSpeech.check():
+        speech = NullSpeech()
+    else:
+        speech = EspeakSpeech(rate_wpm=max(120, args.wpm * 2))
+        if getattr(getattr(speech, "player", None), "name", "") == "null":
+            warn("No sound card found: speech goes to a silent sink.")
+    braille = NullBraille() if args.json else TerminalBraille(sys.stdout)
+    try:
+        presented = run_demo(words, braille, speech, args.wpm, args.seconds)
+    finally:
+        speech.close()
+        braille.close()
+    if args.json:
+        emit_json({"page": str(page), "words_on_page": len(words), "words_presented": presented})
+    return ExitCode.OK

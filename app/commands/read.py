@@ -1,0 +1,91 @@
+"""`fingereye read IMAGE`: a page image as text, braille and speech."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from app.braille import BrailleTranslator
+from app.errors import BadInput, ExitCode
+from app.output import emit_json, say
+from drivers.speech.synth import Pyttsx3Synth, write_wav
+from vision.image_io import load_image
+from vision.ocr import best_engine
+from vision.read_page import read_page
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("read", help="read a page image aloud and in braille")
+    p.add_argument("image", help="page image (TIFF, PNG, JPEG)")
+    p.add_argument("--mode", choices=["braille", "audio", "both"], default="braille")
+    p.add_argument("--grade", type=int, choices=[1, 2], default=2, help="braille grade")
+    p.add_argument("--code", choices=["ueb", "ebae"], default="ueb", help="braille code")
+    p.add_argument("--wav", metavar="FILE", help="write the speech to FILE instead of playing it")
+    p.add_argument("--rate", type=int, default=175, metavar="WPM", help="speech rate")
+    p.add_argument("--engine", choices=["tesserocr", "pytesseract"], help="OCR engine")
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> ExitCode:
+    if not 80 <= args.rate <= 450:
+        raise BadInput(f"speech rate {args.rate} wpm is outside 80-450")
+    image = load_image(args.image)
+    engine = best_engine(args.engine)
+    try:
+        t0 = time.perf_counter()
+        reading = read_page(image, engine)
+    finally:
+        engine.close()
+    text = reading.text
+    translator = BrailleTranslator(args.grade, args.code)
+    braille_lines = [translator.translate(line).unicode for line in text.splitlines()]
+    braille = "\n".join(braille_lines)
+    spoken: dict[str, object] | None = None
+    if args.mode in ("audio", "both") or args.wav:
+        spoken = _speak(text, args.rate, args.wav)
+    if args.json:
+        doc: dict[str, object] = {
+            "text": text,
+            "words": [w.as_json() for w in reading.words],
+            "braille": braille,
+            "grade": args.grade,
+            "code": args.code,
+            "engine": engine.name,
+            "timings_ms": {k: round(v, 1) for k, v in reading.timings_ms.items()},
+            "total_ms": round((time.perf_counter() - t0) * 1000, 1),
+        }
+        if spoken is not None:
+            doc["speech"] = spoken
+        emit_json(doc)
+    else:
+        if not text:
+            say("No text found on the page.")
+        elif args.mode in ("braille", "both"):
+            for line, cells in zip(text.splitlines(), braille_lines, strict=True):
+                say(line)
+                say(cells)
+        else:
+            say(text)
+    return ExitCode.OK
+
+
+def _speak(text: str, rate: int, wav: str | None) -> dict[str, object]:
+    synth = Pyttsx3Synth(rate_wpm=rate)
+    try:
+        clip = synth.render(text or "No text found on the page.")
+    finally:
+        synth.close()
+    if wav:
+        try:
+            write_wav(clip, wav)
+        except OSError as exc:
+            raise BadInput(f"cannot write {wav}: {exc.strerror or exc}") from exc
+        return {"wav": wav, "duration_s": round(clip.duration_s, 3)}
+    from drivers.audio_out import open_player
+
+    player = open_player()
+    player.play(clip)
+    player.wait(clip.duration_s + 5)
+    player.close()
+    return {"player": player.name, "duration_s": round(clip.duration_s, 3)}

@@ -1,0 +1,43 @@
+"""Where Finger-Eye keeps its data and logs: FINGEREYE_HOME or --home, else the platform's dirs."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import platformdirs
+
+APP_NAME = "finger-eye"
+_override: Path | None = None
+
+
+def set_home(path: str | os.PathLike[str] | None) -> None:
+    """Use one folder for everything (the --home option)."""
+    global _override
+    _override = Path(path).expanduser() if path else None
+
+
+def home() -> Path | None:
+    if _override is not None:
+        return _override
+    env = os.environ.get("FINGEREYE_HOME")
+    return Path(env).expanduser() if env else None
+
+
+def _ensure(path: Path) -> Path:
+    path.mkdir(parents=True, exist_ok=True, mode=0o700)
+    return path
+
+
+def data_dir() -> Path:
+    base = home()
+    return _ensure(base / "data" if base else Path(platformdirs.user_data_dir(APP_NAME)))
+
+
+def log_dir() -> Path:
+    base = home()
+    return _ensure(base / "logs" if base else Path(platformdirs.user_log_dir(APP_NAME)))
+
+
+def database_path() -> Path:
+    return data_dir() / "fingereye.sqlite3"

@@ -1,0 +1,1 @@
+"""Braille outputs behind one interface: glove, BrlAPI display, terminal, recording, none."""

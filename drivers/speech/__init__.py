@@ -1,0 +1,1 @@
+"""Speech output: pyttsx3 with espeak-ng rendered to audio, played through sounddevice."""

@@ -1,0 +1,49 @@
+"""Shared test set-up: paths to the team's real data, an isolated home, hardware markers."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared"
+DATA = SHARED / "data"
+SCANS = DATA / "ocr" / "scans"
+PHOTOS = DATA / "ocr" / "photos"
+
+sys.path.insert(0, str(SHARED / "tools"))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if os.environ.get("FINGEREYE_HARDWARE") == "1":
+        return
+    skip = pytest.mark.skip(reason="needs real hardware; set FINGEREYE_HARDWARE=1")
+    for item in items:
+        if "hardware" in item.keywords:
+            item.add_marker(skip)
+
+
+@pytest.fixture(autouse=True)
+def _isolated_home(
+    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
+) -> Path:
+    """Every test gets its own FINGEREYE_HOME so no test touches a user's real data."""
+    home = tmp_path_factory.mktemp("fingereye-home")
+    monkeypatch.setenv("FINGEREYE_HOME", str(home))
+    monkeypatch.setenv("OMP_THREAD_LIMIT", "1")
+    return home
+
+
+@pytest.fixture
+def fe_home(_isolated_home: Path) -> Path:
+    return _isolated_home
+
+
+@pytest.fixture(scope="session")
+def wordscore():  # type: ignore[no-untyped-def]
+    import wordscore as ws
+
+    return ws
