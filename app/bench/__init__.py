@@ -1,0 +1,1 @@
+"""Benchmarks run by `fingereye bench NAME`; one module each with ``register(subparsers)``."""
