@@ -19,6 +19,7 @@ from vision.preprocess import (
     estimate_text_height,
     word_boxes,
 )
+from vision.text_lines import TextLine, chain_lines, line_order, page_is_warped, straighten
 
 # Tesseract reads best with letters about 20-40 px tall; smaller print is enlarged first.
 MIN_TEXT_HEIGHT_PX = 18.0
@@ -31,6 +32,7 @@ class PageReading:
     word_boxes: list[Box]
     text_height_px: float
     timings_ms: dict[str, float] = field(default_factory=dict)
+    straightened: bool = False  # read line by line along fitted curves (a curled photo)
 
     @property
     def text(self) -> str:
@@ -59,16 +61,88 @@ def read_page(
     else:
         ink_for_ocr = ink
     boxes = word_boxes(ink, text_h)
+    lines = chain_lines(boxes, text_h)
+    warped = page_is_warped(lines)
     t1 = time.perf_counter()
     timings["preprocess"] = (t1 - t0) * 1000
     if not boxes:
         return PageReading([], [], text_h, timings)
-    result = engine.recognize(255 - ink_for_ocr, PageSegMode.AUTO)
-    words = [w for w in result.words if _is_text(w)]
-    if scale > 1.01:
-        words = [Word(w.text, w.box.scaled(1 / scale), w.conf, w.line) for w in words]
+    if warped:
+        # A photographed page whose lines tilt or curl: straighten and read line by line.
+        words = read_straightened_lines(gray, lines, engine)
+    else:
+        result = engine.recognize(255 - ink_for_ocr, PageSegMode.AUTO)
+        words = [w for w in result.words if _is_text(w)]
+        if scale > 1.01:
+            words = [Word(w.text, w.box.scaled(1 / scale), w.conf, w.line) for w in words]
+        t2 = time.perf_counter()
+        timings["ocr"] = (t2 - t1) * 1000
+        words = reread_unsure_words(gray, words, engine)
+        timings["reread"] = (time.perf_counter() - t2) * 1000
+        return PageReading(words, boxes, text_h, timings, warped)
     timings["ocr"] = (time.perf_counter() - t1) * 1000
-    return PageReading(words, boxes, text_h, timings)
+    return PageReading(words, boxes, text_h, timings, warped)
+
+
+UNSURE_CONF = 70.0
+REREAD_SCALE = 2.0
+REREAD_GAIN = 10.0
+
+
+def reread_unsure_words(
+    gray: np.ndarray, words: list[Word], engine: OcrEngine, below_conf: float = UNSURE_CONF
+) -> list[Word]:
+    """Read each word Tesseract was unsure of again, alone and enlarged (the paper's idea of a
+    high-resolution second look); keep the new reading only if it is clearly surer."""
+    out = []
+    for w in words:
+        if w.conf >= below_conf:
+            out.append(w)
+            continue
+        b = w.box
+        pad = max(2, round(b.h * 0.4))
+        crop = gray[max(0, b.y - pad) : b.y2 + pad, max(0, b.x - pad) : b.x2 + pad]
+        if crop.size == 0:
+            out.append(w)
+            continue
+        big = cv2.resize(
+            crop, None, fx=REREAD_SCALE, fy=REREAD_SCALE, interpolation=cv2.INTER_CUBIC
+        )
+        text, conf = engine.recognize_text(big, PageSegMode.SINGLE_WORD)
+        text = text.strip()
+        if text and " " not in text and conf >= w.conf + REREAD_GAIN:
+            out.append(Word(text, w.box, conf, w.line))
+        else:
+            out.append(w)
+    return out
+
+
+LINE_HEIGHT_FOR_OCR_PX = 32.0
+
+
+def read_straightened_lines(
+    gray: np.ndarray, lines: list[TextLine], engine: OcrEngine
+) -> list[Word]:
+    """OCR each text line straightened along its fitted curve; boxes mapped back to the page."""
+    words: list[Word] = []
+    line_no = 0
+    for line in line_order(lines):
+        strip = straighten(gray, line)
+        factor = LINE_HEIGHT_FOR_OCR_PX / max(line.height_px, 1.0)
+        strip = cv2.resize(strip, None, fx=factor, fy=factor, interpolation=cv2.INTER_CUBIC)
+        result = engine.recognize(strip, PageSegMode.SINGLE_LINE)
+        found = [w for w in result.words if _is_text(w)]
+        if not found:
+            continue
+        x_origin = max(0, line.x0 - round(line.height_px * 0.5))
+        for w in found:
+            x = x_origin + w.box.x / factor
+            width = w.box.w / factor
+            cy = float(line.y_at(x + width / 2))
+            box = Box(round(x), round(cy - line.height_px / 2), round(width), round(line.height_px))
+            words.append(Word(w.text, box, w.conf, line_no))
+        line_no += 1
+    return words
 
 
 def _is_text(word: Word) -> bool:

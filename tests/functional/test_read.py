@@ -88,3 +88,22 @@ def test_blank_page_says_so(tmp_path: Path) -> None:
     run = fingereye("read", str(path))
     assert run.code == 0
     assert "No text found" in run.out
+
+
+def test_curled_photo_beats_plain_tesseract(wordscore) -> None:  # type: ignore[no-untyped-def]
+    import os
+    import subprocess
+    from pathlib import Path
+
+    photo = PHOTOS / "docunet_1_1.png"
+    truth = (Path(__file__).resolve().parents[2] / "benchmarks/data/docunet_1_1.txt").read_text()
+    plain = subprocess.run(
+        ["tesseract", str(photo), "-"],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "OMP_THREAD_LIMIT": "1"},
+        check=True,
+    ).stdout
+    ours = fingereye("read", str(photo), "--json").json()["text"]
+    assert wordscore.recall(truth, ours) >= 0.80
+    assert wordscore.recall(truth, ours) > wordscore.recall(truth, plain) + 0.1
