@@ -2,18 +2,26 @@
 
 Text is translated in context (a line or a sentence) and sliced per word with liblouis' position
 maps, so each word carries the capital and numeric indicators and contractions it has in context.
+Braille typed on a keyboard (Unicode braille, cells, or the table's braille ASCII) is
+back-translated here too. UEB is the default code; EBAE (``en-us-g1/g2``) where a profile asks.
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
 from app.errors import MissingDependency, UsageError
-from drivers.cells import Cell, from_unicode, to_unicode
+from drivers.cells import UNICODE_BRAILLE_BASE, Cell, check_cell, from_unicode, to_unicode
 
+CODES = ("ueb", "ebae")
+GRADES = (1, 2)
+# liblouis numbers emphasis classes by their order in the table (bit i for the i-th
+# ``emphclass``); UEB and EBAE both declare italic, underline, bold first.
+EMPHASIS: dict[str, int] = {"italic": 1, "underline": 2, "bold": 4}
 TABLES: dict[tuple[str, int], str] = {
     ("ueb", 1): "en-ueb-g1.ctb",
     ("ueb", 2): "en-ueb-g2.ctb",
@@ -34,6 +42,16 @@ class BrailleWord:
     @property
     def unicode(self) -> str:
         return to_unicode(self.cells)
+
+
+@dataclass(frozen=True)
+class BackTranslation:
+    """Text recovered from braille, with the braille<->text position maps."""
+
+    cells: tuple[Cell, ...]
+    text: str
+    input_pos: tuple[int, ...]  # for each output character, the braille cell it came from
+    output_pos: tuple[int, ...]  # for each braille cell, its first output character
 
 
 @dataclass(frozen=True)
@@ -93,12 +111,23 @@ class BrailleTranslator:
         _check_table(self.table)
         self._louis = _louis()
 
-    def translate(self, text: str) -> Translation:
+    def translate(self, text: str, typeform: Sequence[int] | None = None) -> Translation:
+        """Braille of ``text`` in context, with position maps and per-word slices.
+
+        Args:
+            text: a line or sentence (translate in context, not word by word).
+            typeform: optional emphasis per input character (``EMPHASIS`` bits).
+        """
         louis = self._louis
         if not text:
             return Translation("", (), (), (), ())
+        forms = None
+        if typeform is not None:
+            if len(typeform) != len(text):
+                raise UsageError("typeform must give one emphasis value per character")
+            forms = [int(v) for v in typeform]
         out, in_pos, out_pos, _cursor = louis.translate(
-            [self.table], text, mode=louis.dotsIO | louis.ucBrl
+            [self.table], text, typeform=forms, mode=louis.dotsIO | louis.ucBrl
         )
         cells = tuple(from_unicode(out))
         in_pos_t = tuple(int(p) for p in in_pos[: len(cells)])
@@ -123,3 +152,47 @@ class BrailleTranslator:
 
     def translate_words(self, text: str) -> list[BrailleWord]:
         return list(self.translate(text).words)
+
+    def back_translate(self, braille: str | Sequence[Cell]) -> BackTranslation:
+        """Text of braille typed by the user.
+
+        Args:
+            braille: cells, Unicode braille (U+2800 block, spaces allowed) or the table's braille
+                ASCII (as a braille keyboard in ASCII mode types it, e.g. ``,! cat``).
+        """
+        cells = self.cells_of(braille) if isinstance(braille, str) else [check_cell(c) for c in braille]
+        if not cells:
+            return BackTranslation((), "", (), ())
+        louis = self._louis
+        # In dotsIO mode liblouis reads each cell as 0x8000 | dots (its LOU_DOTS bit).
+        dots = "".join(chr(0x8000 | c) for c in cells)
+        text, in_pos, out_pos, _cursor = louis.backTranslate(
+            [self.table], dots, mode=louis.dotsIO
+        )
+        return BackTranslation(
+            tuple(cells),
+            text,
+            tuple(int(p) for p in in_pos[: len(text)]),
+            tuple(int(p) for p in out_pos[: len(cells)]),
+        )
+
+    def cells_of(self, braille: str) -> list[Cell]:
+        """Cells of Unicode braille, or of braille ASCII in this table's display."""
+        if all(c == " " or _is_unicode_braille(c) for c in braille):
+            return from_unicode(braille)
+        louis = self._louis
+        try:
+            dots = louis.charToDots([self.table], braille, mode=louis.ucBrl)
+        except RuntimeError as exc:  # liblouis refuses characters its display does not define
+            raise UsageError(f"{braille!r} is not braille in {self.table}") from exc
+        return from_unicode(dots)
+
+    def ascii_of(self, cells: Sequence[Cell]) -> str:
+        """Braille ASCII of cells in this table's display (as liblouis' own specs write it)."""
+        if not cells:
+            return ""
+        return str(self._louis.dotsToChar([self.table], to_unicode(cells)))
+
+
+def _is_unicode_braille(ch: str) -> bool:
+    return UNICODE_BRAILLE_BASE <= ord(ch) <= UNICODE_BRAILLE_BASE + 0xFF
