@@ -1,0 +1,112 @@
+"""`fingereye braille TEXT`: text to braille (or typed braille back to text) with liblouis."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from app.braille import BrailleTranslator
+from app.errors import BadInput, ExitCode, UsageError
+from app.output import emit_json, say
+from drivers.cells import to_unicode
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "braille",
+        help="translate text to braille (or braille back to text)",
+        description="Translate TEXT to braille in context, line by line, and slice it per word.",
+    )
+    p.add_argument("text", metavar="TEXT", help="text to translate; '-' reads standard input")
+    p.add_argument("--grade", type=int, choices=[1, 2], default=2, help="braille grade")
+    p.add_argument("--code", choices=["ueb", "ebae"], default="ueb", help="braille code")
+    p.add_argument(
+        "--back",
+        action="store_true",
+        help="TEXT is braille (Unicode or braille ASCII, as typed): translate it back to text",
+    )
+    p.add_argument("--ascii", action="store_true", help="also show braille ASCII")
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.set_defaults(handler=run)
+
+
+def _read_text(arg: str) -> str:
+    text = sys.stdin.read() if arg == "-" else arg
+    if not text.strip():
+        raise BadInput("no text to translate")
+    return text
+
+
+def run(args: argparse.Namespace) -> ExitCode:
+    text = _read_text(args.text)
+    translator = BrailleTranslator(args.grade, args.code)
+    if args.back:
+        return _back(translator, text, args)
+    lines = text.splitlines()
+    braille_lines: list[str] = []
+    ascii_lines: list[str] = []
+    cells: list[int] = []
+    words: list[dict[str, object]] = []
+    for line_no, line in enumerate(lines):
+        # Each line in context so indicators and contractions are what the reader would get.
+        result = translator.translate(line)
+        braille_lines.append(result.unicode)
+        ascii_lines.append(translator.ascii_of(result.cells))
+        if line_no:
+            cells.append(0)  # a blank cell between lines, as the per-line stream has
+        cells.extend(result.cells)
+        for w in result.words:
+            words.append(
+                {
+                    "text": w.text,
+                    "braille": w.unicode,
+                    "cells": list(w.cells),
+                    "line": line_no + 1,
+                    "start": w.start,
+                }
+            )
+    if args.json:
+        doc: dict[str, object] = {
+            "braille": "\n".join(braille_lines),
+            "cells": cells,
+            "words": words,
+            "grade": args.grade,
+            "code": args.code,
+            "table": translator.table,
+        }
+        if args.ascii:
+            doc["ascii"] = "\n".join(ascii_lines)
+        emit_json(doc)
+        return ExitCode.OK
+    for braille, ascii_line in zip(braille_lines, ascii_lines, strict=True):
+        say(braille)
+        if args.ascii:
+            say(ascii_line)
+    return ExitCode.OK
+
+
+def _back(translator: BrailleTranslator, text: str, args: argparse.Namespace) -> ExitCode:
+    out_lines: list[str] = []
+    all_cells: list[int] = []
+    for line in text.splitlines():
+        try:
+            result = translator.back_translate(line)
+        except UsageError as exc:
+            raise BadInput(str(exc)) from exc
+        out_lines.append(result.text)
+        all_cells.extend(result.cells)
+    if args.json:
+        emit_json(
+            {
+                "text": "\n".join(out_lines),
+                "braille": to_unicode(all_cells),
+                "cells": all_cells,
+                "grade": args.grade,
+                "code": args.code,
+                "table": translator.table,
+            }
+        )
+    else:
+        for line in out_lines:
+            say(line)
+    return ExitCode.OK
