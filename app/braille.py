@@ -160,15 +160,15 @@ class BrailleTranslator:
             braille: cells, Unicode braille (U+2800 block, spaces allowed) or the table's braille
                 ASCII (as a braille keyboard in ASCII mode types it, e.g. ``,! cat``).
         """
-        cells = self.cells_of(braille) if isinstance(braille, str) else [check_cell(c) for c in braille]
+        cells = (
+            self.cells_of(braille) if isinstance(braille, str) else [check_cell(c) for c in braille]
+        )
         if not cells:
             return BackTranslation((), "", (), ())
         louis = self._louis
         # In dotsIO mode liblouis reads each cell as 0x8000 | dots (its LOU_DOTS bit).
         dots = "".join(chr(0x8000 | c) for c in cells)
-        text, in_pos, out_pos, _cursor = louis.backTranslate(
-            [self.table], dots, mode=louis.dotsIO
-        )
+        text, in_pos, out_pos, _cursor = louis.backTranslate([self.table], dots, mode=louis.dotsIO)
         return BackTranslation(
             tuple(cells),
             text,

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,8 +26,13 @@ class AudioClip:
         return len(self.samples) / self.sample_rate if self.sample_rate else 0.0
 
 
+NO_AUDIO_NOTICE = "No sound device found: speech and earcons go to a silent sink."
+
+
 class AudioPlayer(ABC):
     name = "audio"
+    # Monotonic time the current clip's first samples went to the device (None before that).
+    first_audio_t_s: float | None = None
 
     @classmethod
     @abstractmethod
@@ -86,6 +93,8 @@ class SounddevicePlayer(AudioPlayer):
 
         def callback(outdata: np.ndarray, frames: int, _time: object, _status: object) -> None:
             nonlocal position
+            if position == 0:
+                self.first_audio_t_s = time.monotonic()
             chunk = data[position : position + frames]
             outdata[: len(chunk)] = chunk
             outdata[len(chunk) :] = 0
@@ -95,6 +104,7 @@ class SounddevicePlayer(AudioPlayer):
 
         with self._lock:
             self._stop_locked()
+            self.first_audio_t_s = None
             stream = sd.OutputStream(
                 samplerate=clip.sample_rate,
                 channels=1,
@@ -144,6 +154,7 @@ class NullPlayer(AudioPlayer):
     def play(self, clip: AudioClip) -> None:
         self.stop()
         self.played.append(clip)
+        self.first_audio_t_s = time.monotonic()
         self._done = threading.Event()
         self._timer = threading.Timer(clip.duration_s, self._done.set)
         self._timer.daemon = True
@@ -161,15 +172,25 @@ class NullPlayer(AudioPlayer):
 _notice_given = False
 
 
-def open_player(prefer_null: bool = False) -> AudioPlayer:
-    """The sound card's player, else a null sink (with one log notice)."""
+def open_player(
+    prefer_null: bool = False, notice: Callable[[str], None] | None = None
+) -> AudioPlayer:
+    """The sound card's player, else a null sink.
+
+    Args:
+        prefer_null: use the null sink even where a sound card exists.
+        notice: told :data:`NO_AUDIO_NOTICE` once per process when there is no sound card
+            (it is logged either way), so the user hears or reads one clear message, not many.
+    """
     global _notice_given
     if not prefer_null and SounddevicePlayer.check():
         try:
             return SounddevicePlayer()
         except Exception:  # PortAudio may list a device it then cannot open
             log.warning("sound device listed but could not be opened", exc_info=True)
-    if not _notice_given:
+    if not prefer_null and not _notice_given:
         log.warning("no audio output device: speech goes to a null sink")
         _notice_given = True
+        if notice is not None:
+            notice(NO_AUDIO_NOTICE)
     return NullPlayer()

@@ -24,6 +24,11 @@ class ShownCells:
 class BrailleOutput(ABC):
     name = "braille"
     description = ""
+    # How many cells the reader feels at once: 1 for an output that presents one cell at a time
+    # (the electrotactile glove), None for a display that shows a whole word or line.
+    cells_at_once: int | None = None
+    # Cells on a display's line (None: no limit, e.g. a recording or the terminal).
+    cell_count: int | None = None
 
     @classmethod
     @abstractmethod
@@ -36,6 +41,14 @@ class BrailleOutput(ABC):
 
     def clear(self) -> None:
         self.show(())
+
+    def read_command(self, timeout_s: float = 0.0) -> str | None:
+        """A reading command from the output's own keys (a display's panning keys), if any.
+
+        Returns one of the presenter's command names ("previous_word", "next_word",
+        "next_line", "previous_line", "repeat_word") or None when no key was pressed in time.
+        """
+        return None
 
     def close(self) -> None:  # noqa: B027 - outputs without resources need nothing
         """Leave the output blank and release it."""
@@ -60,9 +73,17 @@ class RecordingBraille(BrailleOutput):
     name = "recording"
     description = "records cells with timestamps (tests)"
 
-    def __init__(self, stream: TextIO | Path | None = None) -> None:
+    def __init__(
+        self,
+        stream: TextIO | Path | None = None,
+        cells_at_once: int | None = None,
+        cell_count: int | None = None,
+    ) -> None:
         self.shown: list[ShownCells] = []
         self._stream = stream
+        self.cells_at_once = cells_at_once
+        self.cell_count = cell_count
+        self.closed = False
 
     @classmethod
     def check(cls) -> bool:
@@ -78,6 +99,9 @@ class RecordingBraille(BrailleOutput):
                     f.write(line + "\n")
             else:
                 self._stream.write(line + "\n")
+
+    def close(self) -> None:
+        self.closed = True
 
 
 class TerminalBraille(BrailleOutput):

@@ -61,6 +61,7 @@ class Pyttsx3Synth:
         self.rate_wpm = rate_wpm
         self.volume = volume
         self.voice = voice
+        self._applied: tuple[int, float, str | None] | None = None
 
     @classmethod
     def check(cls) -> bool:
@@ -90,10 +91,7 @@ class Pyttsx3Synth:
             path = os.path.join(self._tmpdir, f"u{self._counter}.wav")
             engine = self._engine
             with _quiet_stdout():
-                engine.setProperty("rate", int(self.rate_wpm))
-                engine.setProperty("volume", float(self.volume))
-                if self.voice:
-                    engine.setProperty("voice", self.voice)
+                self._apply_settings()
                 engine.save_to_file(text, path)
                 engine.runAndWait()
                 # runAndWait can return before espeak-ng has finished a long text; wait for it
@@ -109,6 +107,32 @@ class Pyttsx3Synth:
                 with contextlib.suppress(OSError):
                     os.remove(path)
         return AudioClip(np.frombuffer(frames, dtype=np.int16).copy(), rate)
+
+    def _apply_settings(self) -> None:
+        # pyttsx3 queues setProperty behind the synthesis it starts in runAndWait, so a new rate
+        # only took effect one utterance late (measured: 120 wpm rendered at the previous 200).
+        # Set espeak-ng's parameters directly, before the text is queued.
+        settings = (int(self.rate_wpm), round(float(self.volume), 3), self.voice)
+        if settings == self._applied:
+            return
+        try:
+            from pyttsx3.drivers.espeak import EspeakDriver
+        except ImportError:  # another pyttsx3 layout: fall back to its queued properties
+            self._engine.setProperty("rate", settings[0])
+            self._engine.setProperty("volume", settings[1])
+            if self.voice:
+                self._engine.setProperty("voice", self.voice)
+        else:
+            EspeakDriver.setProperty("rate", settings[0])
+            EspeakDriver.setProperty("volume", settings[1])
+            if self.voice:
+                try:
+                    EspeakDriver.setProperty("voice", self.voice)
+                except ValueError as exc:
+                    raise MissingDriverDependency(f"espeak-ng has no voice {self.voice!r}") from exc
+            # espeak-ng queues parameters in its command FIFO; wait until they are in force.
+            _synchronize()
+        self._applied = settings
 
     def close(self) -> None:
         with contextlib.suppress(OSError):

@@ -2,8 +2,9 @@
 
 The specs are liblouis' tests/braille-specs (see ../shared/data/README.md). They are read the way
 liblouis' lou_checkyaml reads them: in document order, so a later ``flags:`` or ``tests:`` key
-does not overwrite an earlier one, and ``flags`` hold for the next ``tests`` block only; strings use liblouis' backslash escapes; ``xfail`` cases are
-the ones liblouis itself expects to fail, and a pass there is an error, as in liblouis.
+does not overwrite an earlier one, and ``flags`` hold for the next ``tests`` block only;
+strings use liblouis' backslash escapes; ``xfail`` cases are the ones liblouis itself expects
+to fail, and a pass there is an error, as in liblouis.
 """
 
 from __future__ import annotations
@@ -126,7 +127,9 @@ def all_cases() -> list[Any]:
             marks = []
             xfail = case.options.get("xfail")
             if xfail and str(xfail).lower() != "false":
-                marks.append(pytest.mark.xfail(reason="liblouis 3.24 expects this to fail", strict=True))
+                marks.append(
+                    pytest.mark.xfail(reason="liblouis 3.24 expects this to fail", strict=True)
+                )
             params.append(pytest.param(case, id=case.id, marks=marks))
     return params
 
