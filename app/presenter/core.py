@@ -1,0 +1,492 @@
+"""The presenter: decides what the reader feels and hears, and when.
+
+It runs in its own thread. Words arrive as a page (or a file) or one at a time from the
+fingertip-camera follower; commands (pause, repeat, spell, next line, mode, speed...) arrive from
+any thread through a queue and take effect within one queue wake-up, interrupting the word
+being presented where they should. Every wait is a queue wait with a timeout.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from app.braille import BrailleTranslator
+from app.presenter.events import (
+    MODES,
+    LineEnded,
+    ModeChanged,
+    PageEnded,
+    Paused,
+    PresenterEvent,
+    SpeedChanged,
+    TrackingLost,
+    WordPresented,
+    WordSpelled,
+)
+from app.presenter.pacing import Pacing
+from app.presenter.words import PageWord, ReadyWord, prepare_words, words_from_text
+from drivers.braille_out.base import BrailleOutput
+from drivers.cells import Cell
+from drivers.speech.base import SpeechOutput
+
+log = logging.getLogger(__name__)
+
+IDLE_POLL_S = 0.1
+AUDIO_WORD_GAP_S = 0.06  # silence between spoken words in audio mode
+AUDIO_LINE_GAP_S = 0.3
+
+
+class BadMode(ValueError):
+    """A reading mode that is not braille, audio or both."""
+
+
+@dataclass(frozen=True)
+class PresenterSettings:
+    """What the presenter takes from the user's profile."""
+
+    mode: str = "braille"
+    reading_speed_wpm: int = 60
+    grade: int = 2
+    code: str = "ueb"
+    speech_rate_wpm: int = 175
+    speech_volume: float = 1.0
+    speech_voice: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise BadMode(f"reading mode {self.mode!r} is not one of {', '.join(MODES)}")
+        Pacing.for_wpm(self.reading_speed_wpm)  # raises BadSpeed
+
+
+class _Interrupted(Exception):
+    """Raised inside a word's presentation when a command cuts it short."""
+
+
+Listener = Callable[[PresenterEvent], None]
+
+
+class Presenter:
+    """Presents words by mode (braille, audio, both) at the reading speed.
+
+    Args:
+        braille: the active braille output (its ``cells_at_once`` decides cell-by-cell or whole
+            words).
+        speech: the speech output.
+        translator: the liblouis wrapper; by default one for ``settings``' grade and code.
+        settings: mode, reading speed, grade/code and speech settings.
+    """
+
+    def __init__(
+        self,
+        braille: BrailleOutput,
+        speech: SpeechOutput,
+        translator: BrailleTranslator | None = None,
+        settings: PresenterSettings | None = None,
+    ) -> None:
+        self.settings = settings or PresenterSettings()
+        self.braille = braille
+        self.speech = speech
+        self.translator = translator or BrailleTranslator(self.settings.grade, self.settings.code)
+        self.pacing = Pacing.for_wpm(self.settings.reading_speed_wpm)
+        self.speech.configure(
+            self.settings.speech_rate_wpm, self.settings.speech_volume, self.settings.speech_voice
+        )
+        self._mode = self.settings.mode
+        self._words: list[ReadyWord] = []
+        self._index = 0  # the next word to present
+        self._current: int | None = None  # the word presented last (or now)
+        self._paused = False
+        self._single = False  # present one word, then pause again (a command while paused)
+        self._repeated = False
+        self._spell: int | None = None
+        self._streaming = False
+        self._closing = False
+        self._presenting = False
+        self._commands: queue.Queue[tuple[str, Any]] = queue.Queue()
+        self._listeners: list[Listener] = []
+        self._idle = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # -- life cycle -------------------------------------------------------------------------
+
+    def start(self) -> Presenter:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="presenter", daemon=True)
+            self._thread.start()
+        return self
+
+    def close(self, timeout_s: float = 2.0) -> None:
+        """Stop presenting, blank the braille output and silence speech."""
+        self._send("close")
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+            if self._thread.is_alive():
+                log.error("presenter thread did not stop within %.1f s", timeout_s)
+        self._thread = None
+        self.speech.stop()
+        self.braille.clear()
+
+    def __enter__(self) -> Presenter:
+        return self.start()
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    def add_listener(self, listener: Listener) -> None:
+        self._listeners.append(listener)
+
+    def remove_listener(self, listener: Listener) -> None:
+        if listener in self._listeners:
+            self._listeners.remove(listener)
+
+    # -- input and commands (any thread) ------------------------------------------------------
+
+    def load_page(self, words: Sequence[PageWord], start_index: int = 0, play: bool = True) -> None:
+        """Read a page of words (with line numbers), translated line by line in context."""
+        self._send("load", (prepare_words(words, self.translator), start_index, play))
+
+    def load_text(self, text: str, play: bool = True) -> None:
+        self.load_page(words_from_text(text), play=play)
+
+    def word_entered(self, text: str, line: int, cells: Sequence[Cell] | None = None) -> None:
+        """The follower's finger entered a word: present it now, interrupting the old one."""
+        ready = cells if cells is not None else self.translator.translate(text).cells
+        self._send("enter", ReadyWord(text, line, tuple(ready)))
+
+    def tracking_lost(self) -> None:
+        self._send("lost")
+
+    def pause(self) -> None:
+        self._send("pause")
+
+    def resume(self) -> None:
+        self._send("resume")
+
+    def toggle_pause(self) -> None:
+        self._send("toggle")
+
+    def repeat_word(self) -> None:
+        self._send("repeat")
+
+    def spell_word(self) -> None:
+        self._send("spell")
+
+    def previous_word(self) -> None:
+        self._send("previous")
+
+    def next_word(self) -> None:
+        self._send("next")
+
+    def next_line(self) -> None:
+        self._send("next_line")
+
+    def set_mode(self, mode: str) -> None:
+        """Switch mode from the next word on: the reading position is kept."""
+        if mode not in MODES:
+            raise BadMode(f"reading mode {mode!r} is not one of {', '.join(MODES)}")
+        self._send("mode", mode)
+
+    def set_speed(self, reading_speed_wpm: int) -> None:
+        self._send("speed", Pacing.for_wpm(reading_speed_wpm))
+
+    def set_speech(
+        self, rate_wpm: int | None = None, volume: float | None = None, voice: str | None = None
+    ) -> None:
+        self._send("speech", (rate_wpm, volume, voice))
+
+    COMMANDS = ("pause", "resume", "toggle", "repeat", "spell", "previous", "next", "next_line")
+
+    def command(self, name: str) -> None:
+        """A command by name (keys, voice, a display's panning keys)."""
+        aliases = {"repeat_word": "repeat", "spell_word": "spell", "previous_word": "previous"}
+        aliases |= {"next_word": "next", "toggle_pause": "toggle", "stop": "pause"}
+        name = aliases.get(name, name)
+        if name not in self.COMMANDS:
+            raise ValueError(f"no presenter command {name!r}")
+        self._send(name)
+
+    def wait_until_idle(self, timeout_s: float = 10.0) -> bool:
+        """Wait until nothing is being presented (page read, or paused) and no command waits."""
+        deadline = time.monotonic() + timeout_s
+        while self._idle.wait(max(0.0, deadline - time.monotonic())):
+            if self._commands.empty():
+                return True
+            self._idle.clear()
+        return False
+
+    # -- state ---------------------------------------------------------------------------------
+
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    @property
+    def reading_speed_wpm(self) -> int:
+        return self.pacing.reading_speed_wpm
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    @property
+    def position(self) -> int:
+        """Index of the next word to be presented."""
+        return self._index
+
+    @property
+    def words(self) -> list[ReadyWord]:
+        return list(self._words)
+
+    # -- the presenter thread ---------------------------------------------------------------
+
+    def _send(self, name: str, arg: Any = None) -> None:
+        self._idle.clear()
+        self._commands.put((name, arg))
+
+    def _emit(self, event: PresenterEvent) -> None:
+        for listener in list(self._listeners):
+            try:
+                listener(event)
+            except Exception:  # a broken listener must not stop the reading
+                log.exception("presenter listener failed on %s", type(event).__name__)
+
+    def _run(self) -> None:
+        while not self._closing:
+            if self._spell is not None:
+                self._do_spell(self._spell)
+                continue
+            if self._paused or self._index >= len(self._words):
+                try:
+                    item = self._commands.get(timeout=IDLE_POLL_S)
+                except queue.Empty:
+                    if self._commands.empty():
+                        self._idle.set()
+                    continue
+                self._handle(*item)
+                continue
+            index = self._index
+            try:
+                self._presenting = True
+                self._present(index)
+            except _Interrupted:
+                continue
+            finally:
+                self._presenting = False
+            if self._index == index:
+                self._index = index + 1
+            if self._single:
+                self._single = False
+                self._paused = True
+            if self._index >= len(self._words) and not self._streaming:
+                self._page_end()
+        self._idle.set()
+
+    def _sleep_until(self, deadline: float) -> None:
+        """Wait until ``deadline`` while handling commands; raise if one cuts the word short."""
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 and self._commands.empty():
+                return
+            try:
+                item = self._commands.get(timeout=max(0.0, remaining))
+            except queue.Empty:
+                return
+            if self._handle(*item):
+                self.speech.stop()
+                self.braille.clear()
+                raise _Interrupted
+
+    def _handle(self, name: str, arg: Any = None) -> bool:
+        """Apply a command; True when it interrupts the word being presented."""
+        now = time.monotonic()
+        base = self._current if self._current is not None else max(0, self._index - 1)
+        if name == "close":
+            self._closing = True
+            return True
+        if name == "load":
+            words, start, play = arg
+            self._words, self._index, self._current = words, max(0, start), None
+            self._streaming, self._paused, self._single = False, not play, False
+            return True
+        if name == "enter":
+            self._words.append(arg)
+            self._streaming = True
+            self._index, self._paused, self._single = len(self._words) - 1, False, False
+            return True
+        if name == "lost":
+            self.speech.stop()
+            self.braille.clear()
+            if self._audio_on():
+                self.speech.play_earcon("tracking_lost")
+            if self._streaming:
+                self._index = len(self._words)
+            self._emit(TrackingLost(now))
+            return True
+        if name == "mode":
+            previous, self._mode = self._mode, arg
+            if arg == "audio":
+                self.braille.clear()  # a display must not keep showing a stale word
+            if previous != arg:
+                self._emit(ModeChanged(arg, previous, now))
+            return False
+        if name == "speed":
+            self.pacing = arg
+            self._emit(SpeedChanged(arg.reading_speed_wpm, now))
+            return False
+        if name == "speech":
+            self.speech.configure(*arg)
+            return False
+        if name in ("pause", "resume", "toggle"):
+            want = {"pause": True, "resume": False}.get(name, not self._paused)
+            if want == self._paused:
+                return False
+            self._paused, self._single = want, False
+            if want and self._presenting and self._current is not None:
+                self._index = self._current  # resume gives the interrupted word again
+                self._repeated = True
+            self._emit(Paused(want, self._index, now))
+            return want
+        if not self._words:
+            return False
+        if name == "spell":
+            self._spell = min(base, len(self._words) - 1)
+            return True
+        if name == "repeat":
+            target = base
+        elif name == "previous":
+            target = max(0, base - 1)
+        elif name == "next":
+            target = min(len(self._words), base + 1)
+        elif name == "next_line":
+            target = self._next_line_start(base)
+            if self._audio_on():
+                self.speech.play_earcon("next_line")
+        else:
+            raise ValueError(f"unknown presenter command {name!r}")
+        self._index, self._repeated = target, name in ("repeat", "previous")
+        if self._paused:
+            self._paused, self._single = False, True
+        return True
+
+    def _next_line_start(self, base: int) -> int:
+        line = self._words[min(base, len(self._words) - 1)].line
+        for j in range(base + 1, len(self._words)):
+            if self._words[j].line != line:
+                return j
+        return len(self._words)
+
+    def _audio_on(self) -> bool:
+        return self._mode in ("audio", "both")
+
+    # -- presenting a word -----------------------------------------------------------------
+
+    def _present(self, index: int) -> None:
+        word = self._words[index]
+        mode = self._mode
+        self._current = index
+        repeated, self._repeated = self._repeated, False
+        t0 = time.monotonic()
+        speech_end = t0
+        spoken = False
+
+        def speak() -> None:
+            nonlocal speech_end, spoken
+            if mode in ("audio", "both") and not spoken:
+                spoken = True
+                utterance = self.speech.speak(word.text)
+                speech_end = utterance.t_s + utterance.duration_s
+
+        self._emit(WordPresented(index, word.text, word.line, mode, word.cells, t0, repeated))
+        end = t0
+        if mode in ("braille", "both"):
+            # The first cell goes out before speech is rendered, so braille is never late.
+            end = self._show_cells(word.cells, word.text, t0, after_first=speak)
+        speak()
+        last_of_line = index + 1 >= len(self._words) or self._words[index + 1].line != word.line
+        if mode == "audio":
+            gap = AUDIO_LINE_GAP_S if last_of_line else AUDIO_WORD_GAP_S
+            end = max(end, speech_end) + gap
+        else:
+            gap = self.pacing.line_gap_s if last_of_line else self.pacing.word_gap_s
+            end = max(end, speech_end) + gap
+        if last_of_line and not (self._streaming and index + 1 >= len(self._words)):
+            if mode in ("audio", "both"):
+                self.speech.play_earcon("line_end")
+            self._emit(LineEnded(word.line, time.monotonic()))
+        self._sleep_until(end)
+
+    def _show_cells(
+        self, cells: Sequence[Cell], text: str, start: float, after_first: Callable[[], None]
+    ) -> float:
+        """Present a word's cells from ``start``; returns when the last one ends (deadline)."""
+        braille = self.braille
+        if not cells:
+            after_first()
+            return start
+        if braille.cells_at_once == 1:
+            t = start
+            for k, cell in enumerate(cells):
+                braille.show((cell,), text)
+                if k == 0:
+                    after_first()
+                t += self.pacing.cell_on_s
+                self._sleep_until(t)
+                braille.show((), text)  # the blank that separates two equal cells
+                if k + 1 < len(cells):
+                    t += self.pacing.cell_gap_s
+                    self._sleep_until(t)
+            return t
+        width = braille.cell_count or len(cells)
+        chunks = [tuple(cells[i : i + width]) for i in range(0, len(cells), width)]
+        t = start
+        for k, chunk in enumerate(chunks):
+            braille.show(chunk, text)
+            if k == 0:
+                after_first()
+            t += self.pacing.word_cells_s(len(chunk)) + (self.pacing.cell_gap_s if k else 0.0)
+            if k + 1 < len(chunks):
+                self._sleep_until(t)
+        return t
+
+    def _do_spell(self, index: int) -> None:
+        """Letters spoken one by one, each with its own (uncontracted) cells."""
+        self._spell = None
+        word = self._words[index]
+        mode = self._mode
+        self._current = index
+        self._emit(WordSpelled(index, word.text, time.monotonic()))
+        letters = BrailleTranslator(1, self.translator.code).translate(word.text)
+        t = time.monotonic()
+        try:
+            self._presenting = True
+            for pos, letter in enumerate(word.text):
+                cells = tuple(
+                    c
+                    for c, src in zip(letters.cells, letters.input_pos, strict=False)
+                    if src == pos
+                )
+                letter_end = t
+                if mode in ("braille", "both") and cells:
+                    letter_end = self._show_cells(cells, letter, t, after_first=lambda: None)
+                if mode in ("audio", "both"):
+                    u = self.speech.speak(letter)
+                    letter_end = max(letter_end, u.t_s + u.duration_s)
+                t = max(letter_end, t + self.pacing.cell_s) + self.pacing.word_gap_s
+                self._sleep_until(t)
+        except _Interrupted:
+            return
+        finally:
+            self._presenting = False
+        self._index = index + 1
+
+    def _page_end(self) -> None:
+        self.braille.clear()
+        if self._audio_on():
+            self.speech.play_earcon("page_end")
+        self._emit(PageEnded(len(self._words), time.monotonic()))
