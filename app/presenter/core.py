@@ -357,12 +357,14 @@ class Presenter:
         if name == "spell":
             self._spell = min(base, len(self._words) - 1)
             return True
+        started = self._current is not None
         if name == "repeat":
             target = base
         elif name == "previous":
             target = max(0, base - 1)
         elif name == "next":
-            target = min(len(self._words), base + 1)
+            # before any word was given, the next word is the first one
+            target = min(len(self._words), base + 1) if started else self._index
         elif name == "next_line":
             target = self._next_line_start(base)
             if self._audio_on():
