@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 from collections.abc import Callable
@@ -106,8 +107,8 @@ def test_cell_timing_follows_the_reading_speed_with_longer_word_and_line_pauses(
         presenter.load_text("cat dog\nfix")  # no contractions: nine cells
         assert presenter.wait_until_idle(20)
     shown = braille.shown
-    on_s = [b.t_s - a.t_s for a, b in zip(shown, shown[1:], strict=False) if a.cells]
-    blank_s = [b.t_s - a.t_s for a, b in zip(shown, shown[1:], strict=False) if not a.cells]
+    on_s = [b.t_s - a.t_s for a, b in itertools.pairwise(shown) if a.cells]
+    blank_s = [b.t_s - a.t_s for a, b in itertools.pairwise(shown) if not a.cells]
     assert len(on_s) == 9  # c a t d o g f i x
     for d in on_s:
         assert d == pytest.approx(pacing.cell_on_s, abs=0.02)
@@ -148,7 +149,7 @@ def test_a_display_gets_whole_words_cut_to_its_width() -> None:
 
 
 def test_audio_mode_speaks_each_word_once_in_order_and_sends_no_cells() -> None:
-    presenter, braille, speech, events = make(mode="audio")
+    presenter, braille, speech, _events = make(mode="audio")
     with presenter:
         presenter.load_text(PAGE)
         assert presenter.wait_until_idle(20)
@@ -164,12 +165,12 @@ def test_audio_mode_waits_for_each_word_to_be_spoken() -> None:
         presenter.load_text("one two three")
         assert presenter.wait_until_idle(20)
     starts = [u.t_s for u in speech.utterances]
-    gaps = [b - a for a, b in zip(starts, starts[1:], strict=False)]
+    gaps = [b - a for a, b in itertools.pairwise(starts)]
     assert all(g >= 0.15 for g in gaps)
 
 
 def test_both_mode_speaks_each_word_while_its_cells_are_shown() -> None:
-    presenter, braille, speech, events = make(mode="both", wpm=120)
+    presenter, braille, speech, _events = make(mode="both", wpm=120)
     with presenter:
         presenter.load_text("cat dog fix")
         assert presenter.wait_until_idle(20)
@@ -300,7 +301,7 @@ def test_set_speed_live_changes_cell_durations() -> None:
         assert presenter.wait_until_idle(20)
     assert presenter.reading_speed_wpm == 400
     shown = braille.shown
-    on_s = [b.t_s - a.t_s for a, b in zip(shown, shown[1:], strict=False) if a.cells]
+    on_s = [b.t_s - a.t_s for a, b in itertools.pairwise(shown) if a.cells]
     assert on_s[0] == pytest.approx(Pacing.for_wpm(100).cell_on_s, abs=0.02)
     assert on_s[-1] == pytest.approx(Pacing.for_wpm(400).cell_on_s, abs=0.02)
     assert events.words() == ["cat", "dog", "hen"]

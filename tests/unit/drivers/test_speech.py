@@ -173,34 +173,42 @@ ASOUNDRC = "pcm.!default { type null }\nctl.!default { type hw card 0 }\n"
 
 PLAYBACK_SCRIPT = textwrap.dedent(
     """
-    import json, time
-    from drivers.audio_out import SounddevicePlayer
-    from drivers.speech.base import EspeakSpeech, open_speech
+    import json, sys, time
+    from drivers.speech.base import open_speech
     notices = []
     speech = open_speech("espeak", notice=notices.append)
-    out = {"player": speech.player.name, "notices": notices}
+    out = {"player": speech.player.name}
     if speech.player.name == "sounddevice":
-        u = speech.speak("%s " * 4)
-        time.sleep(0.05)
-        out["first_audio"] = speech.player.first_audio_t_s is not None
+        player = speech.player
+        stops = []
+        real_stop = player.stop
+        def spy():
+            stops.append(time.monotonic())
+            real_stop()
+        player.stop = spy
+        speech.speak(sys.argv[1])
+        time.sleep(0.1)
+        out["first_audio"] = player.first_audio_t_s is not None
         t0 = time.monotonic()
-        speech.speak("next")
+        speech.speak("next")  # a new word: the old one is cut before "next" is rendered
+        out["interrupt_ms"] = (stops[-1] - t0) * 1000
+        t1 = time.monotonic()
         speech.stop()
         out["stopped"] = speech.wait(0.05)
-        out["stop_ms"] = (time.monotonic() - t0) * 1000
+        out["stop_ms"] = (time.monotonic() - t1) * 1000
     again = open_speech("espeak", notice=notices.append)
     out["notices"] = notices
-    speech.close(); again.close()
+    speech.close()
+    again.close()
     print(json.dumps(out))
     """
-    % SENTENCE
 )
 
 
 def _run_playback(home: Path) -> dict[str, object]:
     env = {"HOME": str(home), "PATH": "/usr/bin:/bin", "OMP_THREAD_LIMIT": "1"}
     proc = subprocess.run(
-        [sys.executable, "-c", PLAYBACK_SCRIPT],
+        [sys.executable, "-c", PLAYBACK_SCRIPT, SENTENCE * 3],
         capture_output=True,
         text=True,
         cwd=ROOT,
@@ -221,7 +229,8 @@ def test_real_sounddevice_playback_is_interrupted_within_50_ms(tmp_path: Path) -
         pytest.skip("PortAudio found no ALSA null device on this machine")
     assert result["first_audio"] is True
     assert result["stopped"] is True
-    assert float(result["stop_ms"]) < 50 + 40  # includes rendering "next" (~15 ms)
+    assert float(result["interrupt_ms"]) < 50
+    assert float(result["stop_ms"]) < 50
     assert result["notices"] == []
 
 
