@@ -28,9 +28,10 @@ class Utterance:
 
 
 def check_rate(rate_wpm: int) -> int:
-    if not MIN_RATE_WPM <= int(rate_wpm) <= MAX_RATE_WPM:
-        raise ValueError(f"speech rate {rate_wpm} wpm is outside {MIN_RATE_WPM}-{MAX_RATE_WPM}")
-    return int(rate_wpm)
+    """A speech rate within what espeak-ng renders intelligibly (80-450 wpm), clamped."""
+    if int(rate_wpm) <= 0:
+        raise ValueError(f"speech rate {rate_wpm} wpm must be positive")
+    return min(max(int(rate_wpm), MIN_RATE_WPM), MAX_RATE_WPM)
 
 
 class SpeechOutput(ABC):

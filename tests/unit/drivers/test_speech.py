@@ -93,7 +93,9 @@ def test_volume_and_voice_settings_reach_the_audio() -> None:
         speech.close()
     assert loud > 2 * quiet
     with pytest.raises(ValueError):
-        speech.configure(rate_wpm=20)
+        speech.configure(rate_wpm=0)
+    speech.configure(rate_wpm=600)  # beyond espeak-ng's range: the fastest it renders
+    assert speech.rate_wpm == 450
 
 
 @needs_espeak
