@@ -38,6 +38,7 @@ from drivers.speech.base import SpeechOutput
 log = logging.getLogger(__name__)
 
 IDLE_POLL_S = 0.1
+KEY_POLL_S = 0.1
 AUDIO_WORD_GAP_S = 0.06  # silence between spoken words in audio mode
 AUDIO_LINE_GAP_S = 0.3
 
@@ -57,6 +58,12 @@ class PresenterSettings:
     speech_rate_wpm: int = 175
     speech_volume: float = 1.0
     speech_voice: str | None = None
+
+    @classmethod
+    def from_mapping(cls, values: dict[str, Any]) -> PresenterSettings:
+        """Settings from a profile's mapping; keys the presenter does not use are ignored."""
+        known = {f for f in cls.__dataclass_fields__}
+        return cls(**{k: v for k, v in values.items() if k in known and v is not None})
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -112,23 +119,44 @@ class Presenter:
         self._listeners: list[Listener] = []
         self._idle = threading.Event()
         self._thread: threading.Thread | None = None
+        self._keys: threading.Thread | None = None
 
     # -- life cycle -------------------------------------------------------------------------
 
     def start(self) -> Presenter:
         if self._thread is None:
+            self._closing = False
             self._thread = threading.Thread(target=self._run, name="presenter", daemon=True)
             self._thread.start()
+        # A display with its own keys (BrlAPI panning keys) steers reading too.
+        if self._keys is None and type(self.braille).read_command is not BrailleOutput.read_command:
+            self._keys = threading.Thread(target=self._read_keys, name="braille-keys", daemon=True)
+            self._keys.start()
         return self
+
+    def _read_keys(self) -> None:
+        while not self._closing:
+            try:
+                name = self.braille.read_command(timeout_s=KEY_POLL_S)
+            except Exception:  # a display that went away: stop reading its keys, keep reading
+                log.exception("reading the braille display's keys failed")
+                return
+            if name is not None and not self._closing:
+                self.command(name)
 
     def close(self, timeout_s: float = 2.0) -> None:
         """Stop presenting, blank the braille output and silence speech."""
         self._send("close")
+        if self._thread is None:
+            self._closing = True
         if self._thread is not None:
             self._thread.join(timeout_s)
             if self._thread.is_alive():
                 log.error("presenter thread did not stop within %.1f s", timeout_s)
         self._thread = None
+        if self._keys is not None:
+            self._keys.join(timeout_s)
+            self._keys = None
         self.speech.stop()
         self.braille.clear()
 
@@ -186,6 +214,9 @@ class Presenter:
     def next_line(self) -> None:
         self._send("next_line")
 
+    def previous_line(self) -> None:
+        self._send("previous_line")
+
     def set_mode(self, mode: str) -> None:
         """Switch mode from the next word on: the reading position is kept."""
         if mode not in MODES:
@@ -200,7 +231,17 @@ class Presenter:
     ) -> None:
         self._send("speech", (rate_wpm, volume, voice))
 
-    COMMANDS = ("pause", "resume", "toggle", "repeat", "spell", "previous", "next", "next_line")
+    COMMANDS = (
+        "pause",
+        "resume",
+        "toggle",
+        "repeat",
+        "spell",
+        "previous",
+        "next",
+        "next_line",
+        "previous_line",
+    )
 
     def command(self, name: str) -> None:
         """A command by name (keys, voice, a display's panning keys)."""
@@ -369,6 +410,8 @@ class Presenter:
             target = self._next_line_start(base)
             if self._audio_on():
                 self.speech.play_earcon("next_line")
+        elif name == "previous_line":
+            target = self._previous_line_start(base)
         else:
             raise ValueError(f"unknown presenter command {name!r}")
         self._index, self._repeated = target, name in ("repeat", "previous")
@@ -382,6 +425,18 @@ class Presenter:
             if self._words[j].line != line:
                 return j
         return len(self._words)
+
+    def _previous_line_start(self, base: int) -> int:
+        base = min(base, len(self._words) - 1)
+        start = base
+        while start > 0 and self._words[start - 1].line == self._words[base].line:
+            start -= 1
+        if start == 0:
+            return 0
+        previous = self._words[start - 1].line
+        while start > 0 and self._words[start - 1].line == previous:
+            start -= 1
+        return start
 
     def _audio_on(self) -> bool:
         return self._mode in ("audio", "both")

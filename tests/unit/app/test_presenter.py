@@ -377,3 +377,67 @@ def test_commands_by_name() -> None:
         with pytest.raises(ValueError):
             presenter.command("explode")
     assert events.words() == ["one", "one"]
+
+
+def test_previous_line_and_display_keys_steer_reading() -> None:
+    class KeyedDisplay(RecordingBraille):
+        def __init__(self, keys: list[str]) -> None:
+            super().__init__(cells_at_once=None)
+            self.keys = keys
+
+        def read_command(self, timeout_s: float = 0.0) -> str | None:
+            if self.keys:
+                return self.keys.pop(0)
+            time.sleep(timeout_s)
+            return None
+
+    display = KeyedDisplay(["next_word", "next_word", "next_line", "previous_line"])
+    presenter = Presenter(
+        display, RecordingSpeech(), BrailleTranslator(), PresenterSettings(reading_speed_wpm=400)
+    )
+    events = Events()
+    presenter.add_listener(events)
+    presenter.load_text(PAGE, play=False)
+    with presenter:
+        deadline = time.monotonic() + 10
+        while len(events.of(WordPresented)) < 4 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert presenter.wait_until_idle(5)
+    # each key presents one word while paused; the line keys jump to a line's first word
+    assert events.words() == ["The", "cat", "and", "The"]
+
+
+def test_settings_from_a_profile_mapping() -> None:
+    settings = PresenterSettings.from_mapping(
+        {"mode": "both", "reading_speed_wpm": 90, "code": "ebae", "intensity_ma": 2.0}
+    )
+    assert (settings.mode, settings.reading_speed_wpm, settings.code) == ("both", 90, "ebae")
+
+
+def test_the_lcd_follows_word_mode_and_faults() -> None:
+    from app.presenter.lcd_status import LcdStatusListener
+    from drivers.lcd.hd44780 import Hd44780
+    from drivers.lcd.simulator import LcdBackpackSimulator
+    from drivers.lcd.status import StatusLcd
+
+    sim = LcdBackpackSimulator()
+    faults: list[str] = []
+    listener = LcdStatusListener(
+        StatusLcd(Hd44780(sim, sleep=lambda _s: None)),
+        "braille",
+        FAST_WPM,
+        intensity_ma=lambda: 3.0,
+        faults=lambda: faults,
+    )
+    presenter, _braille, _speech, events = make()
+    presenter.add_listener(listener)
+    events.hooks.append(
+        lambda e: presenter.set_mode("both") if isinstance(e, WordPresented) else None
+    )
+    with presenter:
+        presenter.load_text("hello world")
+        assert presenter.wait_until_idle(10)
+    assert sim.lines() == ["world           ", "B+A 300wpm 3.00m"]
+    faults.append("overcurrent")
+    listener.refresh()
+    assert sim.lines()[1] == "FAULT overcurren"
