@@ -225,6 +225,10 @@ def _run_playback(home: Path) -> dict[str, object]:
 
 @needs_espeak
 def test_real_sounddevice_playback_is_interrupted_within_50_ms(tmp_path: Path) -> None:
+    # PortAudio on an ALSA null PCM under a private HOME: the real SounddevicePlayer path.
+    # The null PCM swallows audio faster than real time, so this proves the stream opens, plays
+    # and is cut promptly; that a playing word is still playing when cut is asserted above on
+    # the real-time null sink.
     (tmp_path / ".asoundrc").write_text(ASOUNDRC)
     result = _run_playback(tmp_path)
     if result["player"] != "sounddevice":
