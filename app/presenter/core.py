@@ -112,6 +112,8 @@ class Presenter:
         self._single = False  # present one word, then pause again (a command while paused)
         self._repeated = False
         self._spell: int | None = None
+        self._earcon: str | None = None  # to play before the next word
+        self._word_given = False  # the current word's cells and speech are all out
         self._streaming = False
         self._closing = False
         self._presenting = False
@@ -339,23 +341,33 @@ class Presenter:
             except queue.Empty:
                 return
             if self._handle(*item):
-                self.speech.stop()
-                self.braille.clear()
                 raise _Interrupted
 
+    def _cut(self) -> None:
+        """Cut the word being presented short: silence and a blank braille output."""
+        if self._presenting:
+            self.speech.stop()
+            self.braille.clear()
+
     def _handle(self, name: str, arg: Any = None) -> bool:
-        """Apply a command; True when it interrupts the word being presented."""
+        """Apply a command; True when it interrupts the word being presented.
+
+        A command that interrupts cuts the outputs here, before any earcon it plays.
+        """
         now = time.monotonic()
         base = self._current if self._current is not None else max(0, self._index - 1)
         if name == "close":
             self._closing = True
+            self._cut()
             return True
         if name == "load":
             words, start, play = arg
+            self._cut()
             self._words, self._index, self._current = words, max(0, start), None
             self._streaming, self._paused, self._single = False, not play, False
             return True
         if name == "enter":
+            self._cut()
             self._words.append(arg)
             self._streaming = True
             self._index, self._paused, self._single = len(self._words) - 1, False, False
@@ -389,12 +401,17 @@ class Presenter:
                 return False
             self._paused, self._single = want, False
             if want and self._presenting and self._current is not None:
-                self._index = self._current  # resume gives the interrupted word again
-                self._repeated = True
+                self._cut()
+                if self._word_given:
+                    self._index = self._current + 1  # paused in the pause after a word
+                else:
+                    self._index = self._current  # resume gives the interrupted word again
+                    self._repeated = True
             self._emit(Paused(want, self._index, now))
             return want
         if not self._words:
             return False
+        self._cut()
         if name == "spell":
             self._spell = min(base, len(self._words) - 1)
             return True
@@ -408,8 +425,7 @@ class Presenter:
             target = min(len(self._words), base + 1) if started else self._index
         elif name == "next_line":
             target = self._next_line_start(base)
-            if self._audio_on():
-                self.speech.play_earcon("next_line")
+            self._earcon = "next_line"  # heard before the line's first word
         elif name == "previous_line":
             target = self._previous_line_start(base)
         else:
@@ -448,6 +464,11 @@ class Presenter:
         mode = self._mode
         self._current = index
         repeated, self._repeated = self._repeated, False
+        self._word_given = False
+        if self._earcon is not None:
+            earcon, self._earcon = self._earcon, None
+            if mode in ("audio", "both"):
+                self._sleep_until(time.monotonic() + self.speech.play_earcon(earcon))
         t0 = time.monotonic()
         speech_end = t0
         spoken = False
@@ -468,15 +489,21 @@ class Presenter:
         last_of_line = index + 1 >= len(self._words) or self._words[index + 1].line != word.line
         if mode == "audio":
             gap = AUDIO_LINE_GAP_S if last_of_line else AUDIO_WORD_GAP_S
-            end = max(end, speech_end) + gap
         else:
             gap = self.pacing.line_gap_s if last_of_line else self.pacing.word_gap_s
-            end = max(end, speech_end) + gap
+        end = max(end, speech_end)
         if last_of_line and not (self._streaming and index + 1 >= len(self._words)):
+            # The line-end tone waits for the line's last word to be spoken, never cuts it.
+            self._sleep_until(end)
+            self._word_given = True
             if mode in ("audio", "both"):
-                self.speech.play_earcon("line_end")
-            self._emit(LineEnded(word.line, time.monotonic()))
-        self._sleep_until(end)
+                gap = max(gap, self.speech.play_earcon("line_end"))
+            end = time.monotonic()
+            self._emit(LineEnded(word.line, end))
+        else:
+            self._sleep_until(end)
+        self._word_given = True
+        self._sleep_until(end + gap)
 
     def _show_cells(
         self, cells: Sequence[Cell], text: str, start: float, after_first: Callable[[], None]
@@ -517,6 +544,7 @@ class Presenter:
         word = self._words[index]
         mode = self._mode
         self._current = index
+        self._word_given = True  # the word itself was given: a pause here resumes after it
         self._emit(WordSpelled(index, word.text, time.monotonic()))
         letters = BrailleTranslator(1, self.translator.code).translate(word.text)
         t = time.monotonic()
@@ -528,12 +556,19 @@ class Presenter:
                     for c, src in zip(letters.cells, letters.input_pos, strict=False)
                     if src == pos
                 )
+                spoken_end = [t]
+
+                def say(letter: str = letter, spoken_end: list[float] = spoken_end) -> None:
+                    if mode in ("audio", "both"):
+                        u = self.speech.speak(letter)
+                        spoken_end[0] = u.t_s + u.duration_s
+
                 letter_end = t
                 if mode in ("braille", "both") and cells:
-                    letter_end = self._show_cells(cells, letter, t, after_first=lambda: None)
-                if mode in ("audio", "both"):
-                    u = self.speech.speak(letter)
-                    letter_end = max(letter_end, u.t_s + u.duration_s)
+                    letter_end = self._show_cells(cells, letter, t, after_first=say)
+                else:
+                    say()
+                letter_end = max(letter_end, spoken_end[0])
                 t = max(letter_end, t + self.pacing.cell_s) + self.pacing.word_gap_s
                 self._sleep_until(t)
         except _Interrupted:

@@ -441,3 +441,59 @@ def test_the_lcd_follows_word_mode_and_faults() -> None:
     faults.append("overcurrent")
     listener.refresh()
     assert sim.lines()[1] == "FAULT overcurren"
+
+
+def test_line_end_tone_waits_for_the_last_word_and_next_line_tone_comes_first() -> None:
+    presenter, _braille, speech, events = make(mode="audio", seconds_per_word=0.12)
+    with presenter:
+        presenter.load_text("one two\nthree four\nfive", play=False)
+        presenter.next_word()
+        assert presenter.wait_until_idle(5)
+        presenter.next_line()
+        assert presenter.wait_until_idle(5)
+        presenter.resume()
+        assert presenter.wait_until_idle(10)
+    said = {u.text: u for u in speech.utterances}
+    tones = speech.earcons
+    next_line = [t for t, name in tones if name == "next_line"]
+    line_ends = [t for t, name in tones if name == "line_end"]
+    assert len(next_line) == 1 and next_line[0] < said["three"].t_s
+    # line 2 ends after "four" has been spoken in full, not on top of it
+    assert any(t >= said["four"].t_s + 0.12 - 0.005 for t in line_ends)
+    assert events.words() == ["one", "three", "four", "five"]
+
+
+def test_pause_in_the_pause_after_a_word_does_not_repeat_it() -> None:
+    presenter, braille, _speech, events = make(wpm=20)  # a 0.34 s cell, then a 0.86 s pause
+    with presenter:
+        presenter.load_text("a yo")  # "a" is one cell
+        deadline = time.monotonic() + 5
+        while len(braille.shown) < 2 and time.monotonic() < deadline:
+            time.sleep(0.005)  # until the cell of "a" is over and its word pause began
+        time.sleep(0.2)
+        presenter.pause()
+        assert presenter.wait_until_idle(5)
+        presenter.set_speed(300)
+        presenter.resume()
+        assert presenter.wait_until_idle(10)
+    assert events.words() == ["a", "yo"]
+    assert [p.index for p in events.of(Paused)] == [1, 1]
+
+
+def test_mode_switches_at_any_moment_never_repeat_or_skip_a_word() -> None:
+    import random
+
+    rng = random.Random(4)
+    presenter, _braille, speech, events = make(mode="braille", seconds_per_word=0.02)
+    text = " ".join(f"w{i}" for i in range(30))
+    with presenter:
+        presenter.load_text(text)
+        for _ in range(12):
+            time.sleep(rng.uniform(0.0, 0.12))  # mid-cell, mid-gap, mid-speech
+            presenter.set_mode(rng.choice(["braille", "audio", "both"]))
+        assert presenter.wait_until_idle(30)
+    presented = events.of(WordPresented)
+    assert [e.text for e in presented] == text.split()
+    assert len(events.of(ModeChanged)) >= 3
+    spoken = [e.text for e in presented if e.mode in ("audio", "both")]
+    assert speech.texts == spoken
