@@ -25,6 +25,7 @@ from app.presenter.events import (
     WordSpelled,
 )
 from app.presenter.pacing import BadSpeed, Pacing
+from app.presenter.runner import read_page
 from app.presenter.words import PageWord, ReadyWord, prepare_words, words_from_text
 
 __all__ = [
@@ -46,5 +47,6 @@ __all__ = [
     "WordPresented",
     "WordSpelled",
     "prepare_words",
+    "read_page",
     "words_from_text",
 ]

@@ -497,3 +497,26 @@ def test_mode_switches_at_any_moment_never_repeat_or_skip_a_word() -> None:
     assert len(events.of(ModeChanged)) >= 3
     spoken = [e.text for e in presented if e.mode in ("audio", "both")]
     assert speech.texts == spoken
+
+
+def test_read_page_runs_a_whole_page_or_stops_at_its_time_limit() -> None:
+    from dataclasses import dataclass
+
+    from app.presenter.runner import read_page
+
+    @dataclass(frozen=True)
+    class DemoLike:
+        text: str
+        cells: tuple[int, ...]
+        line: int
+
+    words = [DemoLike("cat", (9, 1, 30), 1), DemoLike("dog", (25, 21, 27), 1)]
+    braille, speech = RecordingBraille(cells_at_once=1), RecordingSpeech()
+    settings = PresenterSettings(mode="both", reading_speed_wpm=300)
+    assert read_page(words, braille, speech, settings) == 2
+    assert felt_cells(braille.shown) == [9, 1, 30, 25, 21, 27]
+    assert speech.texts == ["cat", "dog"]
+    many = [DemoLike("cat", (9, 1, 30), i) for i in range(100)]
+    t0 = time.monotonic()
+    n = read_page(many, RecordingBraille(), RecordingSpeech(), settings, seconds=0.5)
+    assert time.monotonic() - t0 < 2.0 and 1 <= n < 100
