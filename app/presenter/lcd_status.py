@@ -30,6 +30,7 @@ class LcdStatusListener:
     ) -> None:
         self.status = status
         self.word = ""
+        self.cells: tuple[int, ...] = ()
         self.mode = mode
         self.reading_speed_wpm = reading_speed_wpm
         self.paused = False
@@ -40,6 +41,7 @@ class LcdStatusListener:
     def __call__(self, event: PresenterEvent) -> None:
         if isinstance(event, WordPresented):
             self.word, self.mode, self.paused = event.text, event.mode, False
+            self.cells = event.cells
         elif isinstance(event, ModeChanged):
             self.mode = event.mode
         elif isinstance(event, SpeedChanged):
@@ -60,4 +62,5 @@ class LcdStatusListener:
                 tuple(self._faults()),
                 self.reading_speed_wpm,
                 self.paused,
+                self.cells,
             )

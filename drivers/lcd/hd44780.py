@@ -10,10 +10,11 @@ from __future__ import annotations
 import logging
 import time
 import unicodedata
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from drivers.bus import I2CBus
+from drivers.cells import Cell, dots_of
 from drivers.errors import DeviceNotFound, HardwareFault
 
 log = logging.getLogger(__name__)
@@ -65,6 +66,28 @@ class LcdGeometry:
 LCD_16X2 = LcdGeometry(16, 2)
 LCD_20X4 = LcdGeometry(20, 4)
 
+CUSTOM_CHARS = 8  # CGRAM holds eight 5x8 characters
+# Where each braille dot sits in a 5x8 character: (pixel row, bit; bit 4 is the left column).
+DOT_PIXELS = {
+    1: (0, 3),
+    2: (2, 3),
+    3: (4, 3),
+    4: (0, 1),
+    5: (2, 1),
+    6: (4, 1),
+    7: (6, 3),
+    8: (6, 1),
+}
+
+
+def braille_glyph(cell: Cell) -> tuple[int, ...]:
+    """The 5x8 pixel rows that draw a braille cell's raised dots."""
+    rows = [0] * 8
+    for dot in dots_of(cell):
+        row, bit = DOT_PIXELS[dot]
+        rows[row] |= 1 << bit
+    return tuple(rows)
+
 
 def lcd_text(text: str) -> str:
     """Text in the characters an HD44780 (ROM A00) shows: accents dropped, the rest '?'."""
@@ -101,6 +124,7 @@ class Hd44780:
         self._sleep = sleep
         self._backlight = self.pins.backlight
         self._shown: list[str] = [""] * geometry.rows
+        self._glyphs: list[tuple[int, ...] | None] = [None] * CUSTOM_CHARS
         self._open()
 
     def _write(self, value: int) -> None:
@@ -159,6 +183,44 @@ class Hd44780:
         for ch in line:
             self._send(ord(ch), rs=True)
         self._shown[row] = line
+
+    def define_char(self, slot: int, rows: Sequence[int]) -> None:
+        """Load a 5x8 custom character into CGRAM slot 0-7 (unchanged ones are not resent)."""
+        if not 0 <= slot < CUSTOM_CHARS or len(rows) != 8:
+            raise ValueError("a custom character is slot 0-7 with 8 pixel rows")
+        glyph = tuple(r & 0x1F for r in rows)
+        if self._glyphs[slot] == glyph:
+            return
+        self._send(SET_CGRAM | (slot << 3))
+        for r in glyph:
+            self._send(r, rs=True)
+        # Every row write starts with a DDRAM address, so leaving the counter in CGRAM is fine;
+        # rows already showing this slot change on the glass at once.
+        self._glyphs[slot] = glyph
+
+    def write_cells(self, row: int, cells: Sequence[Cell]) -> int:
+        """Draw braille cells on a row as custom characters; returns how many fit.
+
+        Only eight different cells fit in CGRAM, and only a row's width: cells past either
+        limit are not drawn (the caller shows the word's text too).
+        """
+        slots: dict[Cell, int] = {}
+        codes: list[int] = []
+        for cell in cells[: self.geometry.columns]:
+            if cell not in slots:
+                if len(slots) == CUSTOM_CHARS:
+                    break
+                slots[cell] = len(slots)
+            codes.append(slots[cell])
+        for cell, slot in slots.items():
+            self.define_char(slot, braille_glyph(cell))
+        line = "".join(chr(c) for c in codes).ljust(self.geometry.columns)
+        if self._shown[row] != line:
+            self._send(SET_DDRAM | self.geometry.row_address(row))
+            for ch in line:
+                self._send(ord(ch), rs=True)
+            self._shown[row] = line
+        return len(codes)
 
     def show(self, lines: list[str]) -> None:
         for row in range(self.geometry.rows):

@@ -129,6 +129,15 @@ class LcdBackpackSimulator:
         step = 1 if self.increment else -1
         self.address_counter = (self.address_counter + step) % 0x80
 
+    def glyph(self, code: int) -> tuple[int, ...]:
+        """The 5x8 pixel rows of custom character ``code`` (0-7)."""
+        return tuple(self.cgram[(code & 7) * 8 : (code & 7) * 8 + 8])
+
+    def row_codes(self, row: int) -> list[int]:
+        """The character codes shown on a row."""
+        start = self.geometry.row_address(row)
+        return self.ddram[start : start + self.geometry.columns]
+
     def lines(self) -> list[str]:
         """The text shown on each row (blank when the display is off)."""
         g = self.geometry

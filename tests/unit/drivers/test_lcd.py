@@ -79,3 +79,42 @@ def test_lcd_text_keeps_what_the_rom_shows() -> None:
     assert lcd_text("naïve – ok") == "naive ? ok"
     with pytest.raises(ValueError):
         LcdGeometry(40, 1)
+
+
+def decode_glyph(rows: tuple[int, ...]) -> int:
+    """Read a braille cell back off a 5x8 custom character, as a person would see the dots."""
+    from drivers.cells import cell_from_dots
+    from drivers.lcd.hd44780 import DOT_PIXELS
+
+    return cell_from_dots(d for d, (r, bit) in DOT_PIXELS.items() if rows[r] & (1 << bit))
+
+
+def test_20x4_draws_the_words_braille_as_dots() -> None:
+    lcd, sim = open_lcd(LCD_20X4)
+    cells = (0x20, 0x2E)  # ⠠⠮ "The"
+    StatusLcd(lcd).update("The", "both", 2.0, reading_speed_wpm=60, cells=cells)
+    codes = sim.row_codes(1)
+    assert codes[:2] == [0, 1] and all(c == 0x20 for c in codes[2:])
+    assert [decode_glyph(sim.glyph(c)) for c in codes[:2]] == list(cells)
+    lines = sim.lines()
+    assert lines[0].startswith("The") and lines[2] == "B+A 2.00mA 60wpm    "
+    assert lines[3].startswith("OK")
+
+
+def test_only_eight_different_cells_fit_in_cgram() -> None:
+    lcd, sim = open_lcd(LCD_20X4)
+    cells = list(range(1, 11))  # ten different cells
+    assert lcd.write_cells(1, cells) == 8
+    assert [decode_glyph(sim.glyph(c)) for c in sim.row_codes(1)[:8]] == cells[:8]
+    lcd.write_cells(1, [5, 5, 5])  # a repeated cell takes one slot
+    assert sim.row_codes(1)[:3] == [0, 0, 0]
+    assert decode_glyph(sim.glyph(0)) == 5
+
+
+def test_a_new_word_with_the_same_slots_redraws_through_cgram() -> None:
+    lcd, sim = open_lcd(LCD_20X4)
+    lcd.write_cells(1, [0x01])  # a
+    lcd.write_line(0, "a")
+    lcd.write_cells(1, [0x03])  # b: same code 0 on the row, new dots in CGRAM
+    assert sim.row_codes(1)[0] == 0 and decode_glyph(sim.glyph(0)) == 0x03
+    assert sim.lines()[0].startswith("a")
