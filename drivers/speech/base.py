@@ -13,7 +13,7 @@ from typing import TextIO
 
 from drivers.audio_out import AudioPlayer, open_player
 from drivers.speech.earcons import EARCONS, UnknownEarcon, earcon
-from drivers.speech.synth import Pyttsx3Synth
+from drivers.speech.synth import Pyttsx3Synth, Voice
 
 MIN_RATE_WPM = 80
 MAX_RATE_WPM = 450
@@ -113,6 +113,10 @@ class EspeakSpeech(SpeechOutput):
     @property
     def silent(self) -> bool:
         return self.player.name == "null"
+
+    def voices(self) -> list[Voice]:
+        """espeak-ng's voices (id, name, languages) for a profile to choose from."""
+        return self.synth.voices()
 
     def speak(self, text: str, interrupt: bool = True) -> Utterance:
         t0 = time.monotonic()

@@ -307,3 +307,13 @@ def test_null_player_keeps_real_time() -> None:
     player.play(AudioClip(np.zeros(2205, dtype=np.int16), 22050))
     assert not player.wait(0.01)
     assert player.wait(0.5)
+
+
+@needs_espeak
+def test_voices_to_choose_from() -> None:
+    speech = EspeakSpeech(player=NullPlayer())
+    try:
+        voices = speech.voices()
+    finally:
+        speech.close()
+    assert any("en" in v.languages[0] for v in voices if v.languages)
