@@ -143,8 +143,12 @@ class Presenter:
             except Exception:  # a display that went away: stop reading its keys, keep reading
                 log.exception("reading the braille display's keys failed")
                 return
-            if name is not None and not self._closing:
+            if name is None or self._closing:
+                continue
+            try:
                 self.command(name)
+            except ValueError:  # a key this presenter has no command for
+                log.warning("braille display sent an unknown command %r", name)
 
     def close(self, timeout_s: float = 2.0) -> None:
         """Stop presenting, blank the braille output and silence speech."""
