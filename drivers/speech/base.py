@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import threading
 import time
 from abc import ABC, abstractmethod
@@ -12,8 +13,11 @@ from pathlib import Path
 from typing import TextIO
 
 from drivers.audio_out import AudioPlayer, open_player
+from drivers.errors import DriverError
 from drivers.speech.earcons import EARCONS, UnknownEarcon, earcon
 from drivers.speech.synth import Pyttsx3Synth, Voice
+
+log = logging.getLogger(__name__)
 
 MIN_RATE_WPM = 80
 MAX_RATE_WPM = 450
@@ -255,8 +259,15 @@ def open_speech(name: str | None = None, **settings: object) -> SpeechOutput:
     for cls in priority():
         if name and cls.name != name:
             continue
-        if cls.check():
-            if cls is NullSpeech:
-                return NullSpeech()
+        if not cls.check():
+            continue
+        if cls is NullSpeech:
+            return NullSpeech()
+        try:
             return cls(**settings)  # type: ignore[call-arg]
+        except DriverError as exc:
+            if name:
+                raise
+            # Installed but would not start: say so in the log and use the next one.
+            log.warning("speech output %s failed to start: %s", cls.name, exc)
     return NullSpeech()

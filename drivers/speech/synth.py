@@ -24,6 +24,9 @@ from drivers.audio_out import AudioClip
 from drivers.errors import MissingDriverDependency
 
 _engine_lock = threading.Lock()  # espeak-ng initialises once per process; one user at a time
+# espeak-ng's rate, volume and voice are process-wide, shared by every Pyttsx3Synth: remember
+# what is in force there, not per instance (guarded by _engine_lock).
+_in_force: list[tuple[int, float, str | None] | None] = [None]
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,6 @@ class Pyttsx3Synth:
         self.rate_wpm = rate_wpm
         self.volume = volume
         self.voice = voice
-        self._applied: tuple[int, float, str | None] | None = None
 
     @classmethod
     def check(cls) -> bool:
@@ -113,7 +115,7 @@ class Pyttsx3Synth:
         # only took effect one utterance late (measured: 120 wpm rendered at the previous 200).
         # Set espeak-ng's parameters directly, before the text is queued.
         settings = (int(self.rate_wpm), round(float(self.volume), 3), self.voice)
-        if settings == self._applied:
+        if settings == _in_force[0]:
             return
         try:
             from pyttsx3.drivers.espeak import EspeakDriver
@@ -132,7 +134,7 @@ class Pyttsx3Synth:
                     raise MissingDriverDependency(f"espeak-ng has no voice {self.voice!r}") from exc
             # espeak-ng queues parameters in its command FIFO; wait until they are in force.
             _synchronize()
-        self._applied = settings
+        _in_force[0] = settings
 
     def close(self) -> None:
         with contextlib.suppress(OSError):

@@ -317,3 +317,17 @@ def test_voices_to_choose_from() -> None:
     finally:
         speech.close()
     assert any("en" in v.languages[0] for v in voices if v.languages)
+
+
+@needs_espeak
+def test_two_speech_outputs_keep_their_own_rates() -> None:
+    slow = EspeakSpeech(rate_wpm=120, player=NullPlayer())
+    fast = EspeakSpeech(rate_wpm=220, player=NullPlayer())
+    try:
+        first = slow.speak(SENTENCE).duration_s
+        fast.speak(SENTENCE)
+        again = slow.speak(SENTENCE).duration_s  # espeak-ng's rate is process-wide
+    finally:
+        slow.close()
+        fast.close()
+    assert again == pytest.approx(first, rel=0.05)
