@@ -27,6 +27,7 @@ _engine_lock = threading.Lock()  # espeak-ng initialises once per process; one u
 # espeak-ng's rate, volume and voice are process-wide, shared by every Pyttsx3Synth: remember
 # what is in force there, not per instance (guarded by _engine_lock).
 _in_force: list[tuple[int, float, str | None] | None] = [None]
+_default_voice: list[str | None] = [None]  # espeak-ng's voice at start, for voice=None
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,8 @@ class Pyttsx3Synth:
                 raise MissingDriverDependency(
                     "espeak-ng could not start: install espeak-ng and libespeak-ng1"
                 ) from exc
+            if _default_voice[0] is None:
+                _default_voice[0] = self._engine.getProperty("voice")
         self._tmpdir = tempfile.mkdtemp(prefix="fingereye-tts-")
         self._counter = 0
         self.rate_wpm = rate_wpm
@@ -114,7 +117,9 @@ class Pyttsx3Synth:
         # pyttsx3 queues setProperty behind the synthesis it starts in runAndWait, so a new rate
         # only took effect one utterance late (measured: 120 wpm rendered at the previous 200).
         # Set espeak-ng's parameters directly, before the text is queued.
-        settings = (int(self.rate_wpm), round(float(self.volume), 3), self.voice)
+        # voice=None means espeak-ng's default, restored if another synth changed it.
+        voice = self.voice or _default_voice[0]
+        settings = (int(self.rate_wpm), round(float(self.volume), 3), voice)
         if settings == _in_force[0]:
             return
         try:
@@ -122,16 +127,16 @@ class Pyttsx3Synth:
         except ImportError:  # another pyttsx3 layout: fall back to its queued properties
             self._engine.setProperty("rate", settings[0])
             self._engine.setProperty("volume", settings[1])
-            if self.voice:
-                self._engine.setProperty("voice", self.voice)
+            if voice:
+                self._engine.setProperty("voice", voice)
         else:
             EspeakDriver.setProperty("rate", settings[0])
             EspeakDriver.setProperty("volume", settings[1])
-            if self.voice:
+            if voice and voice != (_in_force[0] or (0, 0.0, None))[2]:
                 try:
-                    EspeakDriver.setProperty("voice", self.voice)
+                    EspeakDriver.setProperty("voice", voice)
                 except ValueError as exc:
-                    raise MissingDriverDependency(f"espeak-ng has no voice {self.voice!r}") from exc
+                    raise MissingDriverDependency(f"espeak-ng has no voice {voice!r}") from exc
             # espeak-ng queues parameters in its command FIFO; wait until they are in force.
             _synchronize()
         _in_force[0] = settings

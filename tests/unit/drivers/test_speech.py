@@ -331,3 +331,17 @@ def test_two_speech_outputs_keep_their_own_rates() -> None:
         slow.close()
         fast.close()
     assert again == pytest.approx(first, rel=0.05)
+
+
+@needs_espeak
+def test_a_voice_set_by_one_output_does_not_leak_into_another() -> None:
+    plain = EspeakSpeech(player=NullPlayer())
+    other = EspeakSpeech(player=NullPlayer(), voice="roa/fr")
+    try:
+        before = plain.speak(SENTENCE).duration_s
+        other.speak(SENTENCE)
+        after = plain.speak(SENTENCE).duration_s
+    finally:
+        plain.close()
+        other.close()
+    assert after == pytest.approx(before, rel=0.02)
