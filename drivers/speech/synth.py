@@ -24,6 +24,10 @@ from drivers.audio_out import AudioClip
 from drivers.errors import MissingDriverDependency
 
 _engine_lock = threading.Lock()  # espeak-ng initialises once per process; one user at a time
+# espeak-ng's rate, volume and voice are process-wide, shared by every Pyttsx3Synth: remember
+# what is in force there, not per instance (guarded by _engine_lock).
+_in_force: list[tuple[int, float, str | None] | None] = [None]
+_default_voice: list[str | None] = [None]  # espeak-ng's voice at start, for voice=None
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,8 @@ class Pyttsx3Synth:
                 raise MissingDriverDependency(
                     "espeak-ng could not start: install espeak-ng and libespeak-ng1"
                 ) from exc
+            if _default_voice[0] is None:
+                _default_voice[0] = self._engine.getProperty("voice")
         self._tmpdir = tempfile.mkdtemp(prefix="fingereye-tts-")
         self._counter = 0
         self.rate_wpm = rate_wpm
@@ -90,10 +96,7 @@ class Pyttsx3Synth:
             path = os.path.join(self._tmpdir, f"u{self._counter}.wav")
             engine = self._engine
             with _quiet_stdout():
-                engine.setProperty("rate", int(self.rate_wpm))
-                engine.setProperty("volume", float(self.volume))
-                if self.voice:
-                    engine.setProperty("voice", self.voice)
+                self._apply_settings()
                 engine.save_to_file(text, path)
                 engine.runAndWait()
                 # runAndWait can return before espeak-ng has finished a long text; wait for it
@@ -109,6 +112,34 @@ class Pyttsx3Synth:
                 with contextlib.suppress(OSError):
                     os.remove(path)
         return AudioClip(np.frombuffer(frames, dtype=np.int16).copy(), rate)
+
+    def _apply_settings(self) -> None:
+        # pyttsx3 queues setProperty behind the synthesis it starts in runAndWait, so a new rate
+        # only took effect one utterance late (measured: 120 wpm rendered at the previous 200).
+        # Set espeak-ng's parameters directly, before the text is queued.
+        # voice=None means espeak-ng's default, restored if another synth changed it.
+        voice = self.voice or _default_voice[0]
+        settings = (int(self.rate_wpm), round(float(self.volume), 3), voice)
+        if settings == _in_force[0]:
+            return
+        try:
+            from pyttsx3.drivers.espeak import EspeakDriver
+        except ImportError:  # another pyttsx3 layout: fall back to its queued properties
+            self._engine.setProperty("rate", settings[0])
+            self._engine.setProperty("volume", settings[1])
+            if voice:
+                self._engine.setProperty("voice", voice)
+        else:
+            EspeakDriver.setProperty("rate", settings[0])
+            EspeakDriver.setProperty("volume", settings[1])
+            if voice and voice != (_in_force[0] or (0, 0.0, None))[2]:
+                try:
+                    EspeakDriver.setProperty("voice", voice)
+                except ValueError as exc:
+                    raise MissingDriverDependency(f"espeak-ng has no voice {voice!r}") from exc
+            # espeak-ng queues parameters in its command FIFO; wait until they are in force.
+            _synchronize()
+        _in_force[0] = settings
 
     def close(self) -> None:
         with contextlib.suppress(OSError):
