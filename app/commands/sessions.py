@@ -1,0 +1,276 @@
+"""`fingereye sessions`: the clinician's view of the session log (PIN required).
+
+list | show | export | report, and the clinician settings: pin, limits, audit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import getpass
+import sys
+from pathlib import Path
+
+from app import paths
+from app.errors import BadInput, ExitCode, UsageError
+from app.output import emit_json, say
+from app.sessions.access import ClinicianAccess
+from app.sessions.errors import AccessDenied
+from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list
+from app.sessions.schema import open_database
+from app.sessions.store import SessionStore, Viewer, iso, parse_since
+
+_SubParsers = argparse._SubParsersAction[argparse.ArgumentParser]
+
+
+def register(sub: _SubParsers) -> None:
+    p = sub.add_parser("sessions", help="clinician: session logs, exports, reports, limits")
+    inner: _SubParsers = p.add_subparsers(
+        dest="sessions_cmd", metavar="ACTION", parser_class=type(p)
+    )
+
+    def pin_arg(q: argparse.ArgumentParser) -> None:
+        q.add_argument(
+            "--pin-stdin",
+            action="store_true",
+            help="read the clinician PIN from stdin's first line",
+        )
+
+    q = inner.add_parser("list", help="list sessions")
+    q.add_argument("--user", help="only this user's sessions")
+    q.add_argument("--since", metavar="DATE", help="only sessions started on or after DATE")
+    q.add_argument("--json", action="store_true", help="print one JSON document")
+    pin_arg(q)
+    q.set_defaults(handler=run_list)
+
+    q = inner.add_parser("show", help="show one session")
+    q.add_argument("session_id", type=int, metavar="ID")
+    q.add_argument("--json", action="store_true", help="print one JSON document")
+    pin_arg(q)
+    q.set_defaults(handler=run_show)
+
+    q = inner.add_parser("export", help="export sessions for analysis (CSV or JSON)")
+    fmt = q.add_mutually_exclusive_group(required=True)
+    fmt.add_argument("--csv", dest="format", action="store_const", const="csv")
+    fmt.add_argument("--json", dest="format", action="store_const", const="json")
+    q.add_argument("--out", required=True, metavar="FILE", help="file to write (mode 0600)")
+    q.add_argument("--user", help="only this user's sessions")
+    q.add_argument("--since", metavar="DATE", help="only sessions started on or after DATE")
+    pin_arg(q)
+    q.set_defaults(handler=run_export)
+
+    q = inner.add_parser("report", help="an HTML report with plots across one user's sessions")
+    q.add_argument("--user", required=True)
+    q.add_argument("--out", required=True, metavar="FILE", help="report.html to write (0600)")
+    pin_arg(q)
+    q.set_defaults(handler=run_report)
+
+    q = inner.add_parser("pin", help="set or change the clinician PIN")
+    q.add_argument(
+        "--pin-stdin",
+        action="store_true",
+        help="read the current PIN (if one is set) and then the new one from stdin lines",
+    )
+    q.set_defaults(handler=run_pin)
+
+    q = inner.add_parser("limits", help="show or set a user's prolonged-use limits")
+    q.add_argument("--user", required=True)
+    q.add_argument("--max-session-min", type=float, help="longest session, minutes")
+    q.add_argument("--daily-min", type=float, help="most reading per day, minutes")
+    q.add_argument("--warn-min", help="warn this many minutes ahead, comma-separated (5,1)")
+    q.add_argument("--json", action="store_true", help="print one JSON document")
+    pin_arg(q)
+    q.set_defaults(handler=run_limits)
+
+    q = inner.add_parser("audit", help="the trail of clinician changes")
+    q.add_argument("--user", help="only changes about this user")
+    q.add_argument("--json", action="store_true", help="print one JSON document")
+    pin_arg(q)
+    q.set_defaults(handler=run_audit)
+
+    def no_action(_args: argparse.Namespace) -> int:
+        p.print_help(sys.stderr)
+        return ExitCode.USAGE
+
+    p.set_defaults(handler=no_action)
+
+
+# --- helpers ---------------------------------------------------------------------------------
+
+
+def _read_secret(args: argparse.Namespace, prompt: str) -> str:
+    if getattr(args, "pin_stdin", False):
+        line = sys.stdin.readline()
+        if not line:
+            raise UsageError("no PIN on stdin")
+        return line.strip()
+    if not sys.stdin.isatty():
+        raise UsageError("give the clinician PIN on a terminal, or with --pin-stdin")
+    return getpass.getpass(prompt).strip()
+
+
+def _clinician(args: argparse.Namespace) -> tuple[SessionStore, ClinicianAccess]:
+    conn = open_database(paths.database_path())
+    access = ClinicianAccess(conn)
+    if not access.has_pin():
+        raise AccessDenied("no clinician PIN is set yet: set one with `fingereye sessions pin`")
+    access.verify(_read_secret(args, "Clinician PIN: "))
+    return SessionStore(conn, Viewer.clinician()), access
+
+
+def _since(args: argparse.Namespace) -> float | None:
+    if not getattr(args, "since", None):
+        return None
+    try:
+        return parse_since(args.since)
+    except ValueError as exc:
+        raise BadInput(f"--since: {exc}") from exc
+
+
+def _minutes(seconds: float | None) -> str:
+    return "–" if seconds is None else f"{seconds / 60:.1f} min"
+
+
+# --- handlers --------------------------------------------------------------------------------
+
+
+def run_list(args: argparse.Namespace) -> ExitCode:
+    store, _ = _clinician(args)
+    sessions = store.list_sessions(args.user, _since(args))
+    if args.json:
+        emit_json({"sessions": [s.as_json() for s in sessions]})
+        return ExitCode.OK
+    if not sessions:
+        say("No sessions.")
+    for s in sessions:
+        wpm = "–" if s.reading_speed_wpm is None else f"{s.reading_speed_wpm:.0f} wpm"
+        say(
+            f"{s.id:>5}  {iso(s.started_unix_s)[:16].replace('T', ' ')}  {s.user:<12} "
+            f"{_minutes(s.duration_s):>9}  {s.status:<11} {s.words_presented:>5} words  {wpm:>8}"
+            f"  faults {s.faults}  stops {s.emergency_stops}  adverse {s.adverse_events}"
+        )
+    return ExitCode.OK
+
+
+def run_show(args: argparse.Namespace) -> ExitCode:
+    store, _ = _clinician(args)
+    doc = store.detail(args.session_id)
+    if args.json:
+        emit_json(doc)
+        return ExitCode.OK
+    say(f"Session {doc['id']} of {doc['user']} on {doc['device_id']}, mode {doc['mode']}")
+    say(
+        f"  started {doc['started']}, {doc['status']}"
+        + (f" ({doc['end_reason']})" if doc["end_reason"] else "")
+    )
+    say(f"  {_minutes(doc['duration_s'])}, paused {_minutes(doc['paused_s'])}")
+    wpm = doc["reading_speed_wpm"]
+    say(f"  {doc['words_presented']} words" + (f", {wpm:.0f} wpm" if wpm else ""))
+    for e in doc["electrodes"]:
+        say(
+            f"  electrode {e['electrode']}: mean {e['mean_current_ma']} mA, peak "
+            f"{e['max_current_ma']} mA, {e['mean_voltage_v']} V, {e['mean_impedance_kohm']} kΩ"
+        )
+    for c in doc["comfort_ratings"]:
+        say(f"  comfort {c['rating']}/5 at {c['t']} ({c['via']})")
+    for a in doc["adverse_events"]:
+        say(f"  ADVERSE {a['kind']} at {a['t']}: {a['note']}")
+    for e in doc["events"]:
+        if e["kind"] in ("fault", "emergency_stop", "limit_warning", "limit_reached"):
+            say(f"  {e['kind']} {e['code']} at {e['t']} {e['detail']}".rstrip())
+    return ExitCode.OK
+
+
+def run_export(args: argparse.Namespace) -> ExitCode:
+    from app.sessions.export import export_csv, export_json
+
+    store, access = _clinician(args)
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise BadInput(f"cannot write {out}: no folder {out.parent}")
+    fn = export_csv if args.format == "csv" else export_json
+    try:
+        counts = fn(store, out, args.user, _since(args))
+    except OSError as exc:
+        raise BadInput(f"cannot write {out}: {exc.strerror or exc}") from exc
+    access.audit(
+        "clinician", "export", args.user, {"format": args.format, "out": str(out), **counts}
+    )
+    say(f"Exported {counts['sessions']} sessions ({counts['rows']} records) to {out}")
+    return ExitCode.OK
+
+
+def run_report(args: argparse.Namespace) -> ExitCode:
+    from app.sessions.report import write_report
+
+    store, access = _clinician(args)
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise BadInput(f"cannot write {out}: no folder {out.parent}")
+    try:
+        n = write_report(store, args.user, out)
+    except OSError as exc:
+        raise BadInput(f"cannot write {out}: {exc.strerror or exc}") from exc
+    access.audit("clinician", "report", args.user, {"out": str(out), "sessions": n})
+    say(f"Report of {n} sessions of {args.user} written to {out}")
+    return ExitCode.OK
+
+
+def run_pin(args: argparse.Namespace) -> ExitCode:
+    conn = open_database(paths.database_path())
+    access = ClinicianAccess(conn)
+    current = _read_secret(args, "Current clinician PIN: ") if access.has_pin() else None
+    new = _read_secret(args, "New clinician PIN: ")
+    if not args.pin_stdin and _read_secret(args, "New PIN again: ") != new:
+        raise BadInput("the two new PINs differ")
+    access.set_pin(new, current)
+    say("Clinician PIN set.")
+    return ExitCode.OK
+
+
+def run_limits(args: argparse.Namespace) -> ExitCode:
+    store, access = _clinician(args)
+    changing = any(v is not None for v in (args.max_session_min, args.daily_min, args.warn_min))
+    limits = load_limits(store.conn, args.user)
+    if changing:
+        old = limits or UsageLimits()
+        try:
+            warn = (
+                warn_list(float(m) * 60 for m in args.warn_min.split(","))
+                if args.warn_min
+                else old.warn_before_s
+            )
+        except ValueError as exc:
+            raise BadInput(f"--warn-min: {args.warn_min!r} is not a list of minutes") from exc
+        limits = UsageLimits(
+            args.max_session_min * 60 if args.max_session_min is not None else old.max_session_s,
+            args.daily_min * 60 if args.daily_min is not None else old.daily_total_s,
+            warn,
+        )
+        save_limits(store.conn, args.user, limits, access)
+    doc = {"user": args.user, "limits": limits.as_json() if limits else None}
+    if args.json:
+        emit_json(doc)
+    elif limits is None:
+        say(f"No limits set for {args.user}.")
+    else:
+        say(
+            f"{args.user}: session at most {_minutes(limits.max_session_s)}, "
+            f"daily at most {_minutes(limits.daily_total_s)}, warnings "
+            + ", ".join(_minutes(w) for w in limits.warn_before_s)
+            + " ahead"
+        )
+    return ExitCode.OK
+
+
+def run_audit(args: argparse.Namespace) -> ExitCode:
+    _, access = _clinician(args)
+    trail = access.audit_trail(args.user)
+    if args.json:
+        emit_json({"audit": trail})
+        return ExitCode.OK
+    for a in trail:
+        say(
+            f"{iso(a['t_unix_s'])[:19]}  {a['actor']:<10} {a['action']:<14} "
+            f"{a['user'] or '':<12} {a['detail']}"
+        )
+    return ExitCode.OK

@@ -1,0 +1,154 @@
+"""Exports for researchers: one CSV (long format) or one JSON document, created with mode 0600.
+
+The CSV has one row per record with a ``record`` column (session, electrode_sample, word, event,
+comfort, adverse) and the same columns throughout, so R or pandas read it in one call. The JSON
+document nests each session's records under it; electrode samples are column-wise rows.
+Both are written to a private temporary file beside the target and renamed into place, so an
+interrupted export never leaves half a file under the target's name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import json
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO
+
+from app.sessions.store import SessionStore, iso
+
+CSV_COLUMNS = (
+    "record", "session_id", "user", "device_id", "t_utc", "t_s", "electrode",
+    "mean_current_ma", "max_current_ma", "voltage_v", "impedance_kohm", "word", "kind",
+    "code", "value", "note",
+)  # fmt: skip
+SAMPLE_COLUMNS = (
+    "t_utc", "t_s", "electrode", "mean_current_ma", "max_current_ma", "voltage_v",
+    "impedance_kohm",
+)  # fmt: skip
+_UTC = "strftime('%Y-%m-%dT%H:%M:%fZ', t_unix_s, 'unixepoch')"
+_CHUNK = 20_000
+
+
+@contextlib.contextmanager
+def private_file(path: str | os.PathLike[str]) -> Iterator[IO[str]]:
+    """A text file only its owner can read, which appears under ``path`` once complete."""
+    target = Path(path)
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    os.fchmod(fd, 0o600)  # the umask cannot widen it, an old file cannot keep wider bits
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+def export_csv(
+    store: SessionStore,
+    out: str | os.PathLike[str],
+    user: str | None = None,
+    since_unix_s: float | None = None,
+) -> dict[str, int]:
+    """Write every record of the sessions the store's viewer may see; returns counts."""
+    counts = {"sessions": 0, "rows": 0}
+    q = store.conn.execute
+    with private_file(out) as f:
+        w = csv.writer(f)
+        w.writerow(CSV_COLUMNS)
+        for s in store.list_sessions(user, since_unix_s):
+            counts["sessions"] += 1
+            head = (s.id, s.user, s.device_id)
+            w.writerow(
+                ("session", *head, iso(s.started_unix_s), 0.0, None, s.mean_current_ma,
+                 s.max_current_ma, None, s.mean_impedance_kohm, None, s.mode, s.status,
+                 round(s.duration_s, 3), s.end_reason)
+            )  # fmt: skip
+            t0 = s.started_unix_s
+            p = (*head, t0, s.id)
+            queries = (
+                "SELECT 'electrode_sample', ?, ?, ?, " + _UTC + ", t_unix_s - ?, electrode,"
+                " mean_current_ma, max_current_ma, voltage_v, impedance_kohm, NULL, NULL, NULL,"
+                " NULL, NULL FROM electrode_samples WHERE session_id = ? ORDER BY t_unix_s",
+                "SELECT 'word', ?, ?, ?, " + _UTC + ", t_unix_s - ?, NULL, NULL, NULL, NULL,"
+                " NULL, word, NULL, cells, NULL, NULL FROM words WHERE session_id = ?"
+                " ORDER BY t_unix_s",
+                "SELECT 'event', ?, ?, ?, " + _UTC + ", t_unix_s - ?, electrode, NULL, NULL,"
+                " NULL, NULL, NULL, kind, code, value, detail FROM session_events"
+                " WHERE session_id = ? ORDER BY t_unix_s",
+                "SELECT 'comfort', ?, ?, ?, " + _UTC + ", t_unix_s - ?, NULL, NULL, NULL, NULL,"
+                " NULL, NULL, NULL, via, rating, NULL FROM comfort_ratings WHERE session_id = ?"
+                " ORDER BY t_unix_s",
+                "SELECT 'adverse', ?, ?, ?, " + _UTC + ", t_unix_s - ?, NULL, NULL, NULL, NULL,"
+                " NULL, NULL, kind, NULL, NULL, note FROM adverse_events WHERE session_id = ?"
+                " ORDER BY t_unix_s",
+            )
+            for sql in queries:
+                cur = q(sql, p)
+                while rows := cur.fetchmany(_CHUNK):
+                    w.writerows(rows)
+                    counts["rows"] += len(rows)
+    return counts
+
+
+def export_json(
+    store: SessionStore,
+    out: str | os.PathLike[str],
+    user: str | None = None,
+    since_unix_s: float | None = None,
+) -> dict[str, int]:
+    """Write one JSON document of the sessions the store's viewer may see; returns counts."""
+    counts = {"sessions": 0, "rows": 0}
+    q = store.conn.execute
+    with private_file(out) as f:
+        head = {
+            "format": "fingereye-sessions",
+            "version": 1,
+            "exported_utc": iso(time.time()),
+            "filter": {"user": user, "since_unix_s": since_unix_s},
+        }
+        f.write(json.dumps(head)[:-1] + ', "sessions": [')
+        for n, sid in enumerate(store.session_ids(user, since_unix_s)):
+            counts["sessions"] += 1
+            doc = store.detail(sid)
+            f.write(("," if n else "") + json.dumps(doc, ensure_ascii=False)[:-1])
+            f.write(', "electrode_samples": {"columns": ' + json.dumps(SAMPLE_COLUMNS))
+            f.write(', "rows": [')
+            cur = q(
+                f"SELECT {_UTC}, round(t_unix_s - ?, 3), electrode, mean_current_ma,"
+                " max_current_ma, voltage_v, impedance_kohm FROM electrode_samples"
+                " WHERE session_id = ? ORDER BY t_unix_s",
+                (doc_start(store, sid), sid),
+            )
+            first = True
+            while rows := cur.fetchmany(_CHUNK):
+                # One dumps per chunk, brackets trimmed: far faster than one per row.
+                f.write(("" if first else ",") + json.dumps(rows)[1:-1])
+                first = False
+                counts["rows"] += len(rows)
+            words = [
+                {"t_utc": r[0], "word": r[1], "cells": [int(c) for c in r[2].split()]}
+                for r in q(
+                    f"SELECT {_UTC}, word, cells FROM words WHERE session_id = ? ORDER BY t_unix_s",
+                    (sid,),
+                )
+            ]
+            counts["rows"] += len(words)
+            f.write(']}, "words": ' + json.dumps(words, ensure_ascii=False) + "}")
+        f.write("]}\n")
+    return counts
+
+
+def doc_start(store: SessionStore, session_id: int) -> float:
+    row = store.conn.execute(
+        "SELECT started_unix_s FROM sessions WHERE id = ?", (session_id,)
+    ).fetchone()
+    return float(row[0])

@@ -1,0 +1,365 @@
+"""Reading the session log: lists, one session in full, and per-session series for charts.
+
+Every query goes through a :class:`Viewer`: a user sees only their own sessions, a clinician (who
+has given the PIN) sees everyone's. The TUI's Clinician screen and the HTML report use
+:meth:`SessionStore.user_series` and :meth:`SessionStore.electrode_series`.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import sqlite3
+import time
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from app.sessions.errors import SessionNotFound
+
+# A session without an end that has not been seen for this long was cut short (crash, power).
+LIVE_GRACE_S = 10.0
+
+
+@dataclass(frozen=True)
+class Viewer:
+    """Who is looking: one user (``user``) or a clinician (``user is None``)."""
+
+    user: str | None
+
+    @classmethod
+    def clinician(cls) -> Viewer:
+        return cls(None)
+
+    @classmethod
+    def of_user(cls, user: str) -> Viewer:
+        return cls(user)
+
+    @property
+    def is_clinician(self) -> bool:
+        return self.user is None
+
+
+@dataclass(frozen=True)
+class SessionSummary:
+    id: int
+    user: str
+    device_id: str
+    mode: str
+    started_unix_s: float
+    ended_unix_s: float | None
+    status: str  # "ended", "live" or "interrupted"
+    end_reason: str | None
+    duration_s: float
+    paused_s: float
+    words_presented: int
+    reading_speed_wpm: float | None
+    faults: int
+    emergency_stops: int
+    comfort_mean: float | None
+    adverse_events: int
+    mean_current_ma: float | None
+    max_current_ma: float | None
+    mean_impedance_kohm: float | None
+
+    def as_json(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["started"] = iso(self.started_unix_s)
+        d["ended"] = iso(self.ended_unix_s) if self.ended_unix_s is not None else None
+        for k in ("duration_s", "paused_s"):
+            d[k] = round(d[k], 1)
+        for k in ("reading_speed_wpm", "comfort_mean", "mean_current_ma", "max_current_ma"):
+            d[k] = None if d[k] is None else round(d[k], 3)
+        if d["mean_impedance_kohm"] is not None:
+            d["mean_impedance_kohm"] = round(d["mean_impedance_kohm"], 2)
+        return d
+
+
+def iso(t_unix_s: float) -> str:
+    return dt.datetime.fromtimestamp(t_unix_s, dt.UTC).isoformat(timespec="milliseconds")
+
+
+def parse_since(text: str) -> float:
+    """A date (YYYY-MM-DD, local midnight) or an ISO date-time, as Unix seconds."""
+    try:
+        when = dt.datetime.fromisoformat(text)
+    except ValueError as exc:
+        raise ValueError(f"{text!r} is not a date like 2026-12-13") from exc
+    if when.tzinfo is None:
+        when = when.astimezone()  # naive means local time, as the user typed it
+    return when.timestamp()
+
+
+class SessionStore:
+    def __init__(self, conn: sqlite3.Connection, viewer: Viewer) -> None:
+        self.conn = conn
+        self.viewer = viewer
+
+    # --- scoping -------------------------------------------------------------------------------
+
+    def _scope(self, user: str | None) -> tuple[str, list[object]]:
+        """The WHERE clause that keeps a viewer to what they may see."""
+        if not self.viewer.is_clinician:
+            if user is not None and user != self.viewer.user:
+                return "0", []  # asking for another user's sessions finds none
+            return "user = ?", [self.viewer.user]
+        if user is not None:
+            return "user = ?", [user]
+        return "1", []
+
+    def session_ids(self, user: str | None = None, since_unix_s: float | None = None) -> list[int]:
+        where, params = self._scope(user)
+        if since_unix_s is not None:
+            where += " AND started_unix_s >= ?"
+            params.append(since_unix_s)
+        rows = self.conn.execute(
+            f"SELECT id FROM sessions WHERE {where} ORDER BY started_unix_s, id", params
+        )
+        return [int(r[0]) for r in rows]
+
+    def users(self) -> list[str]:
+        where, params = self._scope(None)
+        rows = self.conn.execute(f"SELECT DISTINCT user FROM sessions WHERE {where}", params)
+        return sorted(r[0] for r in rows)
+
+    # --- summaries -----------------------------------------------------------------------------
+
+    def list_sessions(
+        self, user: str | None = None, since_unix_s: float | None = None
+    ) -> list[SessionSummary]:
+        return self._summaries(self.session_ids(user, since_unix_s))
+
+    def summary(self, session_id: int) -> SessionSummary:
+        where, params = self._scope(None)
+        row = self.conn.execute(
+            f"SELECT id FROM sessions WHERE id = ? AND {where}", [session_id, *params]
+        ).fetchone()
+        if row is None:
+            raise SessionNotFound(f"no session {session_id}")
+        return self._summaries([session_id])[0]
+
+    def _summaries(self, ids: list[int]) -> list[SessionSummary]:
+        if not ids:
+            return []
+        out: list[SessionSummary] = []
+        now = time.time()
+        for chunk in _chunks(ids, 500):
+            marks = ",".join("?" * len(chunk))
+            g = self._grouped
+            words = g("COUNT(*)", "words", "1", chunk)
+            faults = g("COUNT(*)", "session_events", "kind = 'fault'", chunk)
+            stops = g("COUNT(*)", "session_events", "kind = 'emergency_stop'", chunk)
+            comfort = g("AVG(rating)", "comfort_ratings", "1", chunk)
+            adverse = g("COUNT(*)", "adverse_events", "1", chunk)
+            stim: dict[int, tuple[Any, ...]] = {
+                r[0]: tuple(r[1:])
+                for r in self.conn.execute(
+                    "SELECT session_id, AVG(mean_current_ma), MAX(max_current_ma),"
+                    f" AVG(impedance_kohm) FROM electrode_samples WHERE session_id IN ({marks})"
+                    " GROUP BY session_id",
+                    chunk,
+                )
+            }
+            pauses: dict[int, list[tuple[float, str]]] = {}
+            for r in self.conn.execute(
+                "SELECT session_id, t_unix_s, kind FROM session_events WHERE kind IN"
+                f" ('pause', 'resume') AND session_id IN ({marks}) ORDER BY t_unix_s",
+                chunk,
+            ):
+                pauses.setdefault(r[0], []).append((r[1], r[2]))
+            for r in self.conn.execute(
+                f"SELECT * FROM sessions WHERE id IN ({marks}) ORDER BY started_unix_s, id", chunk
+            ):
+                sid = int(r["id"])
+                end = r["ended_unix_s"]
+                if end is not None:
+                    status, stop_t = "ended", float(end)
+                elif now - r["last_seen_unix_s"] <= LIVE_GRACE_S:
+                    status, stop_t = "live", now
+                else:
+                    status, stop_t = "interrupted", float(r["last_seen_unix_s"])
+                duration = max(0.0, stop_t - r["started_unix_s"])
+                paused = _paused_s(pauses.get(sid, []), stop_t)
+                n_words = int(words.get(sid, 0))
+                active = duration - paused
+                mean_i, max_i, imp = stim.get(sid, (None, None, None))
+                out.append(
+                    SessionSummary(
+                        id=sid,
+                        user=r["user"],
+                        device_id=r["device_id"],
+                        mode=r["mode"],
+                        started_unix_s=r["started_unix_s"],
+                        ended_unix_s=end,
+                        status=status,
+                        end_reason=r["end_reason"],
+                        duration_s=duration,
+                        paused_s=paused,
+                        words_presented=n_words,
+                        reading_speed_wpm=n_words * 60.0 / active if active > 1 else None,
+                        faults=int(faults.get(sid, 0)),
+                        emergency_stops=int(stops.get(sid, 0)),
+                        comfort_mean=comfort.get(sid),
+                        adverse_events=int(adverse.get(sid, 0)),
+                        mean_current_ma=mean_i,
+                        max_current_ma=max_i,
+                        mean_impedance_kohm=imp,
+                    )
+                )
+        return out
+
+    def _grouped(self, expr: str, table: str, where: str, ids: list[int]) -> dict[int, Any]:
+        marks = ",".join("?" * len(ids))
+        sql = (
+            f"SELECT session_id, {expr} FROM {table} WHERE {where} AND session_id IN ({marks})"
+            " GROUP BY session_id"
+        )
+        return {r[0]: r[1] for r in self.conn.execute(sql, ids)}
+
+    # --- one session in full ------------------------------------------------------------------
+
+    def detail(self, session_id: int) -> dict[str, Any]:
+        """Everything about one session except its per-second samples (see electrode_series)."""
+        summary = self.summary(session_id)
+        row = self.conn.execute(
+            "SELECT profile_json FROM sessions WHERE id = ?", (session_id,)
+        ).fetchone()
+        q = self.conn.execute
+        doc = summary.as_json()
+        doc["profile"] = json.loads(row[0])
+        doc["events"] = [
+            {
+                "t": iso(r[0]),
+                "kind": r[1],
+                "code": r[2],
+                "detail": r[3],
+                "value": r[4],
+                "electrode": r[5],
+            }
+            for r in q(
+                "SELECT t_unix_s, kind, code, detail, value, electrode FROM session_events"
+                " WHERE session_id = ? ORDER BY t_unix_s",
+                (session_id,),
+            )
+        ]
+        doc["comfort_ratings"] = [
+            {"t": iso(r[0]), "rating": r[1], "via": r[2]}
+            for r in q(
+                "SELECT t_unix_s, rating, via FROM comfort_ratings WHERE session_id = ?"
+                " ORDER BY t_unix_s",
+                (session_id,),
+            )
+        ]
+        doc["adverse_events"] = [
+            {"t": iso(r[0]), "kind": r[1], "note": r[2]}
+            for r in q(
+                "SELECT t_unix_s, kind, note FROM adverse_events WHERE session_id = ?"
+                " ORDER BY t_unix_s",
+                (session_id,),
+            )
+        ]
+        doc["electrodes"] = [
+            {
+                "electrode": r[0],
+                "seconds": r[1],
+                "mean_current_ma": round(r[2], 3),
+                "max_current_ma": round(r[3], 3),
+                "mean_voltage_v": round(r[4], 1),
+                "mean_impedance_kohm": round(r[5], 2),
+            }
+            for r in q(
+                "SELECT electrode, COUNT(*), AVG(mean_current_ma), MAX(max_current_ma),"
+                " AVG(voltage_v), AVG(impedance_kohm) FROM electrode_samples"
+                " WHERE session_id = ? GROUP BY electrode ORDER BY electrode",
+                (session_id,),
+            )
+        ]
+        doc["recognition_tests"] = [
+            {"id": r[0], "kind": r[1], "accuracy": r[2], "mean_response_s": r[3]}
+            for r in q(
+                "SELECT id, kind, accuracy, mean_response_s FROM recognition_tests"
+                " WHERE session_id = ? ORDER BY id",
+                (session_id,),
+            )
+        ]
+        return doc
+
+    def words(self, session_id: int) -> list[tuple[float, str]]:
+        self.summary(session_id)  # raises for sessions this viewer may not see
+        return [
+            (r[0], r[1])
+            for r in self.conn.execute(
+                "SELECT t_unix_s, word FROM words WHERE session_id = ? ORDER BY t_unix_s",
+                (session_id,),
+            )
+        ]
+
+    # --- series for charts (TUI Clinician screen, HTML report) --------------------------------
+
+    def user_series(self, user: str) -> dict[str, list[Any]]:
+        """Per-session series for one user, oldest first: what the charts plot.
+
+        Keys: session_id, started_unix_s, duration_min, mean_current_ma, max_current_ma,
+        mean_impedance_kohm, comfort_mean, reading_speed_wpm, faults, emergency_stops,
+        adverse_events (lists of equal length; None where a session has no such data).
+        """
+        sessions = self.list_sessions(user=user)
+        return {
+            "session_id": [s.id for s in sessions],
+            "started_unix_s": [s.started_unix_s for s in sessions],
+            "duration_min": [s.duration_s / 60.0 for s in sessions],
+            "mean_current_ma": [s.mean_current_ma for s in sessions],
+            "max_current_ma": [s.max_current_ma for s in sessions],
+            "mean_impedance_kohm": [s.mean_impedance_kohm for s in sessions],
+            "comfort_mean": [s.comfort_mean for s in sessions],
+            "reading_speed_wpm": [s.reading_speed_wpm for s in sessions],
+            "faults": [s.faults for s in sessions],
+            "emergency_stops": [s.emergency_stops for s in sessions],
+            "adverse_events": [s.adverse_events for s in sessions],
+        }
+
+    def electrode_series(self, session_id: int) -> dict[int, dict[str, list[float]]]:
+        """Within one session, per electrode: t_s (since start), mean_current_ma, impedance_kohm."""
+        summary = self.summary(session_id)
+        out: dict[int, dict[str, list[float]]] = {}
+        for r in self.conn.execute(
+            "SELECT electrode, t_unix_s, mean_current_ma, impedance_kohm FROM electrode_samples"
+            " WHERE session_id = ? ORDER BY electrode, t_unix_s",
+            (session_id,),
+        ):
+            s = out.setdefault(r[0], {"t_s": [], "mean_current_ma": [], "impedance_kohm": []})
+            s["t_s"].append(r[1] - summary.started_unix_s)
+            s["mean_current_ma"].append(r[2])
+            s["impedance_kohm"].append(r[3])
+        return out
+
+
+def used_today_s(conn: sqlite3.Connection, user: str, now_unix_s: float | None = None) -> float:
+    """Seconds of reading sessions this user has had since local midnight."""
+    now = time.time() if now_unix_s is None else now_unix_s
+    midnight = (
+        dt.datetime.fromtimestamp(now).replace(hour=0, minute=0, second=0, microsecond=0)
+    ).timestamp()
+    row = conn.execute(
+        "SELECT COALESCE(SUM(MIN(COALESCE(ended_unix_s, last_seen_unix_s), ?)"
+        " - MAX(started_unix_s, ?)), 0) FROM sessions WHERE user = ?"
+        " AND COALESCE(ended_unix_s, last_seen_unix_s) > ? AND started_unix_s < ?",
+        (now, midnight, user, midnight, now),
+    ).fetchone()
+    return max(0.0, float(row[0]))
+
+
+def _paused_s(marks: list[tuple[float, str]], stop_t: float) -> float:
+    total, since = 0.0, None
+    for t, kind in marks:
+        if kind == "pause" and since is None:
+            since = t
+        elif kind == "resume" and since is not None:
+            total += t - since
+            since = None
+    if since is not None:
+        total += max(0.0, stop_t - since)
+    return total
+
+
+def _chunks(items: list[int], n: int) -> list[list[int]]:
+    return [items[i : i + n] for i in range(0, len(items), n)]

@@ -1,0 +1,383 @@
+"""The session log writer: one thread behind a bounded queue, batched commits in WAL mode.
+
+Nothing that stimulates waits on the disk: ``SessionHandle.record`` puts a small record on a
+bounded queue and returns at once (a full queue drops the record and says so later). The writer
+thread commits a batch at least every ``flush_interval_s`` (0.5 s by default) and at once for
+faults, emergency stops, adverse events, limits and session ends, so a SIGKILL loses at most the
+last half second or so. A write that fails (disk full, I/O error, database locked) is rolled
+back whole, the records are kept in memory (bounded) and retried, and the program is told with a
+typed :mod:`app.sessions.events` log event.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import logging
+import os
+import queue
+import sqlite3
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from app.sessions import events as ev
+from app.sessions.schema import open_database
+
+log = logging.getLogger(__name__)
+
+EventCallback = Callable[[ev.LogEvent], None]
+_Item = tuple[int, "ev.Record | ev.SessionStart"]
+# Frequent records that may be dropped when memory is bounded; the rare ones are always kept.
+_DROPPABLE = (ev.ElectrodeSummary, ev.WordPresented)
+
+
+@dataclass
+class _Barrier:
+    done: threading.Event = field(default_factory=threading.Event)
+    ok: bool = False
+
+
+_STOP = object()
+
+
+class SessionHandle:
+    """One reading session as the program sees it; records go to the log without waiting."""
+
+    def __init__(self, log_: SessionLog, token: int, start: ev.SessionStart) -> None:
+        self._log = log_
+        self.token = token
+        self.start = start
+        self.ended = False
+
+    @property
+    def session_id(self) -> int | None:
+        """The session's id in the database, once its first batch is saved."""
+        return self._log._ids.get(self.token)
+
+    def record(self, record: ev.Record) -> bool:
+        """Queue a record; False if it was dropped (the log is too far behind)."""
+        if self.ended:
+            raise RuntimeError("the session has ended")
+        if isinstance(record, ev.SessionEnd):
+            self.ended = True
+        return self._log._submit(self.token, record)
+
+    def end(self, reason: str = "ended") -> None:
+        if not self.ended:
+            self.record(ev.SessionEnd(reason))
+
+
+class SessionLog:
+    """Crash-safe session log writer over the shared database."""
+
+    def __init__(
+        self,
+        db_path: str | os.PathLike[str],
+        on_event: EventCallback | None = None,
+        flush_interval_s: float = 0.5,
+        queue_size: int = 20_000,
+        max_pending: int = 50_000,
+        retry_s: float = 2.0,
+        connect: Callable[[Path], sqlite3.Connection] = open_database,
+    ) -> None:
+        self.db_path = Path(db_path)
+        self._on_event = on_event
+        self.flush_interval_s = flush_interval_s
+        self.max_pending = max_pending
+        self.retry_s = retry_s
+        self._connect = connect
+        self._queue: queue.Queue[object] = queue.Queue(maxsize=queue_size)
+        self._tokens = itertools.count(1)
+        self._ids: dict[int, int] = {}
+        self._live: set[int] = set()
+        self._pending: list[_Item] = []
+        self._conn: sqlite3.Connection | None = None
+        self._failing: str | None = None
+        self._next_retry = 0.0
+        self._dropped_queue = 0
+        self._dropped_memory = 0
+        self._reported_dropped = 0
+        self._closed = False
+        self.written_records = 0
+        self._thread = threading.Thread(target=self._run, name="session-log", daemon=True)
+        self._thread.start()
+
+    # --- the caller's side (never blocks) ----------------------------------------------------
+
+    def start(self, start: ev.SessionStart) -> SessionHandle:
+        token = next(self._tokens)
+        self._submit(token, start)
+        return SessionHandle(self, token, start)
+
+    def _submit(self, token: int, record: ev.Record | ev.SessionStart) -> bool:
+        if self._closed:
+            raise RuntimeError("the session log is closed")
+        try:
+            self._queue.put_nowait((token, record))
+        except queue.Full:
+            self._dropped_queue += 1
+            return False
+        return True
+
+    def flush(self, timeout_s: float = 5.0) -> bool:
+        """Wait until everything queued so far is saved; False if it could not be (yet)."""
+        barrier = _Barrier()
+        try:
+            self._queue.put(barrier, timeout=timeout_s)
+        except queue.Full:
+            return False
+        return barrier.done.wait(timeout_s) and barrier.ok
+
+    def close(self, timeout_s: float = 5.0) -> bool:
+        """Save what is queued and stop the writer; False if records could not be saved."""
+        if self._closed:
+            return not self._pending
+        self._closed = True
+        try:
+            self._queue.put(_STOP, timeout=timeout_s)
+        except queue.Full:
+            log.error("session log queue still full at close; records may be lost")
+        self._thread.join(timeout_s)
+        return not self._pending and not self._thread.is_alive()
+
+    @property
+    def failing(self) -> str | None:
+        """ "disk_full", "write_failed" or None when saving works."""
+        return self._failing
+
+    # --- the writer thread ---------------------------------------------------------------------
+
+    def _run(self) -> None:
+        next_flush = time.monotonic() + self.flush_interval_s
+        while True:
+            try:
+                item = self._queue.get(timeout=max(0.0, next_flush - time.monotonic()))
+            except queue.Empty:
+                item = None
+            urgent = False
+            # Drain what has piled up so one commit carries it all.
+            while item is not None:
+                if item is _STOP:
+                    self._flush(force=True)
+                    self._report_drops()
+                    self._close_conn()
+                    return
+                if isinstance(item, _Barrier):
+                    item.ok = self._flush(force=True)
+                    item.done.set()
+                else:
+                    urgent |= self._accept(item)  # type: ignore[arg-type]
+                try:
+                    item = self._queue.get_nowait()
+                except queue.Empty:
+                    item = None
+            now = time.monotonic()
+            if urgent or now >= next_flush:
+                self._flush()
+                self._report_drops()
+                next_flush = now + self.flush_interval_s
+
+    def _accept(self, item: _Item) -> bool:
+        token, record = item
+        if isinstance(record, _DROPPABLE) and len(self._pending) >= self.max_pending:
+            self._dropped_memory += 1
+            return False
+        self._pending.append(item)
+        if isinstance(record, ev.SessionStart):
+            self._live.add(token)
+        elif isinstance(record, ev.SessionEnd):
+            self._live.discard(token)
+        return isinstance(record, ev.URGENT_RECORDS)
+
+    def _flush(self, force: bool = False) -> bool:
+        if self._failing and not force and time.monotonic() < self._next_retry:
+            return False
+        if not self._pending and not self._live:
+            return True
+        batch = self._pending
+        try:
+            conn = self._connection()
+            new_ids = _write_batch(conn, batch, self._ids, self._live_ids())
+        except sqlite3.Error as exc:
+            self._failed(exc)
+            return False
+        self._ids.update(new_ids)
+        self._pending = []
+        self.written_records += len(batch)
+        if self._failing:
+            self._failing = None
+            self._emit(ev.LogRecovered(time.time(), "Session log: saving works again.", len(batch)))
+        return True
+
+    def _live_ids(self) -> list[int]:
+        return [self._ids[t] for t in self._live if t in self._ids]
+
+    def _connection(self) -> sqlite3.Connection:
+        if self._conn is None:
+            self._conn = self._connect(self.db_path)
+        return self._conn
+
+    def _close_conn(self) -> None:
+        if self._conn is not None:
+            try:
+                self._conn.close()
+            except sqlite3.Error:
+                log.exception("closing the session log")
+            self._conn = None
+
+    def _failed(self, exc: sqlite3.Error) -> None:
+        full = getattr(exc, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL or "full" in str(exc)
+        kind = "disk_full" if full else "write_failed"
+        self._next_retry = time.monotonic() + self.retry_s
+        if not isinstance(exc, sqlite3.OperationalError):
+            self._close_conn()  # reopen on retry: the connection itself may be what broke
+        if self._failing == kind:
+            return
+        self._failing = kind
+        log.error("session log cannot save %d records: %s", len(self._pending), exc)
+        n = len(self._pending)
+        if full:
+            self._emit(
+                ev.LogDiskFull(
+                    time.time(),
+                    "Disk full: the session log cannot save; reading goes on, records are "
+                    "kept in memory for now.",
+                    n,
+                )
+            )
+        else:
+            self._emit(ev.LogWriteFailed(time.time(), f"The session log cannot save: {exc}.", n))
+
+    def _report_drops(self) -> None:
+        dropped = self._dropped_queue + self._dropped_memory
+        if dropped > self._reported_dropped:
+            count = dropped - self._reported_dropped
+            self._reported_dropped = dropped
+            log.error("session log dropped %d records", count)
+            self._emit(
+                ev.LogRecordsDropped(time.time(), f"The session log lost {count} records.", count)
+            )
+
+    def _emit(self, event: ev.LogEvent) -> None:
+        if self._on_event is None:
+            return
+        try:
+            self._on_event(event)
+        except Exception:  # a broken listener must not stop the log
+            log.exception("session log listener failed on %s", type(event).__name__)
+
+
+def _write_batch(
+    conn: sqlite3.Connection,
+    batch: list[_Item],
+    ids: dict[int, int],
+    live_ids: list[int],
+) -> dict[int, int]:
+    """Write a batch in one transaction; returns the ids of the sessions it created."""
+    new_ids: dict[int, int] = {}
+    samples: list[tuple[object, ...]] = []
+    words: list[tuple[object, ...]] = []
+    events: list[tuple[object, ...]] = []
+    comfort: list[tuple[object, ...]] = []
+    adverse: list[tuple[object, ...]] = []
+    ends: list[tuple[object, ...]] = []
+    last_seen: dict[int, float] = {}
+    conn.execute("BEGIN IMMEDIATE")
+    try:
+        for token, rec in batch:
+            if isinstance(rec, ev.SessionStart):
+                cur = conn.execute(
+                    "INSERT INTO sessions (user, device_id, mode, profile_json, started_unix_s,"
+                    " last_seen_unix_s) VALUES (?, ?, ?, ?, ?, ?)",
+                    (
+                        rec.user,
+                        rec.device_id,
+                        rec.mode,
+                        json.dumps(rec.profile, sort_keys=True, default=str),
+                        rec.t_unix_s,
+                        rec.t_unix_s,
+                    ),
+                )
+                assert cur.lastrowid is not None
+                new_ids[token] = cur.lastrowid
+                continue
+            sid = new_ids.get(token) or ids.get(token)
+            if sid is None:  # its start never reached the log (cannot happen: starts are kept)
+                log.error("record for an unknown session dropped: %r", rec)
+                continue
+            t = rec.t_unix_s
+            last_seen[sid] = max(t, last_seen.get(sid, t))
+            if isinstance(rec, ev.ElectrodeSummary):
+                samples.append(
+                    (
+                        sid,
+                        t,
+                        rec.electrode,
+                        rec.mean_current_ma,
+                        rec.max_current_ma,
+                        rec.voltage_v,
+                        rec.impedance_kohm,
+                    )
+                )
+            elif isinstance(rec, ev.WordPresented):
+                words.append((sid, t, rec.word, " ".join(str(c) for c in rec.cells)))
+            elif isinstance(rec, ev.ComfortRating):
+                comfort.append((sid, t, rec.rating, rec.via))
+            elif isinstance(rec, ev.AdverseEvent):
+                adverse.append((sid, t, rec.kind, rec.note))
+            elif isinstance(rec, ev.SessionEnd):
+                ends.append((t, rec.reason, t, sid))
+            else:
+                events.append((sid, t, *_event_row(rec)))
+        if samples:
+            conn.executemany("INSERT INTO electrode_samples VALUES (?, ?, ?, ?, ?, ?, ?)", samples)
+        if words:
+            conn.executemany("INSERT INTO words VALUES (?, ?, ?, ?)", words)
+        if events:
+            conn.executemany("INSERT INTO session_events VALUES (?, ?, ?, ?, ?, ?, ?)", events)
+        if comfort:
+            conn.executemany("INSERT INTO comfort_ratings VALUES (?, ?, ?, ?)", comfort)
+        if adverse:
+            conn.executemany("INSERT INTO adverse_events VALUES (?, ?, ?, ?)", adverse)
+        # A live session is "seen" now even without records (paused, audio only), so the daily
+        # total after a crash still counts the time it was running.
+        now = time.time()
+        for sid in set(live_ids) | set(new_ids.values()):
+            last_seen[sid] = max(now, last_seen.get(sid, now))
+        conn.executemany(
+            "UPDATE sessions SET last_seen_unix_s = MAX(last_seen_unix_s, ?) WHERE id = ?",
+            [(t, sid) for sid, t in last_seen.items()],
+        )
+        if ends:
+            conn.executemany(
+                "UPDATE sessions SET ended_unix_s = ?, end_reason = ?,"
+                " last_seen_unix_s = MAX(last_seen_unix_s, ?) WHERE id = ?",
+                ends,
+            )
+        conn.execute("COMMIT")
+    except BaseException:
+        if conn.in_transaction:
+            conn.execute("ROLLBACK")
+        raise
+    return new_ids
+
+
+def _event_row(rec: ev.Record) -> tuple[str, str, str, float | None, int | None]:
+    """(kind, code, detail, value, electrode) of a session event."""
+    if isinstance(rec, ev.Pause):
+        return ("pause" if rec.paused else "resume", rec.reason, "", None, None)
+    if isinstance(rec, ev.ModeChanged):
+        return ("mode", rec.mode, "", None, None)
+    if isinstance(rec, ev.IntensityChanged):
+        return ("intensity", "", "", rec.intensity_ma, rec.electrode)
+    if isinstance(rec, ev.Fault):
+        return ("fault", rec.code, rec.message, None, rec.electrode)
+    if isinstance(rec, ev.EmergencyStop):
+        return ("emergency_stop", rec.source, "", None, None)
+    if isinstance(rec, ev.LimitNotice):
+        kind = "limit_reached" if rec.reached else "limit_warning"
+        return (kind, rec.limit, "", rec.remaining_s, None)
+    raise TypeError(f"the session log does not take {type(rec).__name__}")
