@@ -172,7 +172,7 @@ def run_show(args: argparse.Namespace) -> ExitCode:
         )
     for c in doc["comfort_ratings"]:
         say(f"  comfort {c['rating']}/5 at {c['t']} ({c['via']})")
-    for a in doc["adverse_events"]:
+    for a in doc["adverse_reports"]:
         say(f"  ADVERSE {a['kind']} at {a['t']}: {a['note']}")
     for e in doc["events"]:
         if e["kind"] in ("fault", "emergency_stop", "limit_warning", "limit_reached"):

@@ -13,6 +13,7 @@ import contextlib
 import csv
 import json
 import os
+import sqlite3
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -60,7 +61,7 @@ def export_csv(
 ) -> dict[str, int]:
     """Write every record of the sessions the store's viewer may see; returns counts."""
     counts = {"sessions": 0, "rows": 0}
-    q = store.conn.execute
+    q = _plain_cursor(store).execute
     with private_file(out) as f:
         w = csv.writer(f)
         w.writerow(CSV_COLUMNS)
@@ -68,29 +69,25 @@ def export_csv(
             counts["sessions"] += 1
             head = (s.id, s.user, s.device_id)
             w.writerow(
-                ("session", *head, iso(s.started_unix_s), 0.0, None, s.mean_current_ma,
-                 s.max_current_ma, None, s.mean_impedance_kohm, None, s.mode, s.status,
+                ("session", *head, iso(s.started_unix_s), 0.0, None, _r(s.mean_current_ma),
+                 _r(s.max_current_ma), None, _r(s.mean_impedance_kohm), None, s.mode, s.status,
                  round(s.duration_s, 3), s.end_reason)
             )  # fmt: skip
             t0 = s.started_unix_s
             p = (*head, t0, s.id)
             queries = (
-                "SELECT 'electrode_sample', ?, ?, ?, " + _UTC + ", t_unix_s - ?, electrode,"
-                " mean_current_ma, max_current_ma, voltage_v, impedance_kohm, NULL, NULL, NULL,"
-                " NULL, NULL FROM electrode_samples WHERE session_id = ? ORDER BY t_unix_s",
-                "SELECT 'word', ?, ?, ?, " + _UTC + ", t_unix_s - ?, NULL, NULL, NULL, NULL,"
-                " NULL, word, NULL, cells, NULL, NULL FROM words WHERE session_id = ?"
-                " ORDER BY t_unix_s",
-                "SELECT 'event', ?, ?, ?, " + _UTC + ", t_unix_s - ?, electrode, NULL, NULL,"
-                " NULL, NULL, NULL, kind, code, value, detail FROM session_events"
-                " WHERE session_id = ? ORDER BY t_unix_s",
-                "SELECT 'comfort', ?, ?, ?, " + _UTC + ", t_unix_s - ?, NULL, NULL, NULL, NULL,"
-                " NULL, NULL, NULL, via, rating, NULL FROM comfort_ratings WHERE session_id = ?"
-                " ORDER BY t_unix_s",
-                "SELECT 'adverse', ?, ?, ?, " + _UTC + ", t_unix_s - ?, NULL, NULL, NULL, NULL,"
-                " NULL, NULL, kind, NULL, NULL, note FROM adverse_events WHERE session_id = ?"
-                " ORDER BY t_unix_s",
-            )
+                _select("electrode_sample", "electrode, mean_current_ma, max_current_ma,"
+                        " voltage_v, impedance_kohm, NULL, NULL, NULL, NULL, NULL",
+                        "electrode_samples"),
+                _select("word", "NULL, NULL, NULL, NULL, NULL, word, NULL, cells, NULL, NULL",
+                        "words"),
+                _select("event", "electrode, NULL, NULL, NULL, NULL, NULL, kind, code, value,"
+                        " detail", "session_events"),
+                _select("comfort", "NULL, NULL, NULL, NULL, NULL, NULL, NULL, via, rating, NULL",
+                        "comfort_ratings"),
+                _select("adverse", "NULL, NULL, NULL, NULL, NULL, NULL, kind, NULL, NULL, note",
+                        "adverse_events"),
+            )  # fmt: skip
             for sql in queries:
                 cur = q(sql, p)
                 while rows := cur.fetchmany(_CHUNK):
@@ -107,7 +104,7 @@ def export_json(
 ) -> dict[str, int]:
     """Write one JSON document of the sessions the store's viewer may see; returns counts."""
     counts = {"sessions": 0, "rows": 0}
-    q = store.conn.execute
+    q = _plain_cursor(store).execute
     with private_file(out) as f:
         head = {
             "format": "fingereye-sessions",
@@ -145,6 +142,25 @@ def export_json(
             f.write(']}, "words": ' + json.dumps(words, ensure_ascii=False) + "}")
         f.write("]}\n")
     return counts
+
+
+def _select(record: str, columns: str, table: str) -> str:
+    """One record type as CSV_COLUMNS rows: the session's head, its times, then ``columns``."""
+    return (
+        f"SELECT '{record}', ?, ?, ?, {_UTC}, round(t_unix_s - ?, 3), {columns}"
+        f" FROM {table} WHERE session_id = ? ORDER BY t_unix_s"
+    )
+
+
+def _r(value: float | None) -> float | None:
+    return None if value is None else round(value, 4)
+
+
+def _plain_cursor(store: SessionStore) -> sqlite3.Cursor:
+    # Plain tuples: the connection's Row objects are neither JSON-serialisable nor as fast.
+    cur = store.conn.cursor()
+    cur.row_factory = None
+    return cur
 
 
 def doc_start(store: SessionStore, session_id: int) -> float:

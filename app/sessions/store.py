@@ -75,7 +75,9 @@ class SessionSummary:
 
 
 def iso(t_unix_s: float) -> str:
-    return dt.datetime.fromtimestamp(t_unix_s, dt.UTC).isoformat(timespec="milliseconds")
+    """UTC, ISO 8601 with milliseconds and a Z, as SQLite's strftime writes it in exports."""
+    stamp = dt.datetime.fromtimestamp(t_unix_s, dt.UTC).isoformat(timespec="milliseconds")
+    return stamp.replace("+00:00", "Z")
 
 
 def parse_since(text: str) -> float:
@@ -249,7 +251,7 @@ class SessionStore:
                 (session_id,),
             )
         ]
-        doc["adverse_events"] = [
+        doc["adverse_reports"] = [
             {"t": iso(r[0]), "kind": r[1], "note": r[2]}
             for r in q(
                 "SELECT t_unix_s, kind, note FROM adverse_events WHERE session_id = ?"
