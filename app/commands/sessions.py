@@ -9,6 +9,7 @@ import argparse
 import getpass
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from app import paths
 from app.errors import BadInput, ExitCode, UsageError
@@ -19,7 +20,8 @@ from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list
 from app.sessions.schema import open_database
 from app.sessions.store import SessionStore, Viewer, iso, parse_since
 
-_SubParsers = argparse._SubParsersAction[argparse.ArgumentParser]
+if TYPE_CHECKING:
+    _SubParsers = argparse._SubParsersAction[argparse.ArgumentParser]
 
 
 def register(sub: _SubParsers) -> None:
@@ -231,6 +233,12 @@ def run_limits(args: argparse.Namespace) -> ExitCode:
     store, access = _clinician(args)
     changing = any(v is not None for v in (args.max_session_min, args.daily_min, args.warn_min))
     limits = load_limits(store.conn, args.user)
+    for flag, value in (
+        ("--max-session-min", args.max_session_min),
+        ("--daily-min", args.daily_min),
+    ):
+        if value is not None and not value > 0:
+            raise BadInput(f"{flag} must be a positive number of minutes")
     if changing:
         old = limits or UsageLimits()
         try:

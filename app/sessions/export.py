@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import json
 import os
 import sqlite3
@@ -63,7 +64,7 @@ def export_csv(
     counts = {"sessions": 0, "rows": 0}
     q = _plain_cursor(store).execute
     with private_file(out) as f:
-        w = csv.writer(f)
+        w = csv.writer(f, lineterminator="\n")
         w.writerow(CSV_COLUMNS)
         for s in store.list_sessions(user, since_unix_s):
             counts["sessions"] += 1
@@ -73,27 +74,54 @@ def export_csv(
                  _r(s.max_current_ma), None, _r(s.mean_impedance_kohm), None, s.mode, s.status,
                  round(s.duration_s, 3), s.end_reason)
             )  # fmt: skip
-            t0 = s.started_unix_s
-            p = (*head, t0, s.id)
-            queries = (
-                _select("electrode_sample", "electrode, mean_current_ma, max_current_ma,"
-                        " voltage_v, impedance_kohm, NULL, NULL, NULL, NULL, NULL",
-                        "electrode_samples"),
-                _select("word", "NULL, NULL, NULL, NULL, NULL, word, NULL, cells, NULL, NULL",
-                        "words"),
-                _select("event", "electrode, NULL, NULL, NULL, NULL, NULL, kind, code, value,"
-                        " detail", "session_events"),
-                _select("comfort", "NULL, NULL, NULL, NULL, NULL, NULL, NULL, via, rating, NULL",
-                        "comfort_ratings"),
-                _select("adverse", "NULL, NULL, NULL, NULL, NULL, NULL, kind, NULL, NULL, note",
-                        "adverse_events"),
-            )  # fmt: skip
-            for sql in queries:
-                cur = q(sql, p)
+            for record, table, columns in _CSV_RECORDS:
+                # SQLite writes each line itself (in C): a million rows never become Python
+                # tuples, which is what keeps the export of a long study within seconds.
+                cur = q(
+                    _csv_select(table, columns), (_csv_prefix(record, head), s.started_unix_s, s.id)
+                )
                 while rows := cur.fetchmany(_CHUNK):
-                    w.writerows(rows)
+                    f.write("\n".join([r[0] for r in rows]))
+                    f.write("\n")
                     counts["rows"] += len(rows)
     return counts
+
+
+# Per record type: its table and what fills the columns electrode..note ("" = empty).
+_CSV_RECORDS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("electrode_sample", "electrode_samples",
+     ("electrode", "mean_current_ma", "max_current_ma", "voltage_v", "impedance_kohm",
+      "", "", "", "", "")),
+    ("word", "words", ("", "", "", "", "", "text:word", "", "text:cells", "", "")),
+    ("event", "session_events",
+     ("num:electrode", "", "", "", "", "", "text:kind", "text:code", "num:value", "text:detail")),
+    ("comfort", "comfort_ratings", ("", "", "", "", "", "", "", "text:via", "rating", "")),
+    ("adverse", "adverse_events", ("", "", "", "", "", "", "text:kind", "", "", "text:note")),
+)  # fmt: skip
+
+
+def _csv_select(table: str, columns: tuple[str, ...]) -> str:
+    parts = []
+    for c in columns:
+        if not c:
+            parts.append("''")
+        elif c.startswith("text:"):  # quoted as the csv module would, inner quotes doubled
+            parts.append(f"'\"' || replace(COALESCE({c[5:]}, ''), '\"', '\"\"') || '\"'")
+        elif c.startswith("num:"):
+            parts.append(f"COALESCE({c[4:]}, '')")
+        else:
+            parts.append(c)
+    body = " || ',' || ".join(parts)
+    return (
+        f"SELECT ? || {_UTC} || ',' || round(t_unix_s - ?, 3) || ',' || {body}"
+        f" FROM {table} WHERE session_id = ? ORDER BY t_unix_s"
+    )
+
+
+def _csv_prefix(record: str, head: tuple[object, ...]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="").writerow((record, *head, ""))
+    return buf.getvalue()
 
 
 def export_json(
@@ -120,15 +148,15 @@ def export_json(
             f.write(', "electrode_samples": {"columns": ' + json.dumps(SAMPLE_COLUMNS))
             f.write(', "rows": [')
             cur = q(
-                f"SELECT {_UTC}, round(t_unix_s - ?, 3), electrode, mean_current_ma,"
-                " max_current_ma, voltage_v, impedance_kohm FROM electrode_samples"
+                f"SELECT json_array({_UTC}, round(t_unix_s - ?, 3), electrode, mean_current_ma,"
+                " max_current_ma, voltage_v, impedance_kohm) FROM electrode_samples"
                 " WHERE session_id = ? ORDER BY t_unix_s",
                 (doc_start(store, sid), sid),
             )
             first = True
             while rows := cur.fetchmany(_CHUNK):
-                # One dumps per chunk, brackets trimmed: far faster than one per row.
-                f.write(("" if first else ",") + json.dumps(rows)[1:-1])
+                # SQLite writes each row's JSON (in C); Python only joins them.
+                f.write(("" if first else ",") + ",".join([r[0] for r in rows]))
                 first = False
                 counts["rows"] += len(rows)
             words = [
@@ -142,14 +170,6 @@ def export_json(
             f.write(']}, "words": ' + json.dumps(words, ensure_ascii=False) + "}")
         f.write("]}\n")
     return counts
-
-
-def _select(record: str, columns: str, table: str) -> str:
-    """One record type as CSV_COLUMNS rows: the session's head, its times, then ``columns``."""
-    return (
-        f"SELECT '{record}', ?, ?, ?, {_UTC}, round(t_unix_s - ?, 3), {columns}"
-        f" FROM {table} WHERE session_id = ? ORDER BY t_unix_s"
-    )
 
 
 def _r(value: float | None) -> float | None:

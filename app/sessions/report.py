@@ -10,6 +10,7 @@ import datetime as dt
 import html
 import io
 import os
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -41,8 +42,8 @@ def _svg(
     plt = _pyplot()
     import matplotlib
 
-    # Ids inside each SVG are hashed with this salt, so several inline SVGs never share an id.
-    with matplotlib.rc_context({"svg.hashsalt": f"fingereye-{name}", "svg.fonttype": "path"}):
+    # Text as paths: the page needs no font; a fixed salt keeps the ids the same run to run.
+    with matplotlib.rc_context({"svg.hashsalt": "fingereye", "svg.fonttype": "path"}):
         fig, ax = plt.subplots(figsize=(7.0, 2.6), dpi=96)
         try:
             width = 0.8 / max(1, len(series))
@@ -67,7 +68,12 @@ def _svg(
         finally:
             plt.close(fig)
     text = buf.getvalue()
-    return text[text.index("<svg") :]  # drop the XML prolog: it is not allowed inside HTML
+    text = text[text.index("<svg") :]  # drop the XML prolog: it is not allowed inside HTML
+    # Glyphs and clip paths have ids ("DejaVuSans-31") that every plot repeats; one page may not
+    # hold an id twice, so each plot's ids get its own prefix.
+    text = re.sub(r'id="([^"]+)"', rf'id="{name}-\1"', text)
+    text = re.sub(r'href="#([^"]+)"', rf'href="#{name}-\1"', text)
+    return re.sub(r"url\(#([^)]+)\)", rf"url(#{name}-\1)", text)
 
 
 def _fmt(v: Any, digits: int = 2) -> str:

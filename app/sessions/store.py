@@ -169,17 +169,19 @@ class SessionStore:
             ):
                 pauses.setdefault(r[0], []).append((r[1], r[2]))
             for r in self.conn.execute(
-                f"SELECT * FROM sessions WHERE id IN ({marks}) ORDER BY started_unix_s, id", chunk
+                "SELECT id, user, device_id, mode, started_unix_s, last_seen_unix_s,"
+                f" ended_unix_s, end_reason FROM sessions WHERE id IN ({marks})"
+                " ORDER BY started_unix_s, id",
+                chunk,
             ):
-                sid = int(r["id"])
-                end = r["ended_unix_s"]
+                sid, user, device, mode, started, last_seen, end, reason = tuple(r)
                 if end is not None:
                     status, stop_t = "ended", float(end)
-                elif now - r["last_seen_unix_s"] <= LIVE_GRACE_S:
+                elif now - last_seen <= LIVE_GRACE_S:
                     status, stop_t = "live", now
                 else:
-                    status, stop_t = "interrupted", float(r["last_seen_unix_s"])
-                duration = max(0.0, stop_t - r["started_unix_s"])
+                    status, stop_t = "interrupted", float(last_seen)
+                duration = max(0.0, stop_t - started)
                 paused = _paused_s(pauses.get(sid, []), stop_t)
                 n_words = int(words.get(sid, 0))
                 active = duration - paused
@@ -187,13 +189,13 @@ class SessionStore:
                 out.append(
                     SessionSummary(
                         id=sid,
-                        user=r["user"],
-                        device_id=r["device_id"],
-                        mode=r["mode"],
-                        started_unix_s=r["started_unix_s"],
+                        user=user,
+                        device_id=device,
+                        mode=mode,
+                        started_unix_s=started,
                         ended_unix_s=end,
                         status=status,
-                        end_reason=r["end_reason"],
+                        end_reason=reason,
                         duration_s=duration,
                         paused_s=paused,
                         words_presented=n_words,
