@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from app import paths
 from app.demo import page_words, run_demo, sample_page_path
 from app.errors import BadInput, ExitCode
 from app.output import emit_json, warn
-from drivers.braille_out.base import NullBraille, TerminalBraille
+from app.sessions.adapters import LoggingBraille, logged_session
+from drivers.braille_out.base import BrailleOutput, NullBraille, TerminalBraille
 from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
 
@@ -21,6 +23,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--no-speech", action="store_true", help="braille only")
     p.add_argument("--page", help="read this page image instead of the sample")
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    p.add_argument("--user", default="guest", help="whose session log this reading goes to")
     p.set_defaults(handler=run)
 
 
@@ -38,9 +41,14 @@ def run(args: argparse.Namespace) -> ExitCode:
         speech = EspeakSpeech(rate_wpm=max(120, args.wpm * 2))
         if getattr(getattr(speech, "player", None), "name", "") == "null":
             warn("No sound card found: speech goes to a silent sink.")
-    braille = NullBraille() if args.json else TerminalBraille(sys.stdout)
+    braille: BrailleOutput = NullBraille() if args.json else TerminalBraille(sys.stdout)
+    mode = "braille" if args.no_speech else "both"
+    settings = {"reading_speed_wpm": args.wpm, "grade": args.grade, "page": str(page)}
     try:
-        presented = run_demo(words, braille, speech, args.wpm, args.seconds)
+        # Every reading session goes to the session log, the demo's too.
+        with logged_session(paths.database_path(), args.user, settings, mode, speech) as session:
+            braille = LoggingBraille(braille, session)
+            presented = run_demo(words, braille, speech, args.wpm, args.seconds)
     finally:
         speech.close()
         braille.close()

@@ -160,3 +160,20 @@ def test_help_lists_the_actions(fe_home: Path) -> None:
     r = fe("--help", home=fe_home)
     for action in ("list", "show", "export", "report", "pin", "limits", "audit"):
         assert action in r.stdout
+
+
+def test_the_headless_demo_logs_its_session(fe_home: Path) -> None:
+    from tests.cli_helpers import fingereye
+
+    run = fingereye(
+        "--home", str(fe_home), "demo", "--headless", "--seconds", "2", "--wpm", "120",
+        "--no-speech", "--json", "--user", "dora", timeout=90,
+    )  # fmt: skip
+    assert run.code == 0, run.err
+    presented = run.json()["words_presented"]
+    assert fe("pin", "--pin-stdin", stdin=PIN + "\n", home=fe_home).returncode == 0
+    listed = fe("list", "--json", "--user", "dora", "--pin-stdin", stdin=PIN + "\n", home=fe_home)
+    [s] = json.loads(listed.stdout)["sessions"]
+    assert s["status"] == "ended" and s["mode"] == "braille"
+    assert s["words_presented"] == presented >= 2
+    assert 1.5 <= s["duration_s"] <= 10
