@@ -57,6 +57,11 @@ def _svg(
                            label=label)  # fmt: skip
                 else:
                     ax.plot(xs, ys, marker="o", label=label)
+            from matplotlib.ticker import MaxNLocator
+
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # session numbers, counts
+            if kind == "bar":
+                ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_xlabel("session")
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)

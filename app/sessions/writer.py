@@ -41,6 +41,7 @@ class _Barrier:
 
 
 _STOP = object()
+_MAX_DRAIN = 5_000
 
 
 class SessionHandle:
@@ -158,7 +159,9 @@ class SessionLog:
             except queue.Empty:
                 item = None
             urgent = False
-            # Drain what has piled up so one commit carries it all.
+            # Drain what has piled up so one commit carries it all (bounded, so a flood of
+            # records cannot postpone the commit).
+            drained = 0
             while item is not None:
                 if item is _STOP:
                     self._flush(force=True)
@@ -170,6 +173,9 @@ class SessionLog:
                     item.done.set()
                 else:
                     urgent |= self._accept(item)  # type: ignore[arg-type]
+                drained += 1
+                if drained >= _MAX_DRAIN or time.monotonic() >= next_flush:
+                    break
                 try:
                     item = self._queue.get_nowait()
                 except queue.Empty:

@@ -49,7 +49,8 @@ def test_every_kind_of_record_lands_in_its_table(db_path: Path, reader) -> None:
     ]
     assert reader("SELECT rating, via FROM comfort_ratings") == [(2, "voice")]
     assert reader("SELECT kind, note FROM adverse_events") == [("redness", "left index, faint")]
-    assert stat.S_IMODE(db_path.stat().st_mode) == 0o600
+    for f in db_path.parent.glob(db_path.name + "*"):  # the database, its WAL and index
+        assert stat.S_IMODE(f.stat().st_mode) == 0o600, f.name
 
 
 def test_records_are_committed_within_a_second_without_any_flush(db_path: Path, reader) -> None:
