@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import platform
 from collections.abc import Callable, Iterator, Sequence
@@ -14,6 +15,8 @@ from app.sessions.writer import SessionHandle, SessionLog
 from drivers.braille_out.base import BrailleOutput
 from drivers.cells import Cell
 from drivers.speech.base import SpeechOutput
+
+logger = logging.getLogger(__name__)
 
 
 class LoggingBraille(BrailleOutput):
@@ -70,4 +73,6 @@ def logged_session(
     finally:
         if not session.ended:
             session.end(reason)
-        log.close()
+        if not log.close():
+            # The user has been told (spoken) already; the log file says what was lost.
+            logger.error("session of %s closed with records that could not be saved", user)

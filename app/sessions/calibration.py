@@ -265,3 +265,15 @@ def latest_calibrations(conn: sqlite3.Connection, user: str) -> dict[int | None,
     ):
         out[r[0]] = {"perception_threshold_ma": r[1], "comfort_max_ma": r[2]}
     return out
+
+
+def clamp_to_calibration(
+    conn: sqlite3.Connection, user: str, intensity_ma: float, electrode: int | None = None
+) -> float:
+    """An intensity kept between the user's threshold and comfort maximum (per electrode if
+    calibrated, else the whole cell's); unchanged when the user was never calibrated."""
+    cal = latest_calibrations(conn, user)
+    limits = cal.get(electrode) or cal.get(None)
+    if limits is None:
+        return intensity_ma
+    return min(limits["comfort_max_ma"], max(limits["perception_threshold_ma"], intensity_ma))

@@ -32,6 +32,20 @@ EventCallback = Callable[[ev.LogEvent], None]
 _Item = tuple[int, "ev.Record | ev.SessionStart"]
 # Frequent records that may be dropped when memory is bounded; the rare ones are always kept.
 _DROPPABLE = (ev.ElectrodeSummary, ev.WordPresented)
+_ACCEPTED = (
+    ev.SessionStart,
+    ev.ElectrodeSummary,
+    ev.WordPresented,
+    ev.Pause,
+    ev.ModeChanged,
+    ev.IntensityChanged,
+    ev.Fault,
+    ev.EmergencyStop,
+    ev.ComfortRating,
+    ev.AdverseEvent,
+    ev.LimitNotice,
+    ev.SessionEnd,
+)
 
 
 @dataclass
@@ -41,6 +55,16 @@ class _Barrier:
 
 
 _STOP = object()
+# Errors a record's own content causes (a value SQLite cannot bind, a broken constraint, a
+# type the log does not take), as opposed to the disk or the database failing.
+_BAD_DATA = (
+    sqlite3.InterfaceError,
+    sqlite3.IntegrityError,
+    sqlite3.ProgrammingError,
+    TypeError,
+    ValueError,
+    OverflowError,
+)
 _MAX_DRAIN = 5_000
 
 
@@ -59,9 +83,14 @@ class SessionHandle:
         return self._log._ids.get(self.token)
 
     def record(self, record: ev.Record) -> bool:
-        """Queue a record; False if it was dropped (the log is too far behind)."""
+        """Queue a record; False if it was dropped (log too far behind, session over).
+
+        Never raises for the log's state and never waits: it may be called from the
+        stimulation path (a late telemetry event after the end is simply not logged).
+        """
         if self.ended:
-            raise RuntimeError("the session has ended")
+            log.warning("record after the end of a session not logged: %r", record)
+            return False
         if isinstance(record, ev.SessionEnd):
             self.ended = True
         return self._log._submit(self.token, record)
@@ -115,7 +144,10 @@ class SessionLog:
 
     def _submit(self, token: int, record: ev.Record | ev.SessionStart) -> bool:
         if self._closed:
-            raise RuntimeError("the session log is closed")
+            log.warning("record after the session log closed not logged: %r", record)
+            return False
+        if not isinstance(record, _ACCEPTED):
+            raise TypeError(f"the session log does not take {type(record).__name__}")
         try:
             self._queue.put_nowait((token, record))
         except queue.Full:
@@ -207,6 +239,10 @@ class SessionLog:
         try:
             conn = self._connection()
             new_ids = _write_batch(conn, batch, self._ids, self._live_ids())
+        except _BAD_DATA as exc:
+            # One malformed record must not stop the log: save the rest one by one.
+            log.error("session log batch refused (%s); saving record by record", exc)
+            return self._salvage()
         except sqlite3.Error as exc:
             self._failed(exc)
             return False
@@ -216,6 +252,24 @@ class SessionLog:
         if self._failing:
             self._failing = None
             self._emit(ev.LogRecovered(time.time(), "Session log: saving works again.", len(batch)))
+        return True
+
+    def _salvage(self) -> bool:
+        conn = self._connection()
+        kept: list[_Item] = []
+        for n, item in enumerate(self._pending):
+            try:
+                self._ids.update(_write_batch(conn, [item], self._ids, []))
+                self.written_records += 1
+            except _BAD_DATA:
+                log.error("session log dropped a malformed record: %r", item[1])
+                self._dropped_memory += 1
+            except sqlite3.Error as exc:
+                kept = self._pending[n:]
+                self._pending = kept
+                self._failed(exc)
+                return False
+        self._pending = []
         return True
 
     def _live_ids(self) -> list[int]:
@@ -314,22 +368,23 @@ def _write_batch(
             if sid is None:  # its start never reached the log (cannot happen: starts are kept)
                 log.error("record for an unknown session dropped: %r", rec)
                 continue
-            t = rec.t_unix_s
+            t = float(rec.t_unix_s)
             last_seen[sid] = max(t, last_seen.get(sid, t))
             if isinstance(rec, ev.ElectrodeSummary):
+                # float()/int(): drivers may hand in numpy scalars, which SQLite cannot bind.
                 samples.append(
                     (
                         sid,
-                        t,
-                        rec.electrode,
-                        rec.mean_current_ma,
-                        rec.max_current_ma,
-                        rec.voltage_v,
-                        rec.impedance_kohm,
+                        float(t),
+                        int(rec.electrode),
+                        float(rec.mean_current_ma),
+                        float(rec.max_current_ma),
+                        float(rec.voltage_v),
+                        float(rec.impedance_kohm),
                     )
                 )
             elif isinstance(rec, ev.WordPresented):
-                words.append((sid, t, rec.word, " ".join(str(c) for c in rec.cells)))
+                words.append((sid, t, str(rec.word), " ".join(str(int(c)) for c in rec.cells)))
             elif isinstance(rec, ev.ComfortRating):
                 comfort.append((sid, t, rec.rating, rec.via))
             elif isinstance(rec, ev.AdverseEvent):
@@ -378,12 +433,16 @@ def _event_row(rec: ev.Record) -> tuple[str, str, str, float | None, int | None]
     if isinstance(rec, ev.ModeChanged):
         return ("mode", rec.mode, "", None, None)
     if isinstance(rec, ev.IntensityChanged):
-        return ("intensity", "", "", rec.intensity_ma, rec.electrode)
+        return ("intensity", "", "", float(rec.intensity_ma), _opt_int(rec.electrode))
     if isinstance(rec, ev.Fault):
-        return ("fault", rec.code, rec.message, None, rec.electrode)
+        return ("fault", str(rec.code), str(rec.message), None, _opt_int(rec.electrode))
     if isinstance(rec, ev.EmergencyStop):
         return ("emergency_stop", rec.source, "", None, None)
     if isinstance(rec, ev.LimitNotice):
         kind = "limit_reached" if rec.reached else "limit_warning"
-        return (kind, rec.limit, "", rec.remaining_s, None)
+        return (kind, rec.limit, "", float(rec.remaining_s), None)
     raise TypeError(f"the session log does not take {type(rec).__name__}")
+
+
+def _opt_int(value: object) -> int | None:
+    return None if value is None else int(value)  # type: ignore[call-overload]

@@ -12,6 +12,7 @@ from app.sessions.calibration import (
     FULL_CELL,
     Staircase,
     calibrate,
+    clamp_to_calibration,
     latest_calibrations,
     store_calibration,
 )
@@ -104,3 +105,18 @@ def test_results_are_stored_per_electrode_and_audited(conn: sqlite3.Connection) 
     trials = conn.execute("SELECT trials_json FROM calibrations").fetchone()[0]
     assert '"phase": "threshold"' in trials
     assert [a["action"] for a in access.audit_trail("ana")] == ["calibration", "calibration"]
+
+
+def test_the_intensity_then_lives_between_the_two(conn: sqlite3.Connection) -> None:
+    assert clamp_to_calibration(conn, "ana", 7.0) == 7.0  # never calibrated: unchanged
+    access = ClinicianAccess(conn)
+    p = SimulatedParticipant(threshold_ma=1.5, comfort_max_ma=4.0, seed=1)
+    whole = calibrate(p, p, ceiling_ma=8.0)
+    store_calibration(conn, "ana", whole, access)
+    p3 = SimulatedParticipant(threshold_ma=2.5, comfort_max_ma=5.0, seed=1)
+    dot3 = calibrate(p3, p3, ceiling_ma=8.0, electrode=3)
+    store_calibration(conn, "ana", dot3, access)
+    assert clamp_to_calibration(conn, "ana", 7.0) == whole.comfort_max_ma
+    assert clamp_to_calibration(conn, "ana", 0.2) == whole.threshold_ma
+    assert clamp_to_calibration(conn, "ana", 0.2, electrode=3) == dot3.threshold_ma
+    assert clamp_to_calibration(conn, "ana", 3.0, electrode=5) == 3.0  # whole cell's range

@@ -132,3 +132,33 @@ def test_sessions_get_their_ids_and_close_ends_nothing_silently(db_path: Path, r
                   " ORDER BY s.user") == [("ana", "a1"), ("ben", "b1")]  # fmt: skip
     # Neither ended: a reader of the log sees them without an end, not as ended.
     assert reader("SELECT COUNT(*) FROM sessions WHERE ended_unix_s IS NULL")[0][0] == 2
+
+
+def test_numpy_values_are_saved_and_a_malformed_record_costs_only_itself(
+    db_path: Path, reader
+) -> None:
+    import numpy as np
+    import pytest
+
+    got: list[ev.LogEvent] = []
+    log = SessionLog(db_path, on_event=got.append)
+    s = log.start(_start())
+    s.record(ev.ElectrodeSummary(np.int64(2), np.float32(1.5), 2.0, 60.0, 30.0))  # type: ignore[arg-type]
+    s.record(ev.WordPresented("fine"))
+    s.record(ev.ElectrodeSummary(object(), 1.0, 1.0, 1.0, 1.0))  # type: ignore[arg-type]
+    s.record(ev.WordPresented("also fine"))
+    with pytest.raises(TypeError):
+        s.record("not a record")  # type: ignore[arg-type]
+    assert log.flush()
+    s.record(ev.WordPresented("and after"))
+    s.end()
+    assert s.record(ev.WordPresented("after the end")) is False  # not logged, not raised
+    assert log.close()
+    assert log.start(_start()).record(ev.WordPresented("after close")) is False
+    assert reader("SELECT electrode, mean_current_ma FROM electrode_samples") == [(2, 1.5)]
+    assert reader("SELECT word FROM words ORDER BY rowid") == [
+        ("fine",),
+        ("also fine",),
+        ("and after",),
+    ]
+    assert sum(e.count for e in got if isinstance(e, ev.LogRecordsDropped)) == 1
