@@ -11,6 +11,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[3]
 KILLS = 50
 
@@ -23,6 +25,7 @@ def _integrity(db: Path) -> str:
         conn.close()
 
 
+@pytest.mark.slow  # about 45 s: 50 processes started and killed
 def test_fifty_random_kills_lose_at_most_the_last_second(tmp_path: Path) -> None:
     db = tmp_path / "fe.sqlite3"
     rng = random.Random(8)
