@@ -11,6 +11,7 @@ typed :mod:`app.sessions.events` log event.
 
 from __future__ import annotations
 
+import errno
 import itertools
 import json
 import logging
@@ -184,6 +185,15 @@ class SessionLog:
     # --- the writer thread ---------------------------------------------------------------------
 
     def _run(self) -> None:
+        while True:
+            try:
+                self._loop()
+                return
+            except Exception as exc:  # the log thread must outlive any bug in a batch
+                log.exception("session log writer failed; going on")
+                self._failed(exc)
+
+    def _loop(self) -> None:
         next_flush = time.monotonic() + self.flush_interval_s
         while True:
             try:
@@ -243,7 +253,7 @@ class SessionLog:
             # One malformed record must not stop the log: save the rest one by one.
             log.error("session log batch refused (%s); saving record by record", exc)
             return self._salvage()
-        except sqlite3.Error as exc:
+        except (sqlite3.Error, OSError) as exc:  # OSError: the folder or file cannot be made
             self._failed(exc)
             return False
         self._ids.update(new_ids)
@@ -288,8 +298,12 @@ class SessionLog:
                 log.exception("closing the session log")
             self._conn = None
 
-    def _failed(self, exc: sqlite3.Error) -> None:
-        full = getattr(exc, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL or "full" in str(exc)
+    def _failed(self, exc: Exception) -> None:
+        full = (
+            getattr(exc, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL
+            or getattr(exc, "errno", None) == errno.ENOSPC
+            or (isinstance(exc, sqlite3.Error) and "full" in str(exc))
+        )
         kind = "disk_full" if full else "write_failed"
         self._next_retry = time.monotonic() + self.retry_s
         if not isinstance(exc, sqlite3.OperationalError):

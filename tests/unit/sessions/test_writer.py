@@ -162,3 +162,17 @@ def test_numpy_values_are_saved_and_a_malformed_record_costs_only_itself(
         ("and after",),
     ]
     assert sum(e.count for e in got if isinstance(e, ev.LogRecordsDropped)) == 1
+
+
+def test_an_unwritable_place_is_reported_and_reading_goes_on(tmp_path: Path) -> None:
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("a file where the data folder should be")
+    got: list[ev.LogEvent] = []
+    log = SessionLog(blocker / "fe.sqlite3", on_event=got.append, retry_s=0.1)
+    s = log.start(_start())
+    assert s.record(ev.WordPresented("read on"))
+    assert not log.flush(2.0)
+    assert any(isinstance(e, ev.LogWriteFailed) for e in got)
+    assert log._thread.is_alive()  # the writer is still there, retrying
+    assert s.record(ev.EmergencyStop("key"))
+    assert not log.close(2.0)  # and says that records could not be saved
