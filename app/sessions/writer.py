@@ -94,6 +94,8 @@ class SessionHandle:
             return False
         if isinstance(record, ev.SessionEnd):
             self.ended = True
+            # Not on the stimulation path: worth a short wait rather than a session without end.
+            return self._log._submit(self.token, record, wait_s=1.0)
         return self._log._submit(self.token, record)
 
     def end(self, reason: str = "ended") -> None:
@@ -140,17 +142,24 @@ class SessionLog:
 
     def start(self, start: ev.SessionStart) -> SessionHandle:
         token = next(self._tokens)
-        self._submit(token, start)
-        return SessionHandle(self, token, start)
+        handle = SessionHandle(self, token, start)
+        # Before reading starts, so it may wait a moment; a start that is lost anyway makes a
+        # handle that logs nothing (its records would have no session to belong to).
+        if not self._submit(token, start, wait_s=1.0):
+            handle.ended = True
+        return handle
 
-    def _submit(self, token: int, record: ev.Record | ev.SessionStart) -> bool:
+    def _submit(self, token: int, record: ev.Record | ev.SessionStart, wait_s: float = 0.0) -> bool:
         if self._closed:
             log.warning("record after the session log closed not logged: %r", record)
             return False
         if not isinstance(record, _ACCEPTED):
             raise TypeError(f"the session log does not take {type(record).__name__}")
         try:
-            self._queue.put_nowait((token, record))
+            if wait_s > 0:
+                self._queue.put((token, record), timeout=wait_s)
+            else:
+                self._queue.put_nowait((token, record))
         except queue.Full:
             self._dropped_queue += 1
             return False
