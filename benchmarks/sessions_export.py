@@ -64,10 +64,12 @@ def main() -> dict[str, object]:
         out: dict[str, object] = {"samples": samples, "build_s": round(build_s, 2)}
         for name, fn in (("csv", export_csv), ("json", export_json)):
             target = Path(tmp) / f"export.{name}"
-            t0 = time.perf_counter()
+            t0, cpu0 = time.perf_counter(), time.process_time()
             counts = fn(store, target)
             elapsed = time.perf_counter() - t0
             out[f"{name}_s"] = round(elapsed, 2)
+            # CPU time too: on a shared machine the wall time also counts the others' load.
+            out[f"{name}_cpu_s"] = round(time.process_time() - cpu0, 2)
             out[f"{name}_rows"] = counts["rows"]
             out[f"{name}_mb"] = round(target.stat().st_size / 1e6, 1)
             target.unlink()
