@@ -6,6 +6,7 @@ through :class:`AnswerSource`. Both are Protocols so this package needs no drive
 
 from __future__ import annotations
 
+import queue
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -77,3 +78,50 @@ def voice_answers(
     source = KeyboardAnswers(listen, speak, clock, via="voice")
     source.aliases.update({"yeah": "yes", "yep": "yes", "nope": "no"})
     return source
+
+
+class QueuedAnswers:
+    """Answers pushed in by another thread: the TUI's key handler or the voice recogniser.
+
+    Run calibration or the recognition test in a worker thread with this as its answer source;
+    the UI calls :meth:`put` for each key or phrase. ``ask`` waits at most ``timeout_s`` and
+    then answers "stop", so an unattended run ends (and stimulation with it).
+    """
+
+    def __init__(
+        self,
+        speak: Callable[[str], object] | None = None,
+        timeout_s: float = 120.0,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self._answers: queue.Queue[tuple[str, str]] = queue.Queue()
+        self._speak = speak
+        self.timeout_s = timeout_s
+        self._clock = clock
+        self._keys = KeyboardAnswers(lambda: "", None, clock)  # for its aliases only
+
+    def put(self, text: str, via: str = "key") -> None:
+        self._answers.put((text, via))
+
+    def ask(self, prompt: str, choices: Sequence[str] | None = None) -> Answer:
+        while True:  # answers given before the question are stale
+            try:
+                self._answers.get_nowait()
+            except queue.Empty:
+                break
+        if self._speak is not None:
+            self._speak(prompt)
+        t0 = self._clock()
+        while True:
+            remaining = self.timeout_s - (self._clock() - t0)
+            try:
+                raw, via = self._answers.get(timeout=max(0.0, remaining))
+            except queue.Empty:
+                return Answer("stop", "timeout", self._clock() - t0)
+            text = raw.strip().lower()
+            if choices is not None:
+                text = self._keys.aliases.get(text, text)
+            if choices is None or text in choices or text in STOP_WORDS:
+                return Answer(text, via, self._clock() - t0)
+            if self._speak is not None:
+                self._speak("Please answer " + " or ".join(choices) + ".")

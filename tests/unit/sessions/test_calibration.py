@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import sqlite3
+import time
 
 import pytest
 
@@ -120,3 +121,44 @@ def test_the_intensity_then_lives_between_the_two(conn: sqlite3.Connection) -> N
     assert clamp_to_calibration(conn, "ana", 0.2) == whole.threshold_ma
     assert clamp_to_calibration(conn, "ana", 0.2, electrode=3) == dot3.threshold_ma
     assert clamp_to_calibration(conn, "ana", 3.0, electrode=5) == 3.0  # whole cell's range
+
+
+def test_queued_answers_from_another_thread_drive_a_calibration() -> None:
+    import threading
+
+    from app.sessions.stimulator import QueuedAnswers
+
+    glove = SimulatedParticipant(threshold_ma=1.0, comfort_max_ma=2.0, seed=4)
+    spoken: list[str] = []
+    answers = QueuedAnswers(spoken.append, timeout_s=5.0)
+    done: list[object] = []
+
+    def worker() -> None:  # as a TUI worker thread would run it
+        done.append(calibrate(glove, answers, ceiling_ma=4.0, method="bisection"))
+
+    t = threading.Thread(target=worker)
+    t.start()
+    # The "user" presses keys as the questions come: y when the current is at least 1 mA for
+    # "felt it", n when it is above 2 mA for "comfortable".
+    deadline = time.monotonic() + 20
+    asked = 0
+    while t.is_alive() and time.monotonic() < deadline:
+        if len(spoken) > asked:
+            asked = len(spoken)
+            felt = "feel" in spoken[-1]
+            level = glove.intensity_ma
+            answers.put(("y" if level >= 1.0 else "n") if felt else ("n" if level > 2.0 else "y"))
+        time.sleep(0.005)
+    t.join(5)
+    [result] = done
+    assert result.threshold_ma == pytest.approx(1.0, abs=0.1)  # type: ignore[attr-defined]
+    assert result.comfort_max_ma == pytest.approx(2.0, abs=0.1)  # type: ignore[attr-defined]
+
+
+def test_queued_answers_time_out_to_stop() -> None:
+    from app.sessions.stimulator import QueuedAnswers
+
+    glove = SimulatedParticipant()
+    with pytest.raises(CalibrationAborted):
+        calibrate(glove, QueuedAnswers(timeout_s=0.05), ceiling_ma=5.0)
+    assert glove.intensity_ma == 0.0 and glove.stops == 1
