@@ -63,6 +63,7 @@ def register(sub: _SubParsers) -> None:
     q = inner.add_parser("report", help="an HTML report with plots across one user's sessions")
     q.add_argument("--user", required=True)
     q.add_argument("--out", required=True, metavar="FILE", help="report.html to write (0600)")
+    q.add_argument("--json", action="store_true", help="print one JSON document")
     pin_arg(q)
     q.set_defaults(handler=run_report)
 
@@ -126,6 +127,10 @@ def _since(args: argparse.Namespace) -> float | None:
         return parse_since(args.since)
     except ValueError as exc:
         raise BadInput(f"--since: {exc}") from exc
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 def _minutes(seconds: float | None) -> str:
@@ -197,7 +202,7 @@ def run_export(args: argparse.Namespace) -> ExitCode:
     access.audit(
         "clinician", "export", args.user, {"format": args.format, "out": str(out), **counts}
     )
-    say(f"Exported {counts['sessions']} sessions ({counts['rows']} records) to {out}")
+    say(f"Exported {_count(counts['sessions'], 'session')} ({counts['rows']} records) to {out}")
     return ExitCode.OK
 
 
@@ -213,7 +218,10 @@ def run_report(args: argparse.Namespace) -> ExitCode:
     except OSError as exc:
         raise BadInput(f"cannot write {out}: {exc.strerror or exc}") from exc
     access.audit("clinician", "report", args.user, {"out": str(out), "sessions": n})
-    say(f"Report of {n} sessions of {args.user} written to {out}")
+    if args.json:
+        emit_json({"user": args.user, "out": str(out), "sessions": n})
+    else:
+        say(f"Report of {_count(n, 'session')} of {args.user} written to {out}")
     return ExitCode.OK
 
 

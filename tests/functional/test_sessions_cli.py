@@ -116,12 +116,22 @@ def test_export_csv_and_json_and_report(home: Path, tmp_path: Path) -> None:
            home=home)  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert report.read_text().count("<svg") == 5
+    assert r.stdout.strip() == f"Report of 1 session of ana written to {report}"
+    r = fe("report", "--user", "ben", "--out", str(tmp_path / "ben.html"), "--json", "--pin-stdin",
+           stdin=PIN + "\n", home=home)  # fmt: skip
+    assert json.loads(r.stdout) == {"user": "ben", "out": str(tmp_path / "ben.html"), "sessions": 1}
     assert stat.S_IMODE(report.stat().st_mode) == 0o600
     bad = fe("export", "--csv", "--out", str(tmp_path / "nope" / "x.csv"), "--pin-stdin",
              stdin=PIN + "\n", home=home)  # fmt: skip
     assert bad.returncode == 5 and "no folder" in bad.stderr
     audit = json.loads(fe("audit", "--json", "--pin-stdin", stdin=PIN + "\n", home=home).stdout)
-    assert [a["action"] for a in audit["audit"]] == ["pin_set", "export", "export", "report"]
+    assert [a["action"] for a in audit["audit"]] == [
+        "pin_set",
+        "export",
+        "export",
+        "report",
+        "report",
+    ]
 
 
 def test_limits_set_and_shown(home: Path) -> None:
