@@ -49,7 +49,7 @@ def test_disk_full_is_reported_survived_and_recovered(db_path: Path, reader) -> 
     full = [e for e in got if isinstance(e, ev.LogDiskFull)]
     assert full, "the disk never filled"
     assert full[0].pending_records > 0
-    assert worst_s < 0.005  # recording a sample never waited on the full disk
+    assert worst_s < 0.05  # never waited on the full disk (only, at worst, for the GIL)
     s.record(ev.EmergencyStop("key"))  # safety records keep being accepted while full
     sent_while_full = 0
     for _ in range(50):

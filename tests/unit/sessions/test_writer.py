@@ -93,7 +93,8 @@ def test_a_stalled_disk_never_makes_the_caller_wait(db_path: Path, reader) -> No
         t0 = time.perf_counter()
         accepted += s.record(ev.ElectrodeSummary(i % 6 + 1, 1.0, 1.5, 50.0, 30.0))
         worst_s = max(worst_s, time.perf_counter() - t0)
-    assert worst_s < 0.005, f"a record took {worst_s * 1000:.1f} ms"
+    # Far below the 10 s stall; what remains is the GIL (5 ms switch interval) on a busy machine.
+    assert worst_s < 0.05, f"a record took {worst_s * 1000:.1f} ms"
     assert accepted < 500  # the queue filled and the rest was dropped, not waited for
     release.set()
     assert log.flush(5.0)
