@@ -1,6 +1,7 @@
 """`fingereye sessions`: the clinician's view of the session log (PIN required).
 
-list | show | export | report, and the clinician settings: pin, limits, audit.
+list | show | export | report, adverse events found after a session, and the clinician
+settings: pin, limits, audit.
 """
 
 from __future__ import annotations
@@ -16,9 +17,11 @@ from app.errors import BadInput, ExitCode, UsageError
 from app.output import emit_json, say
 from app.sessions.access import ClinicianAccess
 from app.sessions.errors import AccessDenied
+from app.sessions.events import ADVERSE_KINDS, AdverseEvent
 from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list
 from app.sessions.schema import open_database
 from app.sessions.store import SessionStore, Viewer, iso, parse_since
+from profiles.db import transaction
 
 if TYPE_CHECKING:
     _SubParsers = argparse._SubParsersAction[argparse.ArgumentParser]
@@ -83,6 +86,14 @@ def register(sub: _SubParsers) -> None:
     q.add_argument("--json", action="store_true", help="print one JSON document")
     pin_arg(q)
     q.set_defaults(handler=run_limits)
+
+    q = inner.add_parser("adverse", help="record an adverse event noticed after a session")
+    q.add_argument("session_id", type=int, metavar="ID")
+    q.add_argument("--kind", required=True, choices=ADVERSE_KINDS)
+    q.add_argument("--note", default="", help="what was seen or reported")
+    q.add_argument("--json", action="store_true", help="print one JSON document")
+    pin_arg(q)
+    q.set_defaults(handler=run_adverse)
 
     q = inner.add_parser("audit", help="the trail of clinician changes")
     q.add_argument("--user", help="only changes about this user")
@@ -275,6 +286,30 @@ def run_limits(args: argparse.Namespace) -> ExitCode:
             + ", ".join(_minutes(w) for w in limits.warn_before_s)
             + " ahead"
         )
+    return ExitCode.OK
+
+
+def run_adverse(args: argparse.Namespace) -> ExitCode:
+    store, access = _clinician(args)
+    store.summary(args.session_id)  # raises for a session that does not exist
+    record = AdverseEvent(args.kind, args.note)
+    with transaction(store.conn):
+        store.conn.execute(
+            "INSERT INTO adverse_events VALUES (?, ?, ?, ?)",
+            (args.session_id, record.t_unix_s, record.kind, record.note),
+        )
+        access._audit(
+            "clinician",
+            "adverse_event",
+            store.summary(args.session_id).user,
+            {"session_id": args.session_id, "kind": record.kind, "note": record.note},
+        )
+    doc = {"session_id": args.session_id, "kind": record.kind, "note": record.note,
+           "t": iso(record.t_unix_s)}  # fmt: skip
+    if args.json:
+        emit_json(doc)
+    else:
+        say(f"Adverse event ({record.kind}) recorded for session {args.session_id}.")
     return ExitCode.OK
 
 

@@ -187,3 +187,23 @@ def test_the_headless_demo_logs_its_session(fe_home: Path) -> None:
     assert s["status"] == "ended" and s["mode"] == "braille"
     assert s["words_presented"] == presented >= 2
     assert 1.5 <= s["duration_s"] <= 10
+
+
+def test_an_adverse_event_found_after_the_session(home: Path) -> None:
+    listed = json.loads(fe("list", "--json", "--user", "ben", "--pin-stdin", stdin=PIN + "\n",
+                           home=home).stdout)  # fmt: skip
+    sid = listed["sessions"][0]["id"]
+    r = fe("adverse", str(sid), "--kind", "redness", "--note", "seen at the 1 h check",
+           "--pin-stdin", stdin=PIN + "\n", home=home)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    detail = json.loads(fe("show", str(sid), "--json", "--pin-stdin", stdin=PIN + "\n",
+                           home=home).stdout)  # fmt: skip
+    assert [a["kind"] for a in detail["adverse_reports"]] == ["pain", "redness"]
+    assert detail["adverse_events"] == 2
+    audit = json.loads(fe("audit", "--json", "--user", "ben", "--pin-stdin", stdin=PIN + "\n",
+                          home=home).stdout)["audit"]  # fmt: skip
+    assert audit[-1]["action"] == "adverse_event" and audit[-1]["detail"]["kind"] == "redness"
+    bad = fe("adverse", str(sid), "--kind", "itch", "--pin-stdin", stdin=PIN + "\n", home=home)
+    assert bad.returncode == 2  # not one of the kinds: a usage error
+    missing = fe("adverse", "999", "--kind", "pain", "--pin-stdin", stdin=PIN + "\n", home=home)
+    assert missing.returncode == 5
