@@ -74,18 +74,19 @@ class ClinicianAccess:
         ).fetchone()
         if row is None:
             raise AccessDenied("no clinician PIN is set yet: set one with `fingereye sessions pin`")
+        stored, salt, n, r, p, failed_before, locked_until_s = tuple(row)
         now = self.clock()
-        if row["locked_until_unix_s"] > now:
-            raise PinLocked(row["locked_until_unix_s"] - now)
-        digest = _hash(pin, row["salt"], row["n"], row["r"], row["p"])
-        if hmac.compare_digest(digest, row["hash"]):
-            if row["failed_attempts"]:
+        if locked_until_s > now:
+            raise PinLocked(locked_until_s - now)
+        digest = _hash(pin, salt, n, r, p)
+        if hmac.compare_digest(digest, stored):
+            if failed_before:
                 with transaction(self.conn):
                     self.conn.execute(
                         "UPDATE clinician_pin SET failed_attempts = 0, locked_until_unix_s = 0"
                     )
             return
-        failed = int(row["failed_attempts"]) + 1
+        failed = int(failed_before) + 1
         locked_until = 0.0
         if failed >= FREE_ATTEMPTS:
             lockout = min(LOCKOUT_MAX_S, LOCKOUT_BASE_S * 2 ** (failed - FREE_ATTEMPTS))
