@@ -16,6 +16,7 @@ from app import paths
 from app.errors import BadInput, ExitCode, UsageError
 from app.output import emit_json, say
 from app.sessions.access import ClinicianAccess
+from app.sessions.cli_trials import register_trials
 from app.sessions.errors import AccessDenied
 from app.sessions.events import ADVERSE_KINDS, AdverseEvent
 from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list
@@ -94,6 +95,8 @@ def register(sub: _SubParsers) -> None:
     q.add_argument("--json", action="store_true", help="print one JSON document")
     pin_arg(q)
     q.set_defaults(handler=run_adverse)
+
+    register_trials(inner, pin_arg)
 
     q = inner.add_parser("audit", help="the trail of clinician changes")
     q.add_argument("--user", help="only changes about this user")

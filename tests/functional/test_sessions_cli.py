@@ -207,3 +207,33 @@ def test_an_adverse_event_found_after_the_session(home: Path) -> None:
     assert bad.returncode == 2  # not one of the kinds: a usage error
     missing = fe("adverse", "999", "--kind", "pain", "--pin-stdin", stdin=PIN + "\n", home=home)
     assert missing.returncode == 5
+
+
+def test_simulated_calibration_and_recognition_runs_store_nothing(home: Path) -> None:
+    r = fe("calibrate", "--user", "ana", "--ceiling-ma", "6", "--simulated", "--seed", "2",
+           "--json", "--pin-stdin", stdin=PIN + "\n", home=home)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    # The simulated participant's threshold is 1.5 mA and its comfort maximum 4 mA.
+    assert 1.4 <= doc["perception_threshold_ma"] <= 1.8
+    assert 3.6 <= doc["comfort_max_ma"] <= 4.1
+    assert doc["simulated"] is True and doc["calibration_id"] is None
+    r = fe("recognition", "--user", "ana", "--count", "60", "--simulated", "--json",
+           "--pin-stdin", stdin=PIN + "\n", home=home)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    test = json.loads(r.stdout)
+    assert test["trials"] == 60 and 0.75 <= test["accuracy"] <= 1.0  # it reads 90 % right
+    assert sum(sum(row.values()) for row in test["confusion"].values()) == 60
+    plain = fe("recognition", "--user", "ana", "--kind", "words", "--count", "3", "--simulated",
+               "--pin-stdin", stdin=PIN + "\n", home=home)  # fmt: skip
+    assert "of 3 words right" in plain.stdout and "simulated, not stored" in plain.stdout
+    audit = json.loads(fe("audit", "--json", "--pin-stdin", stdin=PIN + "\n", home=home).stdout)
+    assert [a["action"] for a in audit["audit"]] == ["pin_set"]  # nothing stored, nothing audited
+    assert fe("calibrate", "--user", "ana", "--ceiling-ma", "12", "--simulated", "--pin-stdin",
+              stdin=PIN + "\n", home=home).returncode == 5  # fmt: skip
+
+
+def test_a_run_on_the_glove_needs_the_glove_driver(home: Path) -> None:
+    r = fe("calibrate", "--user", "ana", "--ceiling-ma", "6", "--pin-stdin", stdin=PIN + "\n",
+           home=home)  # fmt: skip
+    assert r.returncode == 3 and "no glove driver" in r.stderr

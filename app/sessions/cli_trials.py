@@ -1,0 +1,152 @@
+"""`fingereye sessions calibrate` and `fingereye sessions recognition`: the clinician's runs.
+
+With ``--simulated`` the simulated participant both feels and answers (a dry run to learn the
+procedure, or to check a set-up); its results are shown but never stored in a user's record.
+On the glove, answers are typed on the keyboard, one per line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import sqlite3
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from app.errors import BadInput, ExitCode, MissingDependency
+from app.output import emit_json, say
+from app.sessions.calibration import (
+    calibrate,
+    clamp_to_calibration,
+    latest_calibrations,
+    store_calibration,
+)
+from app.sessions.recognition import run_recognition_test, store_recognition
+from app.sessions.simulated import SimulatedParticipant
+from app.sessions.stimulator import AnswerSource, Stimulator
+
+if TYPE_CHECKING:
+    _SubParsers = argparse._SubParsersAction[argparse.ArgumentParser]
+
+
+def register_trials(inner: _SubParsers, pin_arg: Callable[[argparse.ArgumentParser], None]) -> None:
+    q = inner.add_parser("calibrate", help="find a user's perception threshold and comfort max")
+    q.add_argument("--user", required=True)
+    q.add_argument("--ceiling-ma", type=float, required=True, help="the safe ceiling, mA (≤ 10)")
+    q.add_argument("--electrode", type=int, metavar="DOT", help="one electrode (dot 1-8)")
+    q.add_argument("--method", choices=["staircase", "bisection"], default="staircase")
+    _source_args(q)
+    pin_arg(q)
+    q.set_defaults(handler=run_calibrate)
+
+    q = inner.add_parser("recognition", help="a braille-recognition test: letters or words")
+    q.add_argument("--user", required=True)
+    q.add_argument("--kind", choices=["letters", "words"], default="letters")
+    q.add_argument("--count", type=int, default=20, help="trials")
+    q.add_argument("--intensity-ma", type=float, help="stimulation current for the test")
+    q.add_argument("--session", type=int, metavar="ID", help="link the test to this session")
+    _source_args(q)
+    pin_arg(q)
+    q.set_defaults(handler=run_recognition)
+
+
+def _source_args(q: argparse.ArgumentParser) -> None:
+    q.add_argument(
+        "--simulated", action="store_true", help="a simulated participant (nothing is stored)"
+    )
+    q.add_argument("--seed", type=int, default=0, help="the simulated participant's seed")
+    q.add_argument("--json", action="store_true", help="print one JSON document")
+
+
+def _sources(args: argparse.Namespace) -> tuple[Stimulator, AnswerSource]:
+    if args.simulated:
+        p = SimulatedParticipant(seed=args.seed)
+        return p, p
+    # The glove driver (issue 3) is wired here at merge time: its stimulator, with
+    # KeyboardAnswers(sys.stdin.readline, speak) for the participant's typed answers.
+    raise MissingDependency(
+        "no glove driver in this build: run with --simulated, or from the TUI with the glove"
+    )
+
+
+def run_calibrate(args: argparse.Namespace) -> ExitCode:
+    from app.commands.sessions import _clinician
+
+    store, access = _clinician(args)
+    if not 0 < args.ceiling_ma <= 10:
+        raise BadInput("--ceiling-ma must be above 0 and at most 10 mA")
+    if args.electrode is not None and not 1 <= args.electrode <= 8:
+        raise BadInput("--electrode is a dot number 1-8")
+    stimulator, answers = _sources(args)
+    result = calibrate(stimulator, answers, args.ceiling_ma, args.electrode, args.method)
+    stored = None
+    if not args.simulated:
+        stored = store_calibration(store.conn, args.user, result, access)
+    doc = {
+        "user": args.user,
+        "electrode": result.electrode,
+        "method": result.method,
+        **result.as_profile_fields(),
+        "converged": result.converged,
+        "trials": len(result.trials),
+        "simulated": args.simulated,
+        "calibration_id": stored,
+    }
+    if args.json:
+        emit_json(doc)
+    else:
+        where = "whole cell" if result.electrode is None else f"dot {result.electrode}"
+        say(
+            f"{args.user}, {where}: threshold {result.threshold_ma:.2f} mA, comfort max "
+            f"{result.comfort_max_ma:.2f} mA ({len(result.trials)} trials, {result.method})"
+            + (" — simulated, not stored" if args.simulated else "")
+        )
+    return ExitCode.OK
+
+
+def _test_intensity_ma(
+    args: argparse.Namespace, conn: sqlite3.Connection, stimulator: Stimulator
+) -> float:
+    """The test's current: as given (kept within the user's calibration), else mid-range."""
+    if isinstance(stimulator, SimulatedParticipant):
+        mid = (stimulator.threshold_ma + stimulator.comfort_max_ma) / 2
+        return args.intensity_ma if args.intensity_ma is not None else mid
+    cal = latest_calibrations(conn, args.user).get(None)
+    if args.intensity_ma is not None:
+        return clamp_to_calibration(conn, args.user, args.intensity_ma)
+    if cal is None:
+        raise BadInput(f"{args.user} is not calibrated: give --intensity-ma or calibrate first")
+    return (cal["perception_threshold_ma"] + cal["comfort_max_ma"]) / 2
+
+
+def run_recognition(args: argparse.Namespace) -> ExitCode:
+    from app.commands.sessions import _clinician
+
+    store, _access = _clinician(args)
+    if not 1 <= args.count <= 500:
+        raise BadInput("--count must be 1-500")
+    if args.session is not None:
+        store.summary(args.session)  # raises for a session that does not exist
+    stimulator, answers = _sources(args)
+    intensity_ma = _test_intensity_ma(args, store.conn, stimulator)
+    result = run_recognition_test(
+        stimulator, answers, args.kind, args.count, random.Random(), intensity_ma=intensity_ma
+    )
+    test_id = None
+    if not args.simulated:
+        test_id = store_recognition(store.conn, args.user, result, args.session)
+    doc = {"user": args.user, **result.as_json(), "simulated": args.simulated, "test_id": test_id}
+    if args.json:
+        emit_json(doc)
+    else:
+        mean = result.mean_response_s
+        say(
+            f"{args.user}: {100 * result.accuracy:.0f} % of {len(result.trials)} {args.kind}"
+            f" right, mean response {mean:.2f} s"
+            + (" — simulated, not stored" if args.simulated else "")
+        )
+        for shown, row in sorted(result.confusion().items()):
+            wrong = {k: v for k, v in row.items() if k != shown}
+            if wrong:
+                say(f"  {shown} read as " + ", ".join(f"{k!r} ×{v}" for k, v in wrong.items()))
+    return ExitCode.OK
