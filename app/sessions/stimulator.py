@@ -53,8 +53,9 @@ class KeyboardAnswers:
         self._speak = speak
         self._clock = clock
         self._via = via
-        # Keys a blind user can find without looking: y/n, space/enter for yes.
-        self.aliases = {"y": "yes", "n": "no", "": "yes", " ": "yes", "j": "yes", "q": "stop"}
+        # Keys a blind user can find without looking. No default answer: a stray Enter must not
+        # say "comfortable" and raise the current.
+        self.aliases = {"y": "yes", "n": "no", "j": "yes", "q": "stop", "escape": "stop"}
 
     def ask(self, prompt: str, choices: Sequence[str] | None = None) -> Answer:
         if self._speak is not None:

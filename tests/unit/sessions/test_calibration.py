@@ -75,10 +75,12 @@ def test_stop_answer_aborts_and_stimulation_ends() -> None:
 
 def test_keyboard_and_voice_answers() -> None:
     spoken: list[str] = []
-    keys = iter(["maybe", "y"])
+    keys = iter(["maybe", "y"])  # not an answer: asked again
     answer = KeyboardAnswers(lambda: next(keys), spoken.append).ask("Felt it?", ("yes", "no"))
     assert (answer.text, answer.via) == ("yes", "key")
     assert spoken == ["Felt it?", "Please answer yes or no."]
+    blank = iter(["", "n"])  # a stray Enter is no answer at all
+    assert KeyboardAnswers(lambda: next(blank)).ask("Comfortable?", ("yes", "no")).text == "no"
     words = iter(["nope"])
     assert voice_answers(lambda: next(words)).ask("Felt it?", ("yes", "no")) == Answer(
         "no", "voice", pytest.approx(0.0, abs=0.5)
