@@ -1,26 +1,25 @@
-"""`fingereye demo`: the main job on the embedded default."""
+"""`fingereye demo`: the main job on the embedded default, in the TUI or headless."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from app.demo import page_words, run_demo, sample_page_path
+from app.commands.tui import add_interface_options, is_terminal, run_interface
 from app.errors import BadInput, ExitCode
 from app.output import emit_json, warn
-from drivers.braille_out.base import NullBraille, TerminalBraille
-from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="read the bundled sample page to the glove and speech")
     p.add_argument("--headless", action="store_true", help="no full-screen interface")
-    p.add_argument("--seconds", type=float, help="stop after this many seconds")
+    p.add_argument("--seconds", type=float, help="stop after this many seconds (headless)")
     p.add_argument("--wpm", type=int, default=60, help="reading speed in words per minute")
     p.add_argument("--grade", type=int, choices=[1, 2], default=2)
     p.add_argument("--no-speech", action="store_true", help="braille only")
     p.add_argument("--page", help="read this page image instead of the sample")
-    p.add_argument("--json", action="store_true", help="print a JSON summary at the end")
+    p.add_argument("--json", action="store_true", help="print a JSON summary at the end (headless)")
+    add_interface_options(p, no_speech=False)
     p.set_defaults(handler=run)
 
 
@@ -29,6 +28,22 @@ def run(args: argparse.Namespace) -> ExitCode:
         raise BadInput(f"reading speed {args.wpm} wpm is outside 10-400")
     if args.seconds is not None and args.seconds <= 0:
         raise BadInput("--seconds must be positive")
+    if args.headless or args.json or args.seconds is not None:
+        return run_headless(args)
+    if args.plain:
+        return run_interface(args)
+    if not is_terminal():
+        warn("fingereye: no terminal here, so the demo runs headless (--headless says so).")
+        return run_headless(args)
+    return run_interface(args)
+
+
+def run_headless(args: argparse.Namespace) -> ExitCode:
+    """The foundation's non-TUI run: words as Unicode braille lines on stdout, and speech."""
+    from app.demo import page_words, run_demo, sample_page_path
+    from drivers.braille_out.base import NullBraille, TerminalBraille
+    from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
+
     page = args.page or sample_page_path()
     words = page_words(page, args.grade)
     speech: SpeechOutput

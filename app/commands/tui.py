@@ -1,0 +1,77 @@
+"""`fingereye tui`: the accessible full-screen app, or its line-by-line twin with --plain."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from app.errors import ExitCode, UsageError
+
+
+def add_interface_options(p: argparse.ArgumentParser, no_speech: bool = True) -> None:
+    p.add_argument("--profile", metavar="NAME", help="read with this user's profile")
+    p.add_argument(
+        "--plain", action="store_true",
+        help="line-by-line mode for screen readers and braille displays (no full-screen redraws)",
+    )
+    p.add_argument(
+        "--no-self-voicing", action="store_true",
+        help="do not speak the interface (for users of their own screen reader)",
+    )
+    if no_speech:
+        p.add_argument("--no-speech", action="store_true", help="no speech at all")
+    p.add_argument("--speech-log", type=Path, help=argparse.SUPPRESS)  # benchmarks and tests
+    p.add_argument("--braille-log", type=Path, help=argparse.SUPPRESS)
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("tui", help="the accessible reading app (keyboard and speech)")
+    add_interface_options(p)
+    p.set_defaults(handler=run)
+
+
+def is_terminal() -> bool:
+    return sys.stdin.isatty() and sys.stdout.isatty()
+
+
+def run(args: argparse.Namespace) -> ExitCode:
+    if not args.plain and not is_terminal():
+        raise UsageError("the full-screen app needs a terminal: use `fingereye tui --plain`")
+    return run_interface(args)
+
+
+def run_interface(args: argparse.Namespace) -> ExitCode:
+    """Start the TUI (or the plain mode) on the default seams; returns when the user quits."""
+    # Imported here so `fingereye --help` and the other commands do not pay for Textual.
+    from app.tui.assemble import default_seams
+
+    seams = default_seams(
+        speech_enabled=not args.no_speech,
+        speech_log=args.speech_log,
+        braille_log=args.braille_log,
+        page=getattr(args, "page", None),
+        grade=getattr(args, "grade", 2),
+        reading_speed_wpm=getattr(args, "wpm", None),
+    )
+    try:
+        if args.profile:
+            seams.profiles.get(args.profile)  # a one-line error, before the screen is taken
+        if args.plain:
+            from app.plain import PlainApp
+
+            plain = PlainApp(
+                seams.backend, seams.profiles, seams.pin_check, seams.speech,
+                profile_name=args.profile, self_voicing=not args.no_self_voicing,
+            )
+            return ExitCode(plain.run(sys.stdin, sys.stdout))
+        from app.tui.app import FingerEyeApp
+
+        app = FingerEyeApp(
+            seams.backend, seams.profiles, seams.pin_check, seams.speech,
+            profile_name=args.profile, self_voicing=not args.no_self_voicing,
+        )
+        code = app.run()
+        return ExitCode(code or 0)
+    finally:
+        seams.close()

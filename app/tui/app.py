@@ -1,0 +1,342 @@
+"""The Finger-Eye TUI: screens, the one key map, self-voicing and a visible, following cursor."""
+
+from __future__ import annotations
+
+import logging
+import threading
+from typing import Any, ClassVar
+
+from textual import events, work
+from textual.app import App
+from textual.binding import BindingType
+from textual.filter import Monochrome, NoColor
+from textual.geometry import Offset
+from textual.theme import Theme
+from textual.widget import Widget
+from textual.widgets import Input
+
+from app.errors import BadInput
+from app.tui import keymap
+from app.tui.announcer import Announcer
+from app.tui.backend import EventKind, ReadingBackend
+from app.tui.clinician import PinCheck
+from app.tui.messages import SettingChanged, StateChanged
+from app.tui.phrases import event_phrase, intensity_phrase, speed_phrase
+from app.tui.profiles import ProfileSource, TuiProfile
+from app.tui.screens.base import FingerEyeScreen
+from app.tui.screens.clinician import ClinicianPinScreen
+from app.tui.screens.comfort import ComfortScreen
+from app.tui.screens.help import HelpScreen
+from app.tui.screens.profiles import ProfilesScreen
+from app.tui.screens.reading import ReadingScreen
+from app.tui.widgets.controls import spoken_for
+from drivers.speech.base import SpeechOutput
+
+log = logging.getLogger(__name__)
+
+SHOW_CURSOR = "\x1b[?25h"  # DECTCEM: Textual hides the cursor; screen readers follow it
+
+HIGH_CONTRAST = Theme(
+    name="fingereye-high-contrast",
+    primary="#FFFF00",
+    secondary="#00FFFF",
+    accent="#FFFF00",
+    foreground="#FFFFFF",
+    background="#000000",
+    surface="#000000",
+    panel="#000000",
+    warning="#FFFF00",
+    error="#FF6060",
+    success="#00FF00",
+    dark=True,
+)
+
+_SCREENS: dict[str, type[FingerEyeScreen]] = {
+    "reading": ReadingScreen,
+    "profiles": ProfilesScreen,
+    "comfort": ComfortScreen,
+    "clinician": ClinicianPinScreen,
+    "help": HelpScreen,
+}
+
+
+class FingerEyeApp(App[int]):
+    """The accessible reading app; every seam it uses is passed in (see docs/tui.md)."""
+
+    CSS_PATH = "app.tcss"
+    TITLE = "Finger-Eye"
+    ENABLE_COMMAND_PALETTE = False  # its pop-up is not announced; F1 lists every command instead
+    BINDINGS: ClassVar[list[BindingType]] = keymap.bindings(
+        keymap.GLOBAL_KEYS + keymap.READING_KEYS
+    )
+
+    def __init__(
+        self,
+        backend: ReadingBackend,
+        profiles: ProfileSource,
+        pin_check: PinCheck,
+        speech: SpeechOutput,
+        *,
+        profile_name: str | None = None,
+        self_voicing: bool = True,
+        show_cursor: bool = True,
+    ) -> None:
+        super().__init__()
+        if self.no_color:
+            # Textual greys colours out under NO_COLOR; the convention is no colour codes at all.
+            self._filters = [NoColor() if isinstance(f, Monochrome) else f for f in self._filters]
+        self.backend = backend
+        self.profiles = profiles
+        self.pin_check = pin_check
+        self.speech = speech
+        self.profile_name = profile_name or profiles.default_name()
+        # An unknown name fails here, before any screen; applied before subscribing so the
+        # first thing said is the Reading screen's prompt, not the profile's settings.
+        profile = self.profiles.get(self.profile_name)
+        self.draft_threshold_ma: float | None = profile.threshold_ma
+        self.draft_comfort_max_ma: float | None = profile.comfort_max_ma
+        backend.apply(profile.reading_settings())
+        self.announcer = Announcer(speech, enabled=self_voicing)
+        self.show_cursor = show_cursor
+        self._announced_screen: FingerEyeScreen | None = None
+        self._stop_reading = threading.Event()
+        self._unsubscribe = backend.subscribe(lambda e: self.post_message(StateChanged(e)))
+
+    # -- start and end --------------------------------------------------------------------------
+
+    def on_mount(self) -> None:
+        self.register_theme(HIGH_CONTRAST)
+        self.theme = HIGH_CONTRAST.name
+        self._reveal_cursor()
+        self.push_screen(ReadingScreen())
+        self.load_page()
+        self.present_words()
+
+    @work(thread=True, name="load-page", exit_on_error=False)
+    def load_page(self) -> None:
+        self.backend.load()
+
+    @work(thread=True, name="present-words", exit_on_error=False)
+    def present_words(self) -> None:
+        self.backend.run(self._stop_reading)
+
+    def stop_reading(self) -> None:
+        self._stop_reading.set()
+
+    def on_unmount(self) -> None:
+        self.stop_reading()
+        self._unsubscribe()
+        self.announcer.close()
+
+    def action_quit_app(self) -> None:
+        self.stop_reading()
+        self.announcer.silence()
+        self.exit(0)
+
+    # -- the terminal cursor, for BRLTTY and Speakup --------------------------------------------
+
+    def _reveal_cursor(self) -> None:
+        if self.show_cursor and self._driver is not None and not self.is_headless:
+            self._driver.write(SHOW_CURSOR)
+            self._driver.flush()
+
+    def place_cursor(self, widget: Widget | None = None) -> None:
+        """Put the terminal's cursor at the start of the focused control."""
+        widget = widget or self.screen.focused
+        if widget is None or isinstance(widget, Input):
+            return  # an Input keeps the cursor at its insertion point itself
+        region = widget.content_region
+        target = Offset(region.x, region.y)
+        if target != self.cursor_position:
+            self.cursor_position = target
+            widget.refresh()  # the cursor moves with the next frame written
+
+    def on_resize(self, _event: events.Resize) -> None:
+        self.call_after_refresh(self.place_cursor)
+
+    # -- self-voicing --------------------------------------------------------------------------
+
+    def announce(self, text: str) -> None:
+        self.announcer.say(text)
+
+    def on_descendant_focus(self, event: events.DescendantFocus) -> None:
+        self.place_cursor(event.widget)
+        self.call_after_refresh(self.place_cursor)
+        text = spoken_for(event.widget)
+        screen = self.screen
+        if isinstance(screen, FingerEyeScreen) and screen is not self._announced_screen:
+            text = f"{screen.spoken_title()}. {text}"
+            self._announced_screen = screen
+        self.announce(text)
+
+    def screen_arrived(self, screen: FingerEyeScreen) -> None:
+        """Called when a screen becomes active; says its title if no focus change will."""
+        self._announced_screen = None
+
+        def announce_if_silent() -> None:
+            if self.screen is screen and self._announced_screen is not screen:
+                self._announced_screen = screen
+                focused = f". {spoken_for(screen.focused)}" if screen.focused else ""
+                self.announce(f"{screen.spoken_title()}{focused}")
+                self.place_cursor()
+
+        self.set_timer(0.05, announce_if_silent)
+
+    def action_where_am_i(self) -> None:
+        screen = self.screen
+        title = screen.spoken_title() if isinstance(screen, FingerEyeScreen) else ""
+        focused = spoken_for(screen.focused) if screen.focused else "nothing focused"
+        self.announce(f"{title}. {focused}. {self.backend.state().position_label}")
+
+    def action_toggle_self_voicing(self) -> None:
+        if self.announcer.enabled:
+            self.announce("self-voicing off")
+            self.announcer.enabled = False  # the message above is still spoken
+        else:
+            self.announcer.enabled = True
+            self.announce("self-voicing on")
+
+    def action_help(self) -> None:
+        self.action_show("help")  # the Help screen speaks the whole key list on arrival
+
+    # -- screens -------------------------------------------------------------------------------
+
+    def action_show(self, screen_id: str) -> None:
+        current = self.screen
+        if isinstance(current, FingerEyeScreen) and current.SCREEN_ID == screen_id:
+            self._announced_screen = None
+            self.screen_arrived(current)
+            return
+        if screen_id == "reading":
+            while len(self.screen_stack) > 2:
+                self.pop_screen()
+            return
+        screen = _SCREENS[screen_id]()
+        if isinstance(current, ReadingScreen):
+            self.push_screen(screen)
+        else:
+            self.switch_screen(screen)
+
+    def action_back(self) -> None:
+        if len(self.screen_stack) > 2:
+            self.pop_screen()
+        else:
+            self.announce("Reading is the first screen. Control Q quits")
+
+    # -- reading commands ----------------------------------------------------------------------
+
+    def action_emergency_stop(self) -> None:
+        self.backend.emergency_stop()
+
+    def action_toggle_play(self) -> None:
+        st = self.backend.state()
+        if st.playing:
+            self.backend.pause()
+        else:
+            self.backend.start()
+
+    def action_command(self, name: str) -> None:
+        getattr(self.backend, name)()
+
+    def action_next_mode(self, step: int = 1) -> None:
+        mode = self.backend.state().mode
+        for _ in range(step % 3):
+            mode = mode.next()
+        self.backend.set_mode(mode)
+
+    def action_speed(self, delta_wpm: int) -> None:
+        self.backend.set_speed(self.backend.state().speed_wpm + delta_wpm)
+
+    def on_button_pressed(self, event: Any) -> None:
+        button_id = event.button.id
+        actions = {
+            "play": self.action_toggle_play,
+            "repeat": self.backend.repeat,
+            "spell": self.backend.spell,
+            "previous": self.backend.previous,
+            "next": self.backend.next,
+            "next_line": self.backend.next_line,
+            "emergency": self.action_emergency_stop,
+        }
+        if button_id in actions:
+            actions[button_id]()
+
+    def on_setting_changed(self, message: SettingChanged) -> None:
+        st = self.backend.state()
+        if message.setting_id == "mode":
+            if message.step:
+                self.action_next_mode(message.step)
+            else:
+                self.announce(f"mode {st.mode.value}")
+        elif message.setting_id == "speed":
+            if message.step:
+                self.action_speed(10 * message.step)
+            else:
+                self.announce(speed_phrase(st))
+        elif message.setting_id == "intensity":
+            if message.step > 0:
+                self.backend.stronger()
+            elif message.step < 0:
+                self.backend.weaker()
+            else:
+                self.announce(intensity_phrase(st))
+
+    def on_state_changed(self, message: StateChanged) -> None:
+        screen = self.screen
+        show = getattr(screen, "show_state", None)
+        if callable(show):
+            show(message.event.state)
+        phrase = event_phrase(message.event)
+        if phrase:
+            # News nobody asked for (the page is ready) waits its turn; answers interrupt.
+            self.announcer.say(phrase, interrupt=message.event.kind is not EventKind.LOADED)
+        self.call_after_refresh(self.place_cursor)
+
+    # -- profiles and ceilings ------------------------------------------------------------------
+
+    def current_profile(self) -> TuiProfile:
+        return self.profiles.get(self.profile_name)
+
+    def use_profile(self, name: str) -> None:
+        profile = self.profiles.get(name)
+        self.profile_name = name
+        self.draft_threshold_ma = profile.threshold_ma
+        self.draft_comfort_max_ma = profile.comfort_max_ma
+        self.backend.apply(profile.reading_settings())  # its PROFILE event is announced
+
+    def save_comfort(self) -> None:
+        profile = self.current_profile()
+        st = self.backend.state()
+        try:
+            updated = profile.replace(
+                intensity_ma=st.intensity_ma,
+                threshold_ma=self.draft_threshold_ma,
+                comfort_max_ma=self.draft_comfort_max_ma,
+            )
+        except BadInput as exc:
+            self.announce(f"not saved: {exc}")
+            return
+        self.profiles.save(updated)
+        self.backend.apply(updated.reading_settings())
+        self.announce(f"saved to profile {updated.name}")
+
+    def save_ceilings(self, max_intensity_ma: float, max_session_minutes: int) -> str:
+        profile = self.current_profile()
+        lowered = {
+            k: min(v, max_intensity_ma)
+            for k, v in (
+                ("intensity_ma", profile.intensity_ma),
+                ("threshold_ma", profile.threshold_ma),
+                ("comfort_max_ma", profile.comfort_max_ma),
+            )
+            if v is not None
+        }
+        updated = profile.replace(
+            max_intensity_ma=max_intensity_ma, max_session_minutes=max_session_minutes, **lowered
+        )
+        self.profiles.save(updated)
+        self.backend.apply(updated.reading_settings())
+        return (
+            f"saved: maximum intensity {max_intensity_ma:g} milliamps, "
+            f"maximum session {max_session_minutes} minutes"
+        )

@@ -1,0 +1,194 @@
+"""The one interface the TUI and the plain mode drive: a reading backend.
+
+The screens never talk to the presenter, the glove or the follower directly; they call a
+:class:`ReadingBackend` and redraw from the :class:`ReadingState` snapshots it publishes. The
+default implementation (:mod:`app.tui.demo_backend`) reads the bundled sample page; the real
+presenter plugs in by satisfying the same Protocol.
+
+Threading contract: commands (``pause``, ``next`` ...) may be called from any thread and return at
+once without device I/O, except :meth:`ReadingBackend.emergency_stop`, which must silence every
+output before it returns. ``load`` and ``run`` block and are run in worker threads. Listeners are
+called from whichever thread made the change, so a UI must hand events to its own loop (Textual's
+``post_message`` is thread-safe).
+"""
+
+from __future__ import annotations
+
+import enum
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+from drivers.cells import Cell
+
+#: Stimulation bounds the UI offers; the glove driver enforces its own limits whatever we ask.
+INTENSITY_STEP_MA = 0.5
+HARDWARE_MAX_MA = 10.0
+SPEED_STEP_WPM = 10
+SPEED_MIN_WPM = 10
+SPEED_MAX_WPM = 400
+
+
+class ReadingMode(enum.StrEnum):
+    BRAILLE = "braille"
+    AUDIO = "audio"
+    BOTH = "both"
+
+    def next(self) -> ReadingMode:
+        order = list(ReadingMode)
+        return order[(order.index(self) + 1) % len(order)]
+
+    @property
+    def has_braille(self) -> bool:
+        return self is not ReadingMode.AUDIO
+
+    @property
+    def has_audio(self) -> bool:
+        return self is not ReadingMode.BRAILLE
+
+
+class Tracking(enum.StrEnum):
+    """What the fingertip follower is doing, in the user's words."""
+
+    LOADING = "loading the page"
+    READY = "ready"
+    FOLLOWING = "following the line"
+    PAUSED = "paused"
+    LOST = "lost the line"
+    END = "end of page"
+    STOPPED = "stopped"
+    FAILED = "page could not be read"
+
+
+class EventKind(enum.StrEnum):
+    LOADED = "loaded"
+    WORD = "word"
+    SPELL = "spell"
+    PLAYING = "playing"
+    PAUSED = "paused"
+    END = "end"
+    MODE = "mode"
+    SPEED = "speed"
+    INTENSITY = "intensity"
+    LIMIT = "limit"  # a request was clamped at a bound (ceiling, zero, speed range)
+    STOPPED = "stopped"  # emergency stop
+    PROFILE = "profile"
+    ERROR = "error"
+
+
+@dataclass(frozen=True)
+class ReadingState:
+    """A snapshot of everything the Reading screen shows."""
+
+    word: str = ""
+    cells: tuple[Cell, ...] = ()
+    word_index: int = 0  # 0-based position of the current word
+    word_count: int = 0
+    line: int = 0  # 0-based line of the current word
+    mode: ReadingMode = ReadingMode.BRAILLE
+    intensity_ma: float = 0.0
+    limit_ma: float = HARDWARE_MAX_MA  # the highest intensity allowed now (clinician ceiling)
+    speed_wpm: int = 60
+    tracking: Tracking = Tracking.LOADING
+    playing: bool = False
+    stimulation_on: bool = True  # False after an emergency stop until reading is started again
+    loaded: bool = False
+    profile: str = ""
+    message: str = ""  # the last error, in one line
+
+    @property
+    def position_label(self) -> str:
+        if not self.word_count:
+            return "no words yet"
+        return f"word {self.word_index + 1} of {self.word_count}, line {self.line + 1}"
+
+
+@dataclass(frozen=True)
+class ReadingEvent:
+    """Something changed; ``state`` is the snapshot after the change."""
+
+    kind: EventKind
+    state: ReadingState
+    detail: str = ""  # e.g. the spelled letters, or what limit was reached
+
+
+Listener = Callable[[ReadingEvent], None]
+
+
+@dataclass(frozen=True)
+class ReadingSettings:
+    """What a profile sets on the backend."""
+
+    mode: ReadingMode
+    speed_wpm: int
+    intensity_ma: float
+    limit_ma: float
+    profile: str
+
+
+@runtime_checkable
+class ReadingBackend(Protocol):
+    """What the TUI and the plain mode need from the reading pipeline."""
+
+    def state(self) -> ReadingState:
+        """The current snapshot."""
+        ...
+
+    def subscribe(self, listener: Listener) -> Callable[[], None]:
+        """Call ``listener`` on every change; returns the function that unsubscribes."""
+        ...
+
+    def load(self) -> None:
+        """Prepare the page (OCR, camera start). Blocks: run it in a worker."""
+        ...
+
+    def run(self, stop: threading.Event) -> None:
+        """Present words until ``stop`` is set. Blocks: run it in a worker."""
+        ...
+
+    def start(self) -> None:
+        """Start (or restart after an emergency stop or the end of the page) reading."""
+        ...
+
+    def pause(self) -> None: ...
+
+    def resume(self) -> None: ...
+
+    def repeat(self) -> None:
+        """Present the current word again."""
+        ...
+
+    def spell(self) -> None:
+        """Present the current word letter by letter."""
+        ...
+
+    def next(self) -> None: ...
+
+    def previous(self) -> None: ...
+
+    def next_line(self) -> None: ...
+
+    def set_mode(self, mode: ReadingMode) -> None: ...
+
+    def set_speed(self, speed_wpm: int) -> None: ...
+
+    def stronger(self) -> None:
+        """One intensity step up, never above the limit."""
+        ...
+
+    def weaker(self) -> None: ...
+
+    def set_intensity(self, intensity_ma: float) -> None:
+        """Ask for an intensity; it is clamped to 0..limit."""
+        ...
+
+    def apply(self, settings: ReadingSettings) -> None:
+        """Take a profile's settings (mode, speed, intensity, limit)."""
+        ...
+
+    def emergency_stop(self) -> None:
+        """Stimulation off and silence now; returns after the outputs are blank."""
+        ...
+
+    def close(self) -> None: ...

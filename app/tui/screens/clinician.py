@@ -1,0 +1,98 @@
+"""The Clinician screens: a PIN, then the ceilings a user cannot raise."""
+
+from __future__ import annotations
+
+from textual.app import ComposeResult
+from textual.containers import Vertical
+from textual.widgets import Button, Footer, Header, Input, Static
+
+from app.errors import BadInput
+from app.tui.backend import HARDWARE_MAX_MA, INTENSITY_STEP_MA
+from app.tui.messages import SettingChanged
+from app.tui.screens.base import FingerEyeScreen
+from app.tui.widgets.controls import ActionButton, Setting
+
+
+class ClinicianPinScreen(FingerEyeScreen):
+    SCREEN_ID = "clinician"
+    TITLE_TEXT = "Clinician PIN"
+    HINT = "type the PIN and press Enter"
+
+    def compose(self) -> ComposeResult:
+        yield Header(show_clock=False, icon="")
+        with Vertical(id="pin-body"):
+            yield Static("Clinician access. Type the PIN, then Enter.")
+            yield Input(placeholder="PIN", password=True, id="pin", max_length=12)
+            yield ActionButton("Unlock", id="unlock")
+            yield Static("", id="pin-result")
+        yield Footer()
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        event.stop()
+        self._check()
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        if event.button.id == "unlock":
+            event.stop()
+            self._check()
+
+    def _check(self) -> None:
+        field = self.query_one("#pin", Input)
+        result = self.fe_app.pin_check.verify(field.value)
+        field.value = ""
+        self.query_one("#pin-result", Static).update(result.message)
+        self.fe_app.announce(result.message)
+        if result.ok:
+            self.app.switch_screen(ClinicianScreen())
+
+
+class ClinicianScreen(FingerEyeScreen):
+    SCREEN_ID = "clinician"
+    TITLE_TEXT = "Clinician"
+    HINT = "ceilings for the profile in use; Save keeps them"
+
+    def compose(self) -> ComposeResult:
+        profile = self.fe_app.current_profile()
+        self.max_intensity_ma = profile.max_intensity_ma
+        self.max_session_minutes = profile.max_session_minutes
+        yield Header(show_clock=False, icon="")
+        with Vertical(id="clinician-body"):
+            yield Static(f"Profile: {profile.name}", id="clinician-profile")
+            yield Setting("Maximum intensity", self._intensity_text(), id="ceiling-ma")
+            yield Setting("Maximum session", self._minutes_text(), id="ceiling-minutes")
+            yield ActionButton("Save ceilings", id="save-ceilings")
+            yield ActionButton("Lock", id="lock", hint="leave clinician access")
+            yield Static("", id="clinician-result")
+        yield Footer()
+
+    def _intensity_text(self) -> str:
+        return f"{self.max_intensity_ma:g} mA"
+
+    def _minutes_text(self) -> str:
+        return f"{self.max_session_minutes} minutes"
+
+    def on_setting_changed(self, message: SettingChanged) -> None:
+        message.stop()
+        if message.setting_id == "ceiling-ma":
+            value = self.max_intensity_ma + message.step * INTENSITY_STEP_MA
+            self.max_intensity_ma = max(INTENSITY_STEP_MA, min(HARDWARE_MAX_MA, value))
+            self.query_one("#ceiling-ma", Setting).value = self._intensity_text()
+            self.fe_app.announce(f"maximum intensity {self.max_intensity_ma:g} milliamps")
+        elif message.setting_id == "ceiling-minutes":
+            value = self.max_session_minutes + message.step * 5
+            self.max_session_minutes = max(5, min(240, value))
+            self.query_one("#ceiling-minutes", Setting).value = self._minutes_text()
+            self.fe_app.announce(f"maximum session {self.max_session_minutes} minutes")
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        event.stop()
+        if event.button.id == "save-ceilings":
+            try:
+                text = self.fe_app.save_ceilings(self.max_intensity_ma, self.max_session_minutes)
+            except BadInput as exc:
+                text = f"not saved: {exc}"
+            self.query_one("#clinician-result", Static).update(text)
+            self.fe_app.announce(text)
+        elif event.button.id == "lock":
+            self.fe_app.announce("clinician access locked")
+            self.app.pop_screen()

@@ -1,0 +1,1 @@
+"""Widgets of the Finger-Eye TUI."""

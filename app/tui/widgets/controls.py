@@ -1,0 +1,101 @@
+"""Focusable controls that say what they are: buttons (Space and Enter) and settings.
+
+Every control has ``spoken()``: its name, its value and its kind, as self-voicing announces it
+when it gains focus.
+"""
+
+from __future__ import annotations
+
+from textual.binding import Binding
+from textual.containers import VerticalScroll
+from textual.reactive import reactive
+from textual.widget import Widget
+from textual.widgets import Button, Input, Static
+
+from app.tui.messages import SettingChanged
+
+
+class ActionButton(Button):
+    """A button that Space activates as well as Enter (Textual's reacts to Enter only)."""
+
+    BINDINGS = [
+        Binding("enter", "press", "Activate", show=False, id="button.enter"),
+        Binding("space", "press", "Activate", show=False, id="button.space"),
+    ]
+
+    def __init__(self, label: str, *, hint: str = "", **kwargs: object) -> None:
+        super().__init__(label, **kwargs)  # type: ignore[arg-type]
+        self.hint = hint
+
+    def spoken(self) -> str:
+        hint = f", {self.hint}" if self.hint else ""  # e.g. "key P" or "2 of 3"
+        return f"{self.label}, button{hint}"
+
+
+class Setting(Widget, can_focus=True):
+    """A named value; Left and Right change it, Space and Enter step it or say it."""
+
+    BINDINGS = [
+        Binding("left", "step(-1)", "Less", show=False, id="setting.left"),
+        Binding("right", "step(1)", "More", show=False, id="setting.right"),
+        Binding("space", "activate", "Activate", show=False, id="setting.space"),
+        Binding("enter", "activate", "Activate", show=False, id="setting.enter"),
+    ]
+
+    value: reactive[str] = reactive("")
+
+    def __init__(
+        self, label: str, value: str = "", *, cycles: bool = False, id: str | None = None
+    ) -> None:
+        super().__init__(id=id)
+        self.label = label
+        self.cycles = cycles  # Space/Enter moves to the next value (a choice), else says it
+        self.set_reactive(Setting.value, value)
+
+    def render(self) -> str:
+        marker = "▶ " if self.has_focus else "  "  # focus shown by shape, not colour alone
+        return f"{marker}{self.label}: {self.value}  (Left/Right)"
+
+    def on_focus(self) -> None:
+        self.refresh()
+
+    def on_blur(self) -> None:
+        self.refresh()
+
+    def spoken(self) -> str:
+        how = "Space or Left and Right change it" if self.cycles else "Left and Right change it"
+        return f"{self.label}, {self.value}, setting, {how}"
+
+    def action_step(self, step: int) -> None:
+        self.post_message(SettingChanged(self.id or self.label, step))
+
+    def action_activate(self) -> None:
+        self.post_message(SettingChanged(self.id or self.label, 1 if self.cycles else 0))
+
+
+class HelpLine(Static, can_focus=True):
+    """One line of help that can be focused, so a braille display and the cursor can follow."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__(text)
+        self.text = text
+
+    def spoken(self) -> str:
+        return self.text
+
+
+def spoken_for(widget: Widget) -> str:
+    """What self-voicing says when ``widget`` gains focus."""
+    speak = getattr(widget, "spoken", None)
+    if callable(speak):
+        return str(speak())
+    if isinstance(widget, Input):
+        kind = "password edit" if widget.password else "edit"
+        label = widget.placeholder or widget.id or "text"
+        typed = f", {len(widget.value)} characters typed" if widget.value else ", empty"
+        return f"{label}, {kind}{typed}"
+    return widget.id or type(widget).__name__
+
+
+class Column(VerticalScroll, can_focus=False):
+    """A scrolling column that never takes focus itself: focus goes to the controls in it."""
