@@ -18,7 +18,7 @@ from app.tui import keymap
 from app.tui.announcer import Announcer
 from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
 from app.tui.clinician import PinCheck
-from app.tui.phrases import event_phrase, intensity_phrase, status_phrase
+from app.tui.phrases import NEWS, event_phrase, intensity_phrase, status_phrase
 from app.tui.profiles import ProfileSource
 from drivers.cells import to_unicode
 from drivers.speech.base import SpeechOutput
@@ -90,7 +90,7 @@ class PlainApp:
             return
         phrase = event_phrase(event)
         if phrase:
-            self.line(phrase, interrupt=event.kind is not EventKind.LOADED)
+            self.line(phrase, interrupt=event.kind not in NEWS)
 
     # -- the loop ------------------------------------------------------------------------------
 

@@ -1,8 +1,9 @@
 """Self-voicing: announcements spoken through a SpeechOutput on their own thread.
 
-Rendering speech takes tens of milliseconds, so the UI thread only queues text. An interrupting
-announcement (the default) replaces everything not yet spoken and cuts off the one playing, as a
-screen reader does; a non-interrupting one waits its turn.
+Rendering speech takes tens of milliseconds, so the UI thread only queues text. An answer to a key
+(``say``, the default) replaces the answers not yet spoken and cuts off the one playing, as a
+screen reader does; news nobody asked for (``say(..., interrupt=False)``: the page is ready, an
+error) waits its turn and is never dropped by a later answer.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ class Announcer:
             return
         with self._cv:
             if interrupt:
-                self._pending = [(text, True)]
+                news = [item for item in self._pending if not item[1]]
+                self._pending = [(text, True), *news]
             else:
                 self._pending.append((text, False))
             self._cv.notify_all()

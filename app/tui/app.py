@@ -21,7 +21,7 @@ from app.tui.announcer import Announcer
 from app.tui.backend import EventKind, ReadingBackend
 from app.tui.clinician import PinCheck
 from app.tui.messages import SettingChanged, StateChanged
-from app.tui.phrases import event_phrase, intensity_phrase, speed_phrase
+from app.tui.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
 from app.tui.profiles import ProfileSource, TuiProfile
 from app.tui.screens.base import FingerEyeScreen
 from app.tui.screens.clinician import ClinicianPinScreen
@@ -99,6 +99,8 @@ class FingerEyeApp(App[int]):
         self.announcer = Announcer(speech, enabled=self_voicing)
         self.show_cursor = show_cursor
         self._announced_screen: FingerEyeScreen | None = None
+        self._announced_widget: Widget | None = None
+        self._quiet_profile_events = 0
         self._stop_reading = threading.Event()
         self._unsubscribe = backend.subscribe(lambda e: self.post_message(StateChanged(e)))
 
@@ -162,8 +164,11 @@ class FingerEyeApp(App[int]):
     def on_descendant_focus(self, event: events.DescendantFocus) -> None:
         self.place_cursor(event.widget)
         self.call_after_refresh(self.place_cursor)
-        text = spoken_for(event.widget)
         screen = self.screen
+        if event.widget is self._announced_widget and screen is self._announced_screen:
+            return  # focus given again to the same control: saying it twice would cut it off
+        self._announced_widget = event.widget
+        text = spoken_for(event.widget)
         if isinstance(screen, FingerEyeScreen) and screen is not self._announced_screen:
             text = f"{screen.spoken_title()}. {text}"
             self._announced_screen = screen
@@ -176,6 +181,7 @@ class FingerEyeApp(App[int]):
         def announce_if_silent() -> None:
             if self.screen is screen and self._announced_screen is not screen:
                 self._announced_screen = screen
+                self._announced_widget = screen.focused
                 focused = f". {spoken_for(screen.focused)}" if screen.focused else ""
                 self.announce(f"{screen.spoken_title()}{focused}")
                 self.place_cursor()
@@ -282,14 +288,17 @@ class FingerEyeApp(App[int]):
                 self.announce(intensity_phrase(st))
 
     def on_state_changed(self, message: StateChanged) -> None:
-        screen = self.screen
-        show = getattr(screen, "show_state", None)
-        if callable(show):
-            show(message.event.state)
+        for screen in self.screen_stack:  # screens underneath are current when they come back
+            show = getattr(screen, "show_state", None)
+            if callable(show):
+                show(message.event.state)
+        if message.event.kind is EventKind.PROFILE and self._quiet_profile_events:
+            self._quiet_profile_events -= 1  # a save the user was already told about
+            return
         phrase = event_phrase(message.event)
         if phrase:
             # News nobody asked for (the page is ready) waits its turn; answers interrupt.
-            self.announcer.say(phrase, interrupt=message.event.kind is not EventKind.LOADED)
+            self.announcer.say(phrase, interrupt=message.event.kind not in NEWS)
         self.call_after_refresh(self.place_cursor)
 
     # -- profiles and ceilings ------------------------------------------------------------------
@@ -317,6 +326,7 @@ class FingerEyeApp(App[int]):
             self.announce(f"not saved: {exc}")
             return
         self.profiles.save(updated)
+        self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
         self.announce(f"saved to profile {updated.name}")
 
@@ -335,6 +345,7 @@ class FingerEyeApp(App[int]):
             max_intensity_ma=max_intensity_ma, max_session_minutes=max_session_minutes, **lowered
         )
         self.profiles.save(updated)
+        self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
         return (
             f"saved: maximum intensity {max_intensity_ma:g} milliamps, "

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from app.tui.backend import EventKind, ReadingEvent, ReadingState
 
+#: Changes nobody pressed a key for: queued rather than cutting off what is being said.
+NEWS = frozenset({EventKind.LOADED, EventKind.ERROR, EventKind.END})
+
 
 def milliamps(value: float) -> str:
     return f"{value:g} milliamps"
