@@ -316,7 +316,8 @@ class DemoReadingBackend:
             what = "ceiling" if wanted > st.limit_ma or clamped == st.limit_ma else "minimum"
             self._change(EventKind.LIMIT, f"{what} {_ma(clamped)}")
             return
-        self._change(EventKind.INTENSITY, _ma(clamped), intensity_ma=clamped)
+        detail = "at the ceiling" if wanted > clamped else ""
+        self._change(EventKind.INTENSITY, detail, intensity_ma=clamped)
 
     def stronger(self) -> None:
         self.set_intensity(self.state().intensity_ma + INTENSITY_STEP_MA)

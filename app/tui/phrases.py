@@ -35,7 +35,7 @@ def event_phrase(event: ReadingEvent) -> str | None:
     st = event.state
     kind = event.kind
     if kind is EventKind.INTENSITY:
-        return intensity_phrase(st)
+        return intensity_phrase(st) + (f", {event.detail}" if event.detail else "")
     if kind is EventKind.SPEED:
         return speed_phrase(st)
     if kind is EventKind.MODE:

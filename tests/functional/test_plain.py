@@ -1,0 +1,157 @@
+"""`fingereye tui --plain` through a pseudo-terminal, as a screen reader user would run it."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+from pathlib import Path
+
+import pexpect
+
+from app.tui import keymap
+from tests.cli_helpers import fingereye
+
+ROOT = Path(__file__).resolve().parents[2]
+PIN = "97531"
+
+
+def spawn(tmp_path: Path, *args: str) -> tuple[pexpect.spawn, Path]:
+    log = tmp_path / "speech.jsonl"
+    env = {**os.environ, "FINGEREYE_HOME": str(tmp_path), "FINGEREYE_CLINICIAN_PIN": PIN}
+    child = pexpect.spawn(
+        sys.executable,
+        ["-m", "app", "tui", "--plain", "--no-speech", "--speech-log", str(log), *args],
+        cwd=str(ROOT), env=env, timeout=20, encoding="utf-8", dimensions=(24, 100),
+    )
+    child.expect_exact("Finger-Eye, plain mode.")
+    child.expect_exact("page ready, 60 words")
+    return child, log
+
+
+def spoken(log: Path) -> list[str]:
+    return [json.loads(line)["text"] for line in log.read_text(encoding="utf-8").splitlines()]
+
+
+def send(child: pexpect.spawn, line: str) -> None:
+    child.sendline(line)
+    child.expect_exact(line + "\r\n")  # the terminal's echo of what was typed
+
+
+def test_reading_commands_print_one_line_each_and_never_redraw(tmp_path: Path) -> None:
+    child, log = spawn(tmp_path)
+    send(child, "p")
+    child.expect_exact("reading")
+    child.expect_exact("word: This  ⠠⠹")
+    child.expect_exact("word: is  ⠊⠎")
+    send(child, "pause")
+    child.expect_exact("paused")
+    send(child, "+")
+    child.expect_exact("intensity 2.5 milliamps")
+    send(child, "mode audio")
+    child.expect_exact("mode audio")
+    send(child, "speed 90")
+    child.expect_exact("speed 90 words per minute")
+    send(child, "status")
+    child.expect(r"paused, word '\w+', word \d of 60, line 1, mode audio, intensity 2.5 milliamps")
+    send(child, "x")
+    child.expect_exact("emergency stop, stimulation off. Press P to read again")
+    send(child, "quit")
+    child.expect_exact("goodbye")
+    child.expect(pexpect.EOF)
+    transcript = child.before or ""
+    child.close()
+    assert child.exitstatus == 0
+    assert not re.search(r"\x1b\[(?:\d+;\d+H|2J|\?1049h)", transcript)  # no full-screen codes
+    said = spoken(log)
+    assert said[0].startswith("Finger-Eye, plain mode.")
+    assert "intensity 2.5 milliamps" in said and "mode audio" in said
+
+
+def test_help_lists_every_command_of_the_key_map(tmp_path: Path) -> None:
+    child, _log = spawn(tmp_path)
+    send(child, "help")
+    child.expect_exact("Commands (word or key, then Enter):")
+    for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS:
+        child.expect(re.escape(key.id) + r"[^\r\n]*: " + re.escape(key.description))
+    child.expect_exact("ceiling MA / session MINUTES")
+    send(child, "bogus")
+    child.expect_exact("unknown command 'bogus': type help for the list")
+    send(child, "speed fast")
+    child.expect_exact("speed needs a number, for example: speed 5")
+    child.sendeof()
+    child.expect(pexpect.EOF)
+
+
+def test_words_step_by_line_and_back(tmp_path: Path) -> None:
+    child, _log = spawn(tmp_path)
+    send(child, "n")
+    child.expect_exact("word: is  ⠊⠎")
+    send(child, "b")
+    child.expect_exact("word: This  ⠠⠹")
+    send(child, "previous")
+    child.expect_exact("limit: first word")
+    send(child, "l")
+    child.expect(r"word: (\S+)")
+    first_of_line_2 = child.match.group(1)
+    send(child, "s")
+    child.expect_exact("spelling: " + ", ".join(first_of_line_2))
+    child.sendline("quit")
+    child.expect(pexpect.EOF)
+
+
+def test_clinician_pin_then_ceiling(tmp_path: Path) -> None:
+    child, log = spawn(tmp_path)
+    send(child, "ceiling 3")
+    child.expect_exact("ceilings need clinician access: type clinician")
+    send(child, "clinician")
+    child.expect_exact("Clinician PIN:")
+    child.sendline("1111")
+    child.expect_exact("wrong PIN, 2 tries left")
+    send(child, "clinician")
+    child.expect_exact("Clinician PIN:")
+    child.sendline(PIN)
+    child.expect_exact("clinician access granted")
+    child.expect_exact("Ceilings of default: 6 milliamps, 30 minutes.")
+    send(child, "ceiling 3")
+    child.expect_exact("saved: maximum intensity 3 milliamps, maximum session 30 minutes")
+    send(child, "intensity 9")
+    child.expect_exact("intensity 3 milliamps, at the ceiling")  # 9 asked, 3 given
+    send(child, "status")
+    child.expect_exact("intensity 3 milliamps of at most 3 milliamps")
+    send(child, "session 500")
+    child.expect_exact("maximum session 500 minutes is outside 1-240")
+    send(child, "lock")
+    child.expect_exact("clinician access locked")
+    child.sendline("quit")
+    child.expect(pexpect.EOF)
+    assert PIN not in "".join(spoken(log))  # the PIN is never spoken
+    assert child.before is not None and PIN not in child.before  # nor echoed on a terminal
+
+
+def test_profiles_and_no_self_voicing(tmp_path: Path) -> None:
+    child, log = spawn(tmp_path, "--no-self-voicing")
+    send(child, "profiles")
+    child.expect_exact("Profiles: 1. Type profile and a name or number.")
+    child.expect_exact("1. default, in use: braille, 60 words per minute, grade 2 UEB")
+    send(child, "profile 1")
+    child.expect_exact("profile default: mode braille, speed 60 words per minute")
+    send(child, "profile nobody")
+    child.expect_exact("no profile named 'nobody' (known: default)")
+    child.sendline("quit")
+    child.expect(pexpect.EOF)
+    assert not log.exists() or spoken(log) == []
+
+
+def test_plain_mode_reads_lines_from_a_pipe_too() -> None:
+    # No terminal at all (a braille display's own pipe, a script): the same commands work.
+    run = fingereye("tui", "--plain", "--no-speech", "--profile", "default", timeout=60)
+    assert run.code == 0, run.err
+    assert run.out.splitlines()[0].startswith("Finger-Eye, plain mode.")
+
+
+def test_plain_mode_unknown_profile_is_exit_5() -> None:
+    run = fingereye("tui", "--plain", "--profile", "nobody", timeout=60)
+    assert run.code == 5
+    assert run.err.strip() == "fingereye: no profile named 'nobody' (known: default)"
