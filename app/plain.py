@@ -105,8 +105,10 @@ class PlainApp:
         ]
         for w in workers:
             w.start()
-        self.line("Finger-Eye, plain mode. Reading. Type a command and Enter: p reads, "
-                  "help lists every command, quit ends.")
+        self.line(
+            "Finger-Eye, plain mode. Reading. Type a command and Enter: p reads, "
+            "help lists every command, quit ends."
+        )
         code = ExitCode.OK
         try:
             while not self._quit:

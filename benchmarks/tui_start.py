@@ -11,6 +11,7 @@ usage: python -m benchmarks.tui_start [RUNS]
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import statistics
@@ -31,17 +32,20 @@ def one_start(timeout_s: float = 30.0) -> tuple[float, str]:
         env = {**os.environ, "FINGEREYE_HOME": tmp, "TERM": "xterm-256color"}
         t0 = time.monotonic()
         child = pexpect.spawn(
-            sys.executable, ["-m", "app", "tui", "--speech-log", str(log)],
-            cwd=str(ROOT), env=env, dimensions=(40, 100), timeout=timeout_s,
+            sys.executable,
+            ["-m", "app", "tui", "--speech-log", str(log)],
+            cwd=str(ROOT),
+            env=env,
+            dimensions=(40, 100),
+            timeout=timeout_s,
         )
         try:
             while not (log.exists() and log.stat().st_size):
                 if time.monotonic() - t0 > timeout_s:
                     raise RuntimeError("the TUI never spoke")
-                try:  # keep the pty drained so the app never blocks writing its first frame
+                # Keep the pty drained so the app never blocks writing its first frame.
+                with contextlib.suppress(pexpect.TIMEOUT):
                     child.read_nonblocking(65536, timeout=0.005)
-                except pexpect.TIMEOUT:
-                    pass
             first = json.loads(log.read_text(encoding="utf-8").splitlines()[0])
         finally:
             child.sendcontrol("q")

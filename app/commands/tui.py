@@ -12,11 +12,13 @@ from app.errors import ExitCode, UsageError
 def add_interface_options(p: argparse.ArgumentParser, no_speech: bool = True) -> None:
     p.add_argument("--profile", metavar="NAME", help="read with this user's profile")
     p.add_argument(
-        "--plain", action="store_true",
+        "--plain",
+        action="store_true",
         help="line-by-line mode for screen readers and braille displays (no full-screen redraws)",
     )
     p.add_argument(
-        "--no-self-voicing", action="store_true",
+        "--no-self-voicing",
+        action="store_true",
         help="do not speak the interface (for users of their own screen reader)",
     )
     if no_speech:
@@ -61,15 +63,23 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
             from app.plain import PlainApp
 
             plain = PlainApp(
-                seams.backend, seams.profiles, seams.pin_check, seams.speech,
-                profile_name=args.profile, self_voicing=not args.no_self_voicing,
+                seams.backend,
+                seams.profiles,
+                seams.pin_check,
+                seams.speech,
+                profile_name=args.profile,
+                self_voicing=not args.no_self_voicing,
             )
             return ExitCode(plain.run(sys.stdin, sys.stdout))
         from app.tui.app import FingerEyeApp
 
         app = FingerEyeApp(
-            seams.backend, seams.profiles, seams.pin_check, seams.speech,
-            profile_name=args.profile, self_voicing=not args.no_self_voicing,
+            seams.backend,
+            seams.profiles,
+            seams.pin_check,
+            seams.speech,
+            profile_name=args.profile,
+            self_voicing=not args.no_self_voicing,
         )
         code = app.run()
         return ExitCode(code or 0)

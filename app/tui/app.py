@@ -18,7 +18,7 @@ from textual.widgets import Input
 from app.errors import BadInput
 from app.tui import keymap
 from app.tui.announcer import Announcer
-from app.tui.backend import EventKind, ReadingBackend
+from app.tui.backend import EventKind, ReadingBackend, ReadingEvent
 from app.tui.clinician import PinCheck
 from app.tui.messages import SettingChanged, StateChanged
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
@@ -66,7 +66,7 @@ class FingerEyeApp(App[int]):
     CSS_PATH = "app.tcss"
     TITLE = "Finger-Eye"
     ENABLE_COMMAND_PALETTE = False  # its pop-up is not announced; F1 lists every command instead
-    BINDINGS: ClassVar[list[BindingType]] = keymap.bindings(
+    BINDINGS: ClassVar[list[BindingType]] = keymap.bindings(  # type: ignore[assignment]
         keymap.GLOBAL_KEYS + keymap.READING_KEYS
     )
 
@@ -102,7 +102,10 @@ class FingerEyeApp(App[int]):
         self._announced_widget: Widget | None = None
         self._quiet_profile_events = 0
         self._stop_reading = threading.Event()
-        self._unsubscribe = backend.subscribe(lambda e: self.post_message(StateChanged(e)))
+        self._unsubscribe = backend.subscribe(self._on_backend_event)
+
+    def _on_backend_event(self, event: ReadingEvent) -> None:
+        self.post_message(StateChanged(event))  # thread-safe: hands the event to the UI loop
 
     # -- start and end --------------------------------------------------------------------------
 
@@ -209,7 +212,7 @@ class FingerEyeApp(App[int]):
 
     def action_show(self, screen_id: str) -> None:
         current = self.screen
-        if isinstance(current, FingerEyeScreen) and current.SCREEN_ID == screen_id:
+        if isinstance(current, FingerEyeScreen) and screen_id == current.SCREEN_ID:
             self._announced_screen = None
             self.screen_arrived(current)
             return
@@ -223,7 +226,7 @@ class FingerEyeApp(App[int]):
         else:
             self.switch_screen(screen)
 
-    def action_back(self) -> None:
+    def action_go_back(self) -> None:
         if len(self.screen_stack) > 2:
             self.pop_screen()
         else:

@@ -14,6 +14,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from app.demo import DemoWord
 from app.tui.backend import (
@@ -67,6 +68,7 @@ class DemoReadingBackend:
         self._listeners: list[Listener] = []
         self._generation = 0  # bumped by every command that changes what is presented
         self._pending: str | None = None  # "word" or "spell": present once even when paused
+        self._presented_generation = -1
         s = settings or ReadingSettings(ReadingMode.BRAILLE, 60, 2.0, 6.0, "")
         self._state = ReadingState(
             mode=s.mode,
@@ -93,10 +95,10 @@ class DemoReadingBackend:
 
         return unsubscribe
 
-    def _change(self, kind: EventKind, detail: str = "", **changes: object) -> None:
+    def _change(self, kind: EventKind, detail: str = "", /, **changes: Any) -> None:
         """Update the state (caller holds no lock), wake the presenter and tell listeners."""
         with self._cv:
-            self._state = dataclasses.replace(self._state, **changes)  # type: ignore[arg-type]
+            self._state = dataclasses.replace(self._state, **changes)
             event = ReadingEvent(kind, self._state, detail)
             listeners = list(self._listeners)
             self._cv.notify_all()
@@ -106,7 +108,7 @@ class DemoReadingBackend:
             except Exception:  # a broken listener must not stop reading or the other listeners
                 log.exception("reading listener failed on %s", kind)
 
-    def _word_fields(self, index: int) -> dict[str, object]:
+    def _word_fields(self, index: int) -> dict[str, Any]:
         w = self._words[index]
         return {"word_index": index, "word": w.text, "cells": w.cells, "line": w.line}
 
@@ -126,8 +128,11 @@ class DemoReadingBackend:
             return
         playing = self.state().playing  # "read" may be pressed before the page is ready
         self._change(
-            EventKind.LOADED, tracking=Tracking.FOLLOWING if playing else Tracking.READY,
-            loaded=True, word_count=len(words), **self._word_fields(0),
+            EventKind.LOADED,
+            tracking=Tracking.FOLLOWING if playing else Tracking.READY,
+            loaded=True,
+            word_count=len(words),
+            **self._word_fields(0),
         )
 
     def run(self, stop: threading.Event) -> None:
@@ -146,7 +151,9 @@ class DemoReadingBackend:
             if action == "spell":
                 self._present_spelling(word, st, generation, stop)
                 continue
-            self._present(word, st)
+            # A word asked for (next, repeat) cuts off what is being said; a paced word waits for
+            # an announcement to finish rather than cutting it off.
+            self._present(word, st, interrupt=action == "word" and self._was_commanded(generation))
             self._change(EventKind.WORD, word.text)
             word_s = 60.0 / st.speed_wpm
             self._wait_while(generation, stop, word_s)
@@ -187,13 +194,18 @@ class DemoReadingBackend:
         if line_end:  # a longer pause at a line end, as a braille reader has
             self._cv.wait(word_s * 0.5)
 
-    def _present(self, word: DemoWord, st: ReadingState) -> None:
+    def _was_commanded(self, generation: int) -> bool:
+        commanded = generation != self._presented_generation
+        self._presented_generation = generation
+        return commanded
+
+    def _present(self, word: DemoWord, st: ReadingState, interrupt: bool = True) -> None:
         if st.mode.has_braille and st.stimulation_on:
             self._braille.show(word.cells, word.text)
         else:
             self._braille.clear()
         if st.mode.has_audio:
-            self._speech.speak(word.text)
+            self._speech.speak(word.text, interrupt=interrupt)
 
     def _present_spelling(
         self, word: DemoWord, st: ReadingState, generation: int, stop: threading.Event
@@ -230,7 +242,9 @@ class DemoReadingBackend:
 
     # -- commands (any thread, no device I/O except emergency stop) ----------------------------
 
-    def _move(self, index: int | None, pending: str = "word", kind: EventKind = EventKind.WORD) -> None:
+    def _move(
+        self, index: int | None, pending: str = "word", kind: EventKind = EventKind.WORD
+    ) -> None:
         with self._cv:
             if not self._words:
                 return
@@ -250,8 +264,11 @@ class DemoReadingBackend:
             self._generation += 1
         fields = self._word_fields(0) if restart and self._words else {}
         self._change(
-            EventKind.PLAYING, playing=True, stimulation_on=True,
-            tracking=Tracking.FOLLOWING if self._words else st.tracking, **fields,
+            EventKind.PLAYING,
+            playing=True,
+            stimulation_on=True,
+            tracking=Tracking.FOLLOWING if self._words else st.tracking,
+            **fields,
         )
 
     def resume(self) -> None:
@@ -286,8 +303,11 @@ class DemoReadingBackend:
         with self._cv:
             st = self._state
             target = next(
-                (i for i in range(st.word_index + 1, len(self._words))
-                 if self._words[i].line != st.line),
+                (
+                    i
+                    for i in range(st.word_index + 1, len(self._words))
+                    if self._words[i].line != st.line
+                ),
                 None,
             )
         if target is None:
@@ -328,9 +348,13 @@ class DemoReadingBackend:
     def apply(self, settings: ReadingSettings) -> None:
         limit = min(settings.limit_ma, HARDWARE_MAX_MA)
         self._change(
-            EventKind.PROFILE, settings.profile, mode=ReadingMode(settings.mode),
-            speed_wpm=settings.speed_wpm, limit_ma=limit,
-            intensity_ma=min(settings.intensity_ma, limit), profile=settings.profile,
+            EventKind.PROFILE,
+            settings.profile,
+            mode=ReadingMode(settings.mode),
+            speed_wpm=settings.speed_wpm,
+            limit_ma=limit,
+            intensity_ma=min(settings.intensity_ma, limit),
+            profile=settings.profile,
         )
 
     def emergency_stop(self) -> None:

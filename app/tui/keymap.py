@@ -24,8 +24,13 @@ class Key:
 
     def binding(self) -> Binding:
         return Binding(
-            self.keys, self.action, self.description, show=self.show, key_display=self.display,
-            priority=self.priority, id=self.id,
+            self.keys,
+            self.action,
+            self.description,
+            show=self.show,
+            key_display=self.display,
+            priority=self.priority,
+            id=self.id,
         )
 
     @property
@@ -47,43 +52,98 @@ GLOBAL_KEYS: tuple[Key, ...] = (
     Key("clinician", "f5", "app.show('clinician')", "Clinician screen, needs the PIN", "F5"),
     Key("where", "f6", "app.where_am_i", "Where am I: repeat the screen and the focus", "F6"),
     Key(
-        "voice", "f9", "app.toggle_self_voicing", "Self-voicing on or off", "F9",
+        "voice",
+        "f9",
+        "app.toggle_self_voicing",
+        "Self-voicing on or off",
+        "F9",
         aliases=("self-voicing",),
     ),
     Key(
-        "stop", "ctrl+x,f12", "app.emergency_stop", "Emergency stop: stimulation off now",
-        "Control X or F12", priority=True, aliases=("x", "halt"),
+        "stop",
+        "ctrl+x,f12",
+        "app.emergency_stop",
+        "Emergency stop: stimulation off now",
+        "Control X or F12",
+        priority=True,
+        aliases=("x", "halt"),
     ),
-    Key("back", "escape", "app.back", "Back to the previous screen", "Escape"),
+    Key("back", "escape", "app.go_back", "Back to the previous screen", "Escape"),
     Key("quit", "ctrl+q", "app.quit_app", "Quit Finger-Eye", "Control Q", aliases=("exit",)),
 )
 
 READING_KEYS: tuple[Key, ...] = (
-    Key("play", "p", "app.toggle_play", "Start, pause or resume reading", "P", "reading",
-        aliases=("go", "start", "pause", "resume")),
+    Key(
+        "play",
+        "p",
+        "app.toggle_play",
+        "Start, pause or resume reading",
+        "P",
+        "reading",
+        aliases=("go", "start", "pause", "resume"),
+    ),
     Key("repeat", "r", "app.command('repeat')", "Repeat the word", "R", "reading"),
     Key("spell", "s", "app.command('spell')", "Spell the word", "S", "reading"),
     Key("next", "n", "app.command('next')", "Next word", "N", "reading"),
-    Key("previous", "b", "app.command('previous')", "Previous word", "B", "reading",
-        aliases=("back-word", "prev")),
+    Key(
+        "previous",
+        "b",
+        "app.command('previous')",
+        "Previous word",
+        "B",
+        "reading",
+        aliases=("back-word", "prev"),
+    ),
     Key("line", "l", "app.command('next_line')", "Next line", "L", "reading"),
     Key("mode", "m", "app.next_mode", "Output mode: braille, audio or both", "M", "reading"),
     Key("faster", "full_stop", "app.speed(10)", "Faster reading", "Period", "reading"),
     Key("slower", "comma", "app.speed(-10)", "Slower reading", "Comma", "reading"),
-    Key("stronger", "plus,equals_sign", "app.command('stronger')", "Stronger stimulation",
-        "Plus", "reading", aliases=("up",)),
-    Key("weaker", "minus", "app.command('weaker')", "Weaker stimulation", "Minus", "reading",
-        aliases=("down",)),
+    Key(
+        "stronger",
+        "plus,equals_sign",
+        "app.command('stronger')",
+        "Stronger stimulation",
+        "Plus",
+        "reading",
+        aliases=("up",),
+    ),
+    Key(
+        "weaker",
+        "minus",
+        "app.command('weaker')",
+        "Weaker stimulation",
+        "Minus",
+        "reading",
+        aliases=("down",),
+    ),
 )
 
 #: Keys every control understands (documented and spoken with the rest; handled by the widgets).
 CONTROL_KEYS: tuple[Key, ...] = (
-    Key("activate", "space,enter", "press", "Activate the focused control", "Space or Enter",
-        "controls"),
-    Key("adjust", "left,right", "adjust", "Change the focused setting's value",
-        "Left or Right arrow", "controls"),
-    Key("focus", "tab,down", "focus_next", "Next control (Shift Tab or Up: previous)",
-        "Tab or Down arrow", "controls"),
+    Key(
+        "activate",
+        "space,enter",
+        "press",
+        "Activate the focused control",
+        "Space or Enter",
+        "controls",
+    ),
+    Key(
+        "adjust",
+        "left,right",
+        "adjust",
+        "Change the focused setting's value",
+        "Left or Right arrow",
+        "controls",
+    ),
+    Key(
+        "focus",
+        "tab,down",
+        "focus_next",
+        "Next control (Shift Tab or Up: previous)",
+        "Tab or Down arrow",
+        "controls",
+    ),
 )
 
 ALL_KEYS: tuple[Key, ...] = GLOBAL_KEYS + READING_KEYS + CONTROL_KEYS

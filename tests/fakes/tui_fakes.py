@@ -74,7 +74,11 @@ def make_rig(
     )
     backend = DemoReadingBackend(loader or (lambda: list(words)), braille, speech)
     app = FingerEyeApp(
-        backend, store, InMemoryPin(PIN), speech, self_voicing=self_voicing,
+        backend,
+        store,
+        InMemoryPin(PIN),
+        speech,
+        self_voicing=self_voicing,
         profile_name=profile_name,
     )
     return Rig(app, backend, braille, speech, store)

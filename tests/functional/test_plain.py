@@ -23,7 +23,11 @@ def spawn(tmp_path: Path, *args: str) -> tuple[pexpect.spawn, Path]:
     child = pexpect.spawn(
         sys.executable,
         ["-m", "app", "tui", "--plain", "--no-speech", "--speech-log", str(log), *args],
-        cwd=str(ROOT), env=env, timeout=20, encoding="utf-8", dimensions=(24, 100),
+        cwd=str(ROOT),
+        env=env,
+        timeout=20,
+        encoding="utf-8",
+        dimensions=(24, 100),
     )
     child.expect_exact("Finger-Eye, plain mode.")
     child.expect_exact("page ready, 60 words")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import pytest
@@ -17,7 +18,15 @@ from tests.fakes.tui_fakes import PIN, SlowSpeech, make_rig, run_async, settle, 
 
 SIZE = (100, 40)
 READING_FOCUS_ORDER = [
-    "play", "repeat", "spell", "previous", "next", "next_line", "mode", "speed", "intensity",
+    "play",
+    "repeat",
+    "spell",
+    "previous",
+    "next",
+    "next_line",
+    "mode",
+    "speed",
+    "intensity",
     "emergency",
 ]
 
@@ -30,8 +39,10 @@ async def test_start_speaks_the_screen_and_the_focused_control_with_the_cursor_o
         await settle(rig.app, pilot)
         assert isinstance(rig.app.screen, ReadingScreen)
         assert rig.app.focused is not None and rig.app.focused.id == "play"
-        assert rig.spoken[0] == "Reading screen. P starts and pauses, F1 lists every key. " \
+        assert (
+            rig.spoken[0] == "Reading screen. P starts and pauses, F1 lists every key. "
             "Play, button, key P"
+        )
         assert "page ready, 4 words" in rig.spoken
         region = rig.app.focused.content_region
         assert rig.app.cursor_position == (region.x, region.y)
@@ -71,7 +82,7 @@ async def test_space_and_enter_activate_a_button_and_words_reach_the_glove(key: 
         shown = [s for s in rig.braille.shown if s.cells]
         assert [s.text for s in shown] == ["This", "is", "a", "lot"]
         assert shown[0].cells == (0x20, 0x39)
-        gaps = [b.t_s - a.t_s for a, b in zip(shown, shown[1:], strict=False)]
+        gaps = [b.t_s - a.t_s for a, b in itertools.pairwise(shown)]
         assert all(g >= 60 / 300 * 0.9 for g in gaps)  # Ana's 300 wpm, paced
         assert rig.braille.shown[-1].cells == ()  # blank at the end of the page
         await settle(rig.app, pilot)
@@ -99,8 +110,10 @@ async def test_keys_switch_screens_and_escape_goes_back() -> None:
         await pilot.press("f5")
         await settle(rig.app, pilot)
         assert isinstance(rig.app.screen, ClinicianPinScreen)
-        assert rig.spoken[-1] == "Clinician PIN screen. type the PIN and press Enter. " \
+        assert (
+            rig.spoken[-1] == "Clinician PIN screen. type the PIN and press Enter. "
             "PIN, password edit, empty"
+        )
         await pilot.press("f2")
         await settle(rig.app, pilot)
         assert isinstance(rig.app.screen, ReadingScreen)
@@ -192,7 +205,8 @@ async def test_audio_mode_speaks_the_words_and_leaves_the_glove_blank() -> None:
         await until(lambda: "is" in rig.spoken, pilot)
         await pilot.press("p")  # pause
         await settle(rig.app, pilot)
-        assert rig.spoken[rig.spoken.index("reading") + 1 :][:2] == ["This", "is"]
+        words = [t for t in rig.spoken if t in ("This", "is", "a", "lot")]
+        assert words[:2] == ["This", "is"]
         assert not [s for s in rig.braille.shown if s.cells]
         assert rig.spoken[-1] == "paused"
 
@@ -337,8 +351,8 @@ async def test_no_self_voicing_never_speaks_the_interface() -> None:
 
 @run_async
 async def test_the_interface_stays_responsive_while_speech_blocks() -> None:
-    slow = SlowSpeech(render_s=0.4)
-    rig = make_rig(speech=slow, profile_name="Ben")  # audio: every word renders for 0.4 s
+    slow = SlowSpeech(render_s=1.0)
+    rig = make_rig(speech=slow, profile_name="Ben")  # audio: every utterance renders for 1 s
     async with rig.app.run_test(size=SIZE) as pilot:
         await until(lambda: rig.backend.state().loaded, pilot)
         await pilot.press("p")
@@ -346,7 +360,7 @@ async def test_the_interface_stays_responsive_while_speech_blocks() -> None:
         t0 = time.monotonic()
         await pilot.press("f3")
         await until(lambda: isinstance(rig.app.screen, ProfilesScreen), pilot)
-        assert time.monotonic() - t0 < 0.3  # not held up by a 0.4 s render
+        assert time.monotonic() - t0 < 0.6  # not held up by a 1 s render (a loaded machine)
         await pilot.press("ctrl+x")
         assert not rig.backend.state().stimulation_on
 

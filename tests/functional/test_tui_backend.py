@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 from collections.abc import Iterator
@@ -22,7 +23,9 @@ class Running:
     def __init__(self, mode: ReadingMode = ReadingMode.BRAILLE, wpm: int = 300) -> None:
         self.braille, self.speech = RecordingBraille(), RecordingSpeech()
         self.backend = DemoReadingBackend(
-            lambda: list(WORDS), self.braille, self.speech,
+            lambda: list(WORDS),
+            self.braille,
+            self.speech,
             ReadingSettings(mode, wpm, 2.0, 4.0, "test"),
         )
         self.events: list[ReadingEvent] = []
@@ -71,7 +74,7 @@ def test_reading_is_paced_and_ends_blank(running: Running) -> None:
     running.wait_for(lambda: running.backend.state().tracking.value == "end of page")
     shown = [s for s in running.braille.shown if s.cells]
     assert [s.text for s in shown] == ["This", "is", "a", "lot"]
-    gaps = [b.t_s - a.t_s for a, b in zip(shown, shown[1:], strict=False)]
+    gaps = [b.t_s - a.t_s for a, b in itertools.pairwise(shown)]
     assert all(g >= 0.2 * 0.9 for g in gaps)  # 300 wpm = 0.2 s a word
     assert gaps[2] >= 0.2 * 1.4  # "a" ends line 1: a longer pause before "lot"
     assert running.braille.shown[-1].cells == ()

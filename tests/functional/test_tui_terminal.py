@@ -1,4 +1,4 @@
-"""The TUI in a real terminal: the cursor a screen reader follows, NO_COLOR, and no-terminal runs."""
+"""The TUI in a real terminal: the cursor a screen reader follows, NO_COLOR, no-terminal runs."""
 
 from __future__ import annotations
 
@@ -42,8 +42,9 @@ class Tmux:
         return out.stdout
 
     def cursor(self) -> tuple[int, int, bool]:
-        x, y, flag = self.run("display", "-p", "-t", "t", "#{cursor_x} #{cursor_y} #{cursor_flag}"
-                              ).split()
+        x, y, flag = self.run(
+            "display", "-p", "-t", "t", "#{cursor_x} #{cursor_y} #{cursor_flag}"
+        ).split()
         return int(x), int(y), flag == "1"
 
     def lines(self) -> list[str]:
@@ -116,7 +117,11 @@ def _spawn(tmp_path: Path, *args: str, env: dict[str, str] | None = None) -> pex
     full_env.pop("NO_COLOR", None)
     full_env.update(env or {})
     return pexpect.spawn(
-        sys.executable, ["-m", "app", *args], cwd=str(ROOT), env=full_env, dimensions=(40, 100),
+        sys.executable,
+        ["-m", "app", *args],
+        cwd=str(ROOT),
+        env=full_env,
+        dimensions=(40, 100),
         timeout=20,
     )
 

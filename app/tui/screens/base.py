@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, ClassVar, cast
 
-from textual.binding import Binding
+from textual.binding import Binding, BindingType
 from textual.screen import Screen
 
 if TYPE_CHECKING:
@@ -18,7 +18,7 @@ class FingerEyeScreen(Screen[None]):
     TITLE_TEXT = ""
     HINT = ""  # said after the title, once, e.g. which keys matter here
 
-    BINDINGS = [
+    BINDINGS: ClassVar[list[BindingType]] = [
         Binding("down", "app.focus_next", "Next control", show=False, id="screen.down"),
         Binding("up", "app.focus_previous", "Previous control", show=False, id="screen.up"),
     ]

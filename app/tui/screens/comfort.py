@@ -46,9 +46,9 @@ class ComfortScreen(FingerEyeScreen):
         self.query_one("#comfort-profile", Static).update(
             f"Profile: {profile.name}. Clinician ceiling {profile.max_intensity_ma:g} mA."
         )
-        self.query_one("#intensity", Setting).value = (
-            f"{st.intensity_ma:g} mA of at most {st.limit_ma:g} mA"
-        )
+        self.query_one(
+            "#intensity", Setting
+        ).value = f"{st.intensity_ma:g} mA of at most {st.limit_ma:g} mA"
         self.query_one("#comfort-values", Static).update(
             f"Perception threshold: {_ma(app.draft_threshold_ma)}. "
             f"Comfort maximum: {_ma(app.draft_comfort_max_ma)}."

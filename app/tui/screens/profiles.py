@@ -6,7 +6,7 @@ from textual.app import ComposeResult
 from textual.widgets import Button, Footer, Header, Static
 
 from app.tui.screens.base import FingerEyeScreen
-from app.tui.widgets.controls import Column, ActionButton
+from app.tui.widgets.controls import ActionButton, Column
 
 
 class ProfilesScreen(FingerEyeScreen):

@@ -1,4 +1,4 @@
-"""The Reading screen: the word, its braille, a large dot diagram, mode, intensity, speed, tracking."""
+"""The Reading screen: the word, its braille, a large dot diagram, and every reading setting."""
 
 from __future__ import annotations
 
@@ -71,6 +71,6 @@ class ReadingScreen(FingerEyeScreen):
         self.query_one("#play", ActionButton).label = "Pause" if st.playing else "Play"
         self.query_one("#mode", Setting).value = st.mode.value
         self.query_one("#speed", Setting).value = f"{st.speed_wpm} words per minute"
-        self.query_one("#intensity", Setting).value = (
-            f"{st.intensity_ma:g} mA of at most {st.limit_ma:g} mA {intensity_bar(st)}"
-        )
+        self.query_one(
+            "#intensity", Setting
+        ).value = f"{st.intensity_ma:g} mA of at most {st.limit_ma:g} mA {intensity_bar(st)}"

@@ -6,7 +6,9 @@ when it gains focus.
 
 from __future__ import annotations
 
-from textual.binding import Binding
+from typing import ClassVar
+
+from textual.binding import Binding, BindingType
 from textual.containers import VerticalScroll
 from textual.reactive import reactive
 from textual.widget import Widget
@@ -18,7 +20,7 @@ from app.tui.messages import SettingChanged
 class ActionButton(Button):
     """A button that Space activates as well as Enter (Textual's reacts to Enter only)."""
 
-    BINDINGS = [
+    BINDINGS: ClassVar[list[BindingType]] = [
         Binding("enter", "press", "Activate", show=False, id="button.enter"),
         Binding("space", "press", "Activate", show=False, id="button.space"),
     ]
@@ -35,7 +37,7 @@ class ActionButton(Button):
 class Setting(Widget, can_focus=True):
     """A named value; Left and Right change it, Space and Enter step it or say it."""
 
-    BINDINGS = [
+    BINDINGS: ClassVar[list[BindingType]] = [
         Binding("left", "step(-1)", "Less", show=False, id="setting.left"),
         Binding("right", "step(1)", "More", show=False, id="setting.right"),
         Binding("space", "activate", "Activate", show=False, id="setting.space"),
