@@ -28,6 +28,7 @@ ARGUMENT_COMMANDS: tuple[tuple[str, str], ...] = (
     ("mode braille|audio|both", "Choose the output mode"),
     ("speed WPM", "Set the reading speed in words per minute"),
     ("intensity MA", "Set the intensity in milliamps (never above the ceiling)"),
+    ("level 1-10", "Set the intensity to that tenth of the ceiling (keys 1 to 9 and 0)"),
     ("profile NAME|NUMBER", "Use a profile"),
     ("status", "Say where reading is and every setting"),
     ("threshold", "Comfort: mark the intensity now as the perception threshold"),
@@ -180,6 +181,8 @@ class PlainApp:
                 char = _typed(k)
                 if char:
                     table[char] = handler
+        for n in range(1, 11):  # the digit keys of the TUI: intensity levels
+            table[str(n % 10)] = lambda _a, n=n: self.level(n)  # type: ignore[misc]
         table.update(
             {
                 "go": lambda _a: b.start(),
@@ -188,6 +191,7 @@ class PlainApp:
                 "pause": lambda _a: b.pause(),
                 "speed": lambda a: b.set_speed(int(a)),
                 "intensity": lambda a: b.set_intensity(float(a)),
+                "level": lambda a: self.level(int(a)),
                 "profile": self.use_profile,
                 "status": lambda _a: self.line(status_phrase(b.state())),
                 "threshold": lambda _a: self.mark("threshold"),
@@ -237,6 +241,12 @@ class PlainApp:
             self.backend.set_mode(ReadingMode(arg.lower()))
         except ValueError:
             self.line(f"mode {arg!r} is not braille, audio or both")
+
+    def level(self, level: int) -> None:
+        if not 1 <= level <= 10:
+            self.line(f"level {level} is not between 1 and 10")
+            return
+        self.backend.set_intensity(self.backend.state().limit_ma * level / 10)
 
     def use_profile(self, arg: str) -> None:
         names = self.profiles.names()

@@ -66,9 +66,7 @@ class FingerEyeApp(App[int]):
     CSS_PATH = "app.tcss"
     TITLE = "Finger-Eye"
     ENABLE_COMMAND_PALETTE = False  # its pop-up is not announced; F1 lists every command instead
-    BINDINGS: ClassVar[list[BindingType]] = keymap.bindings(  # type: ignore[assignment]
-        keymap.GLOBAL_KEYS + keymap.READING_KEYS
-    )
+    BINDINGS: ClassVar[list[BindingType]] = keymap.bindings(keymap.BOUND_KEYS)
 
     def __init__(
         self,
@@ -252,6 +250,14 @@ class FingerEyeApp(App[int]):
         for _ in range(step % 3):
             mode = mode.next()
         self.backend.set_mode(mode)
+
+    def action_level(self, level: int) -> None:
+        self.backend.set_intensity(self.backend.state().limit_ma * level / 10)
+
+    def action_help_quit(self) -> None:
+        # Textual only shows a silent pop-up for Control C; say it too.
+        self.announce("Control C does not quit: press Control Q to quit")
+        super().action_help_quit()
 
     def action_speed(self, delta_wpm: int) -> None:
         self.backend.set_speed(self.backend.state().speed_wpm + delta_wpm)

@@ -332,8 +332,8 @@ class DemoReadingBackend:
         st = self.state()
         wanted = round(float(intensity_ma) / INTENSITY_STEP_MA) * INTENSITY_STEP_MA
         clamped = max(0.0, min(st.limit_ma, wanted))
-        if clamped == st.intensity_ma:
-            what = "ceiling" if wanted > st.limit_ma or clamped == st.limit_ma else "minimum"
+        if clamped == st.intensity_ma and wanted != clamped:
+            what = "ceiling" if wanted > clamped else "minimum"
             self._change(EventKind.LIMIT, f"{what} {_ma(clamped)}")
             return
         detail = "at the ceiling" if wanted > clamped else ""

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from textual.binding import Binding
+from textual.binding import Binding, BindingType
 
 
 @dataclass(frozen=True)
@@ -21,6 +21,7 @@ class Key:
     scope: str = "everywhere"  # "everywhere" or the screen it belongs to
     priority: bool = False  # also works while typing in a field
     aliases: tuple[str, ...] = ()  # extra words the plain mode accepts
+    group: str = ""  # keys of one group share one help line (the digits)
 
     def binding(self) -> Binding:
         return Binding(
@@ -118,6 +119,21 @@ READING_KEYS: tuple[Key, ...] = (
     ),
 )
 
+#: Digits 1-9 and 0 set the intensity to that tenth of the limit (as the voice's "one" to "ten").
+LEVEL_KEYS: tuple[Key, ...] = tuple(
+    Key(
+        f"level-{n}",
+        str(n % 10),
+        f"app.level({n})",
+        f"Intensity level {n} of 10",
+        str(n % 10),
+        "reading",
+        group="level",
+    )
+    for n in range(1, 11)
+)
+LEVEL_HELP = "1 to 9, and 0 for 10: Intensity level, in tenths of the ceiling"
+
 #: Keys every control understands (documented and spoken with the rest; handled by the widgets).
 CONTROL_KEYS: tuple[Key, ...] = (
     Key(
@@ -146,16 +162,23 @@ CONTROL_KEYS: tuple[Key, ...] = (
     ),
 )
 
-ALL_KEYS: tuple[Key, ...] = GLOBAL_KEYS + READING_KEYS + CONTROL_KEYS
+BOUND_KEYS: tuple[Key, ...] = GLOBAL_KEYS + READING_KEYS + LEVEL_KEYS  # the app's bindings
+ALL_KEYS: tuple[Key, ...] = BOUND_KEYS + CONTROL_KEYS
 
 
-def bindings(keys: tuple[Key, ...]) -> list[Binding]:
+def bindings(keys: tuple[Key, ...]) -> list[BindingType]:
     return [k.binding() for k in keys]
 
 
 def help_lines() -> list[str]:
     """One line per key, as shown and spoken by F1."""
-    return [f"{k.spoken}: {k.description}" for k in ALL_KEYS]
+    lines = []
+    for k in ALL_KEYS:
+        if not k.group:
+            lines.append(f"{k.spoken}: {k.description}")
+        elif k is LEVEL_KEYS[0]:
+            lines.append(LEVEL_HELP)
+    return lines
 
 
 def spoken_help() -> str:

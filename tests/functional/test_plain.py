@@ -57,6 +57,12 @@ def test_reading_commands_print_one_line_each_and_never_redraw(tmp_path: Path) -
     child.expect_exact("mode audio")
     send(child, "speed 90")
     child.expect_exact("speed 90 words per minute")
+    send(child, "3")  # the TUI's digit key: a tenth of the 6 mA ceiling, three times
+    child.expect_exact("intensity 2 milliamps")
+    send(child, "level 5")
+    child.expect_exact("intensity 3 milliamps")
+    send(child, "-")
+    child.expect_exact("intensity 2.5 milliamps")
     send(child, "status")
     child.expect(r"paused, word '\w+', word \d of 60, line 1, mode audio, intensity 2.5 milliamps")
     send(child, "x")

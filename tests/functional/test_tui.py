@@ -132,7 +132,9 @@ async def test_f1_lists_and_speaks_every_key() -> None:
         assert isinstance(rig.app.screen, HelpScreen)
         spoken = rig.spoken[-1]
         for key in keymap.ALL_KEYS:
-            assert f"{key.spoken}: {key.description}" in spoken
+            if not key.group:
+                assert f"{key.spoken}: {key.description}" in spoken
+        assert keymap.LEVEL_HELP in spoken
         lines = [str(w.render()) for w in rig.app.screen.query("HelpLine")]
         assert lines == keymap.help_lines()
         await pilot.press("down")
@@ -176,6 +178,27 @@ async def test_intensity_changes_are_announced_and_bounded_by_the_ceiling() -> N
         await settle(rig.app, pilot)
         assert rig.backend.state().intensity_ma == 3.0
         assert rig.spoken[-1] == "intensity 3 milliamps"
+
+
+@run_async
+async def test_digits_set_the_intensity_level_and_control_c_says_how_to_quit() -> None:
+    rig = make_rig()  # Ana: ceiling 4 mA
+    async with rig.app.run_test(size=SIZE) as pilot:
+        await settle(rig.app, pilot)
+        await pilot.press("5")
+        await settle(rig.app, pilot)
+        assert rig.spoken[-1] == "intensity 2 milliamps"  # half of 4 mA: already there, said
+        await pilot.press("0")
+        await settle(rig.app, pilot)
+        assert rig.backend.state().intensity_ma == 4.0
+        assert rig.spoken[-1] == "intensity 4 milliamps"
+        await pilot.press("1")
+        await settle(rig.app, pilot)
+        assert rig.spoken[-1] == "intensity 0.5 milliamps"
+        await pilot.press("ctrl+c")
+        await settle(rig.app, pilot)
+        assert rig.spoken[-1] == "Control C does not quit: press Control Q to quit"
+        assert rig.app.is_running
 
 
 @run_async
