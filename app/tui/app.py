@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 from typing import Any, ClassVar
@@ -9,6 +10,7 @@ from typing import Any, ClassVar
 from textual import events, work
 from textual.app import App
 from textual.binding import BindingType
+from textual.css.query import NoMatches
 from textual.filter import Monochrome, NoColor
 from textual.geometry import Offset
 from textual.theme import Theme
@@ -99,6 +101,8 @@ class FingerEyeApp(App[int]):
         self._announced_screen: FingerEyeScreen | None = None
         self._announced_widget: Widget | None = None
         self._quiet_profile_events = 0
+        self._spoke_title = False
+        self._held_news: list[str] = []
         self._stop_reading = threading.Event()
         self._unsubscribe = backend.subscribe(self._on_backend_event)
 
@@ -174,6 +178,7 @@ class FingerEyeApp(App[int]):
             text = f"{screen.spoken_title()}. {text}"
             self._announced_screen = screen
         self.announce(text)
+        self._release_news()
 
     def screen_arrived(self, screen: FingerEyeScreen) -> None:
         """Called when a screen becomes active; says its title if no focus change will."""
@@ -185,9 +190,16 @@ class FingerEyeApp(App[int]):
                 self._announced_widget = screen.focused
                 focused = f". {spoken_for(screen.focused)}" if screen.focused else ""
                 self.announce(f"{screen.spoken_title()}{focused}")
+                self._release_news()
                 self.place_cursor()
 
         self.set_timer(0.05, announce_if_silent)
+
+    def _release_news(self) -> None:
+        self._spoke_title = True
+        for phrase in self._held_news:
+            self.announcer.say(phrase, interrupt=False)
+        self._held_news.clear()
 
     def action_where_am_i(self) -> None:
         screen = self.screen
@@ -300,14 +312,24 @@ class FingerEyeApp(App[int]):
         for screen in self.screen_stack:  # screens underneath are current when they come back
             show = getattr(screen, "show_state", None)
             if callable(show):
-                show(message.event.state)
+                # A screen not composed yet shows the state from its own on_mount.
+                with contextlib.suppress(NoMatches):
+                    show(message.event.state)
         if message.event.kind is EventKind.PROFILE and self._quiet_profile_events:
             self._quiet_profile_events -= 1  # a save the user was already told about
             return
         phrase = event_phrase(message.event)
-        if phrase:
-            # News nobody asked for (the page is ready) waits its turn; answers interrupt.
-            self.announcer.say(phrase, interrupt=message.event.kind not in NEWS)
+        if not phrase:
+            pass
+        elif message.event.kind in NEWS:
+            # News nobody asked for (the page is ready) waits its turn, and never comes before
+            # the first screen's title: that is what a user hears first.
+            if self._announced_screen is None and not self._spoke_title:
+                self._held_news.append(phrase)
+            else:
+                self.announcer.say(phrase, interrupt=False)
+        else:
+            self.announcer.say(phrase)
         self.call_after_refresh(self.place_cursor)
 
     # -- profiles and ceilings ------------------------------------------------------------------

@@ -374,8 +374,8 @@ async def test_no_self_voicing_never_speaks_the_interface() -> None:
 
 @run_async
 async def test_the_interface_stays_responsive_while_speech_blocks() -> None:
-    slow = SlowSpeech(render_s=1.0)
-    rig = make_rig(speech=slow, profile_name="Ben")  # audio: every utterance renders for 1 s
+    slow = SlowSpeech(render_s=3.0)
+    rig = make_rig(speech=slow, profile_name="Ben")  # audio: every utterance renders for 3 s
     async with rig.app.run_test(size=SIZE) as pilot:
         await until(lambda: rig.backend.state().loaded, pilot)
         await pilot.press("p")
@@ -383,7 +383,7 @@ async def test_the_interface_stays_responsive_while_speech_blocks() -> None:
         t0 = time.monotonic()
         await pilot.press("f3")
         await until(lambda: isinstance(rig.app.screen, ProfilesScreen), pilot)
-        assert time.monotonic() - t0 < 0.6  # not held up by a 1 s render (a loaded machine)
+        assert time.monotonic() - t0 < 1.5  # not held up by a 3 s render (even when loaded)
         await pilot.press("ctrl+x")
         assert not rig.backend.state().stimulation_on
 
