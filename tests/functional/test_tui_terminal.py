@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -10,7 +11,7 @@ import subprocess
 import sys
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pexpect
@@ -20,6 +21,21 @@ from tests.cli_helpers import fingereye
 
 ROOT = Path(__file__).resolve().parents[2]
 needs_tmux = pytest.mark.skipif(shutil.which("tmux") is None, reason="tmux is not installed")
+
+
+def eventually(check: Callable[[], bool], what: str, timeout_s: float = 8.0) -> None:
+    """Poll until ``check()`` holds: a shared, loaded machine redraws when it can."""
+    deadline = time.monotonic() + timeout_s
+    while not check():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"never happened: {what}")
+        time.sleep(0.1)
+
+
+def _spoken(log: Path) -> list[str]:
+    if not log.exists():
+        return []
+    return [json.loads(line)["text"] for line in log.read_text(encoding="utf-8").splitlines()]
 
 
 def _first_utterance(log: Path, timeout_s: float = 20.0) -> dict[str, object]:
@@ -55,8 +71,9 @@ class Tmux:
         return self.lines()[y][x : x + width]
 
     def keys(self, *keys: str) -> None:
-        self.run("send-keys", "-t", "t", *keys)
-        time.sleep(0.4)
+        for key in keys:  # one at a time, as typed: a burst can outrun a loaded machine
+            self.run("send-keys", "-t", "t", key)
+            time.sleep(0.15)
 
 
 @pytest.fixture
@@ -71,7 +88,9 @@ def tmux_tui(tmp_path: Path) -> Iterator[tuple[Tmux, Path]]:
     tmux.run("new-session", "-d", "-s", "t", "-x", "100", "-y", "40", command)
     try:
         _first_utterance(log)
-        time.sleep(0.5)
+        # The layout settles once the page is read (the dot diagram takes its height then).
+        eventually(lambda: "page ready, 60 words" in _spoken(log), "the page was read", 30)
+        eventually(lambda: "Play" in tmux.text_at_cursor(8), "the cursor on Play")
         yield tmux, log
     finally:
         tmux.run("kill-server")
@@ -84,12 +103,12 @@ def test_the_real_cursor_is_visible_and_follows_focus(tmux_tui: tuple[Tmux, Path
     assert visible
     assert "Play" in tmux.text_at_cursor(8)
     tmux.keys("Tab")
-    assert "Repeat" in tmux.text_at_cursor(10)
+    eventually(lambda: "Repeat" in tmux.text_at_cursor(10), "the cursor on Repeat")
     assert tmux.cursor()[1] == y and tmux.cursor()[0] > x  # along the row of buttons
     tmux.keys("Down", "Down", "Down", "Down", "Down")  # spell, previous, next, next line, mode
-    assert tmux.text_at_cursor(16) == "▶ Mode: braille "
+    eventually(lambda: tmux.text_at_cursor(16) == "▶ Mode: braille ", "the cursor on Mode")
     tmux.keys("F3")
-    assert "default, in use" in tmux.text_at_cursor(20)
+    eventually(lambda: "default, in use" in tmux.text_at_cursor(20), "the cursor on a profile")
     assert tmux.cursor()[2]
 
 
@@ -99,17 +118,22 @@ def test_keys_in_a_real_terminal_change_the_screen_and_are_spoken(
 ) -> None:
     tmux, log = tmux_tui
     tmux.keys("Tab", "Tab", "Tab", "Tab", "Tab", "Tab", "Tab", "Tab")  # Intensity
+    eventually(lambda: "Intensity" in tmux.text_at_cursor(12), "the cursor on Intensity")
     tmux.keys("Right")
-    assert any("Intensity: 2.5 mA" in line for line in tmux.lines()), "\n".join(tmux.lines())
+    eventually(
+        lambda: any("Intensity: 2.5 mA" in line for line in tmux.lines()), "2.5 mA on screen"
+    )
     tmux.keys("C-x")
-    assert any("STOPPED: stimulation off" in line for line in tmux.lines())
-    spoken = [json.loads(line)["text"] for line in log.read_text(encoding="utf-8").splitlines()]
+    eventually(
+        lambda: any("STOPPED: stimulation off" in line for line in tmux.lines()), "STOPPED shown"
+    )
+    stop = "emergency stop, stimulation off. Press P to read again"
+    eventually(lambda: _spoken(log)[-1] == stop, "the stop announced")
+    spoken = _spoken(log)
     assert spoken[0].startswith("Reading screen.")
     assert "intensity 2.5 milliamps" in spoken
-    assert spoken[-1] == "emergency stop, stimulation off. Press P to read again"
     tmux.keys("C-q")
-    time.sleep(0.5)
-    assert not tmux.run("list-sessions").strip() or "dead" in tmux.run("list-panes", "-a")
+    eventually(lambda: not tmux.run("list-sessions").strip(), "the app quit and its window closed")
 
 
 def _spawn(tmp_path: Path, *args: str, env: dict[str, str] | None = None) -> pexpect.spawn:
@@ -129,14 +153,18 @@ def _spawn(tmp_path: Path, *args: str, env: dict[str, str] | None = None) -> pex
 def _run_and_quit(tmp_path: Path, env: dict[str, str] | None = None) -> bytes:
     log = tmp_path / "speech.jsonl"
     child = _spawn(tmp_path, "tui", "--no-speech", "--speech-log", str(log), env=env)
-    _first_utterance(log)
-    time.sleep(0.5)
     out = b""
+    deadline = time.monotonic() + 30
+    # Read all along (a full pty would stall the app) until the page is read and the screen idle.
+    while "page ready, 60 words" not in _spoken(log) and time.monotonic() < deadline:
+        with contextlib.suppress(pexpect.TIMEOUT):
+            out += child.read_nonblocking(65536, timeout=0.1)
     try:
         while True:
-            out += child.read_nonblocking(65536, timeout=0.5)
+            out += child.read_nonblocking(65536, timeout=0.7)
     except pexpect.TIMEOUT:
         pass
+    assert "page ready, 60 words" in _spoken(log)
     child.sendcontrol("q")
     child.expect(pexpect.EOF)
     child.close()
