@@ -2,10 +2,21 @@
 
 from __future__ import annotations
 
+import re
+
 from app.tui.backend import EventKind, ReadingEvent, ReadingState
 
 #: Changes nobody pressed a key for: queued rather than cutting off what is being said.
 NEWS = frozenset({EventKind.LOADED, EventKind.ERROR, EventKind.END})
+
+
+_BAR = re.compile(r"\s*\[[#.]+\]")
+_MA = re.compile(r"(\d) mA\b")
+
+
+def speakable(text: str) -> str:
+    """Screen text as it should be heard: no bar drawings, units in words."""
+    return _MA.sub(r"\1 milliamps", _BAR.sub("", text))
 
 
 def milliamps(value: float) -> str:

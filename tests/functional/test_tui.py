@@ -166,8 +166,7 @@ async def test_intensity_changes_are_announced_and_bounded_by_the_ceiling() -> N
         rig.app.screen.query_one("#intensity").focus()
         await settle(rig.app, pilot)
         assert rig.spoken[-1] == (
-            "Intensity, 2.5 mA of at most 4 mA [############........], setting, "
-            "Left and Right change it"
+            "Intensity, 2.5 milliamps of at most 4 milliamps, setting, Left and Right change it"
         )
         for _ in range(6):
             await pilot.press("right")

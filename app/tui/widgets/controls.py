@@ -15,6 +15,7 @@ from textual.widget import Widget
 from textual.widgets import Button, Input, Static
 
 from app.tui.messages import SettingChanged
+from app.tui.phrases import speakable
 
 
 class ActionButton(Button):
@@ -66,7 +67,7 @@ class Setting(Widget, can_focus=True):
 
     def spoken(self) -> str:
         how = "Space or Left and Right change it" if self.cycles else "Left and Right change it"
-        return f"{self.label}, {self.value}, setting, {how}"
+        return f"{self.label}, {speakable(self.value)}, setting, {how}"
 
     def action_step(self, step: int) -> None:
         self.post_message(SettingChanged(self.id or self.label, step))
