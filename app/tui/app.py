@@ -85,6 +85,8 @@ class FingerEyeApp(App[int]):
         if self.no_color:
             # Textual greys colours out under NO_COLOR; the convention is no colour codes at all.
             self._filters = [NoColor() if isinstance(f, Monochrome) else f for f in self._filters]
+        # No animated scrolling: the cursor (and a magnifier) must land on the control at once.
+        self.animation_level = "none"
         self.backend = backend
         self.profiles = profiles
         self.pin_check = pin_check
