@@ -28,22 +28,16 @@ class Key:
             self.keys,
             self.action,
             self.description,
-            show=self.show,
+            show=False,  # the screens write their key hint out in full (widgets.KeyHint)
             key_display=self.display,
             priority=self.priority,
             id=self.id,
         )
 
     @property
-    def show(self) -> bool:
-        return self.id in _FOOTER
-
-    @property
     def display(self) -> str:
         return self.spoken.replace("Control ", "^").split(" or ")[0]
 
-
-_FOOTER = {"help", "stop", "back", "play"}
 
 GLOBAL_KEYS: tuple[Key, ...] = (
     Key("help", "f1", "app.help", "Help: list and speak every key", "F1"),

@@ -412,3 +412,18 @@ async def test_quit_ends_the_app_and_the_reading_worker() -> None:
         await pilot.pause()
     assert rig.app.return_value == 0
     assert rig.app._stop_reading.is_set()
+
+
+@run_async
+async def test_on_an_80_by_24_terminal_focus_scrolls_every_control_into_view() -> None:
+    rig = make_rig()
+    async with rig.app.run_test(size=(80, 24)) as pilot:
+        await until(lambda: rig.backend.state().loaded, pilot)
+        for expected in READING_FOCUS_ORDER:
+            focused = rig.app.focused
+            assert focused is not None and focused.id == expected
+            await pilot.pause()
+            region = focused.content_region
+            assert 0 < region.y < 23, f"{expected} is off the screen"
+            assert rig.app.cursor_position == (region.x, region.y)
+            await pilot.press("tab")

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 from textual.app import ComposeResult
-from textual.containers import Vertical
-from textual.widgets import Button, Footer, Header, Input, Static
+from textual.widgets import Button, Header, Input, Static
 
 from app.errors import BadInput
 from app.tui.backend import HARDWARE_MAX_MA, INTENSITY_STEP_MA
 from app.tui.messages import SettingChanged
 from app.tui.screens.base import FingerEyeScreen
-from app.tui.widgets.controls import ActionButton, Setting
+from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 
 
 class ClinicianPinScreen(FingerEyeScreen):
@@ -20,12 +19,12 @@ class ClinicianPinScreen(FingerEyeScreen):
 
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
-        with Vertical(id="pin-body"):
+        with Column(id="pin-body"):
             yield Static("Clinician access. Type the PIN, then Enter.")
             yield Input(placeholder="PIN", password=True, id="pin", max_length=12)
             yield ActionButton("Unlock", id="unlock")
             yield Static("", id="pin-result")
-        yield Footer()
+        yield KeyHint()
 
     def on_input_submitted(self, event: Input.Submitted) -> None:
         event.stop()
@@ -56,14 +55,14 @@ class ClinicianScreen(FingerEyeScreen):
         self.max_intensity_ma = profile.max_intensity_ma
         self.max_session_minutes = profile.max_session_minutes
         yield Header(show_clock=False, icon="")
-        with Vertical(id="clinician-body"):
+        with Column(id="clinician-body"):
             yield Static(f"Profile: {profile.name}", id="clinician-profile")
             yield Setting("Maximum intensity", self._intensity_text(), id="ceiling-ma")
             yield Setting("Maximum session", self._minutes_text(), id="ceiling-minutes")
             yield ActionButton("Save ceilings", id="save-ceilings")
             yield ActionButton("Lock", id="lock", hint="leave clinician access")
             yield Static("", id="clinician-result")
-        yield Footer()
+        yield KeyHint()
 
     def _intensity_text(self) -> str:
         return f"{self.max_intensity_ma:g} mA"

@@ -7,12 +7,11 @@ plugs in here; this screen is the part every user needs: feel, adjust, mark, sav
 from __future__ import annotations
 
 from textual.app import ComposeResult
-from textual.containers import Vertical
-from textual.widgets import Button, Footer, Header, Static
+from textual.widgets import Button, Header, Static
 
 from app.tui.backend import ReadingState
 from app.tui.screens.base import FingerEyeScreen
-from app.tui.widgets.controls import ActionButton, Setting
+from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 
 
 def _ma(value: float | None) -> str:
@@ -26,7 +25,7 @@ class ComfortScreen(FingerEyeScreen):
 
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
-        with Vertical(id="comfort-body"):
+        with Column(id="comfort-body"):
             yield Static("", id="comfort-profile")
             yield Setting("Intensity", "", id="intensity")
             yield Static("", id="comfort-values")
@@ -34,7 +33,7 @@ class ComfortScreen(FingerEyeScreen):
             yield ActionButton("Mark as comfort maximum", id="mark-comfort")
             yield ActionButton("Save to profile", id="save-comfort")
             yield ActionButton("Emergency stop", id="emergency", hint="keys Control X or F12")
-        yield Footer()
+        yield KeyHint()
 
     def on_mount(self) -> None:
         super().on_mount()

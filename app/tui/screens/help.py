@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from textual.app import ComposeResult
-from textual.widgets import Footer, Header
+from textual.widgets import Header
 
 from app.tui import keymap
 from app.tui.screens.base import FingerEyeScreen
-from app.tui.widgets.controls import Column, HelpLine
+from app.tui.widgets.controls import Column, HelpLine, KeyHint
 
 
 class HelpScreen(FingerEyeScreen):
@@ -24,4 +24,4 @@ class HelpScreen(FingerEyeScreen):
         with Column(id="help-body"):
             for line in keymap.help_lines():
                 yield HelpLine(line)
-        yield Footer()
+        yield KeyHint()

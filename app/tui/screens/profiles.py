@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from textual.app import ComposeResult
-from textual.widgets import Button, Footer, Header, Static
+from textual.widgets import Button, Header, Static
 
 from app.tui.screens.base import FingerEyeScreen
-from app.tui.widgets.controls import ActionButton, Column
+from app.tui.widgets.controls import ActionButton, Column, KeyHint
 
 
 class ProfilesScreen(FingerEyeScreen):
@@ -28,7 +28,7 @@ class ProfilesScreen(FingerEyeScreen):
                     hint=f"{profile.summary()}, {i + 1} of {len(names)}",
                     name=name,
                 )
-        yield Footer()
+        yield KeyHint()
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
         if event.button.name:

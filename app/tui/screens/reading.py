@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from textual.app import ComposeResult
-from textual.containers import Horizontal, Vertical
-from textual.widgets import Footer, Header, Static
+from textual.containers import Horizontal
+from textual.widgets import Header, Static
 
 from app.tui.backend import ReadingState
 from app.tui.screens.base import FingerEyeScreen
-from app.tui.widgets.controls import ActionButton, Setting
+from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 from app.tui.widgets.dot_diagram import DotDiagram
 from drivers.cells import to_unicode
 
@@ -28,7 +28,7 @@ class ReadingScreen(FingerEyeScreen):
 
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
-        with Vertical(id="reading-body"):
+        with Column(id="reading-body"):
             yield Static("Word: (loading the page)", id="word")
             yield Static("Braille:", id="braille")
             yield DotDiagram("(no cell)", id="diagram")
@@ -46,7 +46,7 @@ class ReadingScreen(FingerEyeScreen):
             yield Setting("Speed", "60 words per minute", id="speed")
             yield Setting("Intensity", "0 mA", id="intensity")
             yield ActionButton("Emergency stop", id="emergency", hint="keys Control X or F12")
-        yield Footer()
+        yield KeyHint()
 
     def on_mount(self) -> None:
         super().on_mount()

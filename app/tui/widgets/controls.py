@@ -14,6 +14,7 @@ from textual.reactive import reactive
 from textual.widget import Widget
 from textual.widgets import Button, Input, Static
 
+from app.tui import keymap
 from app.tui.messages import SettingChanged
 from app.tui.phrases import speakable
 
@@ -102,3 +103,15 @@ def spoken_for(widget: Widget) -> str:
 
 class Column(VerticalScroll, can_focus=False):
     """A scrolling column that never takes focus itself: focus goes to the controls in it."""
+
+
+class KeyHint(Static):
+    """The always-useful keys, written out in full on the last line (Textual's footer truncates
+    long descriptions, and its key symbols are hard to read magnified)."""
+
+    KEY_IDS = ("help", "stop", "back", "quit")
+
+    def __init__(self) -> None:
+        keys = {k.id: k for k in keymap.GLOBAL_KEYS}
+        text = "   ".join(f"{keys[i].spoken.split(' or ')[0]} {i}" for i in self.KEY_IDS)
+        super().__init__(text, id="key-hint")
