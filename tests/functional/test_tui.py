@@ -254,6 +254,11 @@ async def test_emergency_stop_works_while_typing_a_pin_and_blanks_the_glove() ->
         await settle(rig.app, pilot)
         status = str(rig.app.screen.query_one("#status").render())
         assert status == "Status: STOPPED: stimulation off (P reads again)"
+        await pilot.press("p")  # read again, then stop with the on-screen button and Space
+        await until(lambda: rig.backend.state().stimulation_on, pilot)
+        rig.app.screen.query_one("#emergency").focus()
+        await pilot.press("space")
+        assert not rig.backend.state().stimulation_on
 
 
 @run_async

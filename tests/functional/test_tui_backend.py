@@ -160,3 +160,25 @@ def test_pin_lockout_uses_the_clock() -> None:
     assert not pin.verify("4321").ok
     now[0] = 31.0
     assert pin.verify("4321").ok
+
+
+def test_announcements_interrupt_each_other_but_news_waits_its_turn() -> None:
+    from app.tui.announcer import Announcer
+    from tests.fakes.tui_fakes import SlowSpeech
+
+    speech = SlowSpeech(render_s=0.3)
+    announcer = Announcer(speech)
+    try:
+        announcer.say("Reading screen")
+        time.sleep(0.1)  # being rendered now
+        announcer.say("page ready", interrupt=False)
+        announcer.say("intensity 2.5 milliamps")
+        announcer.say("intensity 3 milliamps")  # replaces 2.5 before it is spoken
+        assert announcer.idle(5.0)
+        assert speech.texts == ["Reading screen", "intensity 3 milliamps", "page ready"]
+        assert speech.stopped == 3  # every answer cuts off what is playing; news never does
+        announcer.enabled = False
+        announcer.say("nobody hears this")
+        assert announcer.idle(1.0) and speech.texts[-1] == "page ready"
+    finally:
+        announcer.close()
