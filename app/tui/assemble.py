@@ -10,12 +10,14 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.output import warn
 from app.tui.backend import ReadingBackend
 from app.tui.clinician import InMemoryPin, NoClinicianPin, PinCheck
 from app.tui.demo_backend import DemoReadingBackend, page_loader
 from app.tui.profiles import InMemoryProfiles, ProfileSource, TuiProfile
 from app.tui.speech_log import LoggedSpeech
 from drivers.braille_out.base import BrailleOutput, NullBraille, RecordingBraille
+from drivers.errors import MissingDriverDependency
 from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
 PIN_ENV = "FINGEREYE_CLINICIAN_PIN"
@@ -37,7 +39,14 @@ class Seams:
 
 def open_speech(enabled: bool = True, log_path: Path | None = None) -> SpeechOutput:
     """espeak-ng to the sound card (or its null sink), else silence; optionally logged."""
-    speech: SpeechOutput = EspeakSpeech() if enabled and EspeakSpeech.check() else NullSpeech()
+    speech: SpeechOutput = NullSpeech()
+    if enabled and EspeakSpeech.check():
+        try:
+            speech = EspeakSpeech()
+        except MissingDriverDependency as exc:
+            # Said before the screen is taken; the app still runs (braille, or the user's own
+            # screen reader) rather than refusing to start.
+            warn(f"fingereye: no speech: {exc}")
     return LoggedSpeech(speech, log_path) if log_path else speech
 
 

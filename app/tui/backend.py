@@ -73,6 +73,7 @@ class EventKind(enum.StrEnum):
     INTENSITY = "intensity"
     LIMIT = "limit"  # a request was clamped at a bound (ceiling, zero, speed range)
     STOPPED = "stopped"  # emergency stop
+    TRACKING = "tracking"  # the follower's state changed (lost the line, found it again)
     PROFILE = "profile"
     ERROR = "error"
 

@@ -7,7 +7,7 @@ import re
 from app.tui.backend import EventKind, ReadingEvent, ReadingState
 
 #: Changes nobody pressed a key for: queued rather than cutting off what is being said.
-NEWS = frozenset({EventKind.LOADED, EventKind.ERROR, EventKind.END})
+NEWS = frozenset({EventKind.LOADED, EventKind.ERROR, EventKind.END, EventKind.TRACKING})
 
 
 _BAR = re.compile(r"\s*\[[#.]+\]")
@@ -70,6 +70,8 @@ def event_phrase(event: ReadingEvent) -> str | None:
         if not st.word_count:
             return "the page has no words"
         return f"page ready, {st.word_count} words"
+    if kind is EventKind.TRACKING:
+        return f"tracking: {st.tracking.value}"
     if kind is EventKind.ERROR:
         return f"error: {event.detail}"
     return None  # WORD and SPELL: the word itself is presented (braille or speech)

@@ -6,7 +6,7 @@ import asyncio
 import functools
 import time
 from collections.abc import Callable, Coroutine, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from app.demo import DemoWord
@@ -48,7 +48,6 @@ class Rig:
     braille: RecordingBraille
     speech: RecordingSpeech
     profiles: InMemoryProfiles
-    said: list[str] = field(default_factory=list)
 
     @property
     def spoken(self) -> list[str]:

@@ -182,3 +182,16 @@ def test_announcements_interrupt_each_other_but_news_waits_its_turn() -> None:
         assert announcer.idle(1.0) and speech.texts[-1] == "page ready"
     finally:
         announcer.close()
+
+
+def test_every_event_kind_but_words_has_something_to_say() -> None:
+    from app.tui.backend import ReadingState, Tracking
+    from app.tui.phrases import event_phrase
+
+    st = ReadingState(tracking=Tracking.LOST, word_count=3, intensity_ma=4.5)
+    silent = {EventKind.WORD, EventKind.SPELL}  # the word itself is presented
+    for kind in EventKind:
+        phrase = event_phrase(ReadingEvent(kind, st, "detail"))
+        assert (phrase is None) == (kind in silent), kind
+    assert event_phrase(ReadingEvent(EventKind.TRACKING, st)) == "tracking: lost the line"
+    assert event_phrase(ReadingEvent(EventKind.INTENSITY, st)) == "intensity 4.5 milliamps"
