@@ -10,7 +10,6 @@ import shutil
 import subprocess
 import sys
 import time
-import uuid
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -53,7 +52,7 @@ class Tmux:
 
     def run(self, *args: str) -> str:
         out = subprocess.run(
-            ["tmux", "-L", self.socket, *args], capture_output=True, text=True, timeout=10
+            ["tmux", "-S", self.socket, *args], capture_output=True, text=True, timeout=10
         )
         return out.stdout
 
@@ -79,7 +78,7 @@ class Tmux:
 @pytest.fixture
 def tmux_tui(tmp_path: Path) -> Iterator[tuple[Tmux, Path]]:
     log = tmp_path / "speech.jsonl"
-    tmux = Tmux(f"fe-test-{uuid.uuid4().hex[:8]}")
+    tmux = Tmux(str(tmp_path / "tmux.sock"))  # a private server, its socket gone with tmp_path
     # tmux sizes a detached session after starting its command: wait so the app starts at 100x40.
     command = (
         f"sleep 0.5; cd {ROOT} && FINGEREYE_HOME={tmp_path} {sys.executable} -m app tui "
