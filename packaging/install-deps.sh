@@ -10,6 +10,7 @@ REQUIRED=(
   liblouis20 liblouis-data python3-louis
   libportaudio2 alsa-utils sox
   i2c-tools
+  tmux
 )
 OPTIONAL=(brltty python3-brlapi)
 
