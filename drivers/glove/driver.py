@@ -1,0 +1,663 @@
+"""The electrotactile glove driver: register writes, heartbeat, regulation and safety.
+
+The board generates the pulse train; the driver only writes registers: the dot mask of the cell,
+each electrode's (phase 1, phase 2) DAC codes, the current clamp and the timing. A background
+thread sends the watchdog heartbeat every 20 ms (sleeping on an Event, never busy-waiting), reads
+the sensed pulses, regulates each electrode's voltage on its sensed current (skin impedance
+drifts), ramps intensity changes and watches for faults. Any fault or an emergency stop sets the
+output to zero, latches, and is reported to listeners as a typed event; ``rearm()`` restarts.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import queue
+import threading
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import TypeVar
+
+from drivers.bus import I2CBus
+from drivers.cells import Cell, ElectrodeMap, check_cell, electrode_map_for
+from drivers.glove import registers as R
+from drivers.glove import safety
+from drivers.glove.clock import Clock, RealClock
+from drivers.glove.errors import GloveFault, GloveNotFound, StimulationStopped
+from drivers.glove.events import (
+    CellPresented,
+    ElectrodeSecond,
+    EmergencyStop,
+    FaultEvent,
+    FaultKind,
+    GloveEvent,
+    IntensityChanged,
+    Rearmed,
+    TelemetrySecond,
+)
+from drivers.glove.hv_identification import NOMINAL, HvCalibration, identify_hv
+from drivers.glove.link import BoardLink
+from drivers.glove.settings import StimulationSettings
+
+log = logging.getLogger(__name__)
+
+HEARTBEAT_S = 0.02  # five heartbeats per 100 ms watchdog window
+DISARM_ATTEMPTS = 3
+Listener = Callable[[GloveEvent], None]
+T = TypeVar("T")
+
+
+@dataclass
+class _Second:
+    """Per-electrode telemetry accumulated over one second."""
+
+    pulses: int = 0
+    samples: int = 0
+    sum_ma: float = 0.0
+    sum_v: float = 0.0
+    max_ma: float = 0.0
+    max_v: float = 0.0
+
+
+@dataclass
+class _ElectrodeState:
+    impedance_ohm: float = safety.PROBE_IMPEDANCE_OHM
+    measured: bool = False
+    codes: tuple[int, int] | None = None
+    last_count: int | None = None
+    second: _Second = field(default_factory=_Second)
+
+
+class GloveDriver:
+    """Drive one glove's stimulator board over an I2C bus (real or simulated)."""
+
+    def __init__(
+        self,
+        bus: I2CBus,
+        settings: StimulationSettings | None = None,
+        *,
+        address: int = R.DEFAULT_ADDRESS,
+        electrode_map: ElectrodeMap | None = None,
+        calibration: HvCalibration | None = None,
+        clock: Clock | None = None,
+        background: bool = True,
+        identify_hv_on_open: bool = True,
+    ) -> None:
+        self.link = BoardLink(bus, address)
+        self.settings = settings or StimulationSettings()
+        self.clock = clock or RealClock()
+        self.calibration = calibration
+        self.background = background
+        self._identify_on_open = identify_hv_on_open
+        self._map = electrode_map
+        self.identity: R.Identity | None = None
+        self._lock = threading.RLock()
+        self._stop_flag = threading.Event()  # set by emergency_stop without waiting for the lock
+        self._closing = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._dispatcher: threading.Thread | None = None
+        self._events: queue.SimpleQueue[GloveEvent | None] = queue.SimpleQueue()
+        self._listeners: list[Listener] = []
+        self._latched: FaultEvent | EmergencyStop | None = None
+        self._armed = False
+        self._opened = False
+        self._electrodes: list[_ElectrodeState] = []
+        self._target_ma = self.settings.max_current_ma
+        self._level_ma = 0.0
+        self._ramp_t = 0.0
+        self._mask = 0  # the cell's electrodes
+        self._board_mask = 0  # what the board pulses (electrodes too weak to balance left out)
+        self._cell: Cell = 0
+        self._cell_until: float | None = None
+        self._heartbeat = 0
+        self._second_start = 0.0
+
+    # ----------------------------------------------------------------- life cycle
+    def open(self) -> GloveDriver:
+        """Check the board's identity, configure it, identify the HV converter, arm."""
+        with self._lock:
+            ident = R.parse_identity(self._guard(lambda: self.link.read(R.IDENTITY)))
+            if ident.who_am_i != R.WHO_AM_I_VALUE:
+                raise GloveNotFound(
+                    f"device at 0x{self.link.address:02X} is not a Finger-Eye glove "
+                    f"(WHO_AM_I 0x{ident.who_am_i:02X})"
+                )
+            if ident.fw_major != R.FIRMWARE_MAJOR:
+                raise GloveNotFound(
+                    f"glove firmware {ident.fw_major}.{ident.fw_minor} is not supported "
+                    f"(need {R.FIRMWARE_MAJOR}.x)"
+                )
+            if ident.electrodes not in (6, 8):
+                raise GloveNotFound(f"glove reports {ident.electrodes} electrodes (6 or 8)")
+            self.identity = ident
+            if self._map is None:
+                self._map = electrode_map_for(ident.electrodes)
+            if self._map.electrode_count != ident.electrodes:
+                raise GloveNotFound(
+                    f"electrode map has {self._map.electrode_count} electrodes, "
+                    f"the glove {ident.electrodes}"
+                )
+            self._electrodes = [_ElectrodeState() for _ in range(ident.electrodes)]
+            self._guard(self._disarm_board)
+            self._guard(lambda: self.link.write(R.FAULT_CLEAR, R.FAULT_CLEAR_KEY))
+            if self.calibration is None:
+                if self._identify_on_open:
+                    self.calibration, _ = identify_hv(self.link, self.clock, serial=ident.serial)
+                else:
+                    self.calibration = NOMINAL
+            self._opened = True
+            self._arm()
+            self.measure_impedances()
+        if self.background:
+            self._thread = threading.Thread(target=self._run, name="glove-heartbeat", daemon=True)
+            self._thread.start()
+            self._dispatcher = threading.Thread(
+                target=self._dispatch_loop, name="glove-events", daemon=True
+            )
+            self._dispatcher.start()
+        self._dispatch_now()
+        return self
+
+    def __enter__(self) -> GloveDriver:
+        return self.open() if not self._opened else self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Leave every output at zero and stop the heartbeat (the board's watchdog backs this)."""
+        self._closing.set()
+        self._stop_flag.set()  # no further heartbeats even if a write below fails
+        try:
+            with self._lock:
+                if self._opened:
+                    self._zero_outputs()
+                self._armed = False
+                self._opened = False
+        finally:
+            if self._thread is not None and self._thread is not threading.current_thread():
+                self._thread.join(timeout=2.0)
+            self._thread = None
+            self._events.put(None)
+            if self._dispatcher is not None and self._dispatcher is not threading.current_thread():
+                self._dispatcher.join(timeout=2.0)
+            self._dispatcher = None
+            self._dispatch_now()
+
+    # ----------------------------------------------------------------- listeners
+    def add_listener(self, callback: Listener) -> None:
+        """Receive every event; called from the driver's event thread, so return quickly."""
+        self._listeners.append(callback)
+
+    def remove_listener(self, callback: Listener) -> None:
+        if callback in self._listeners:
+            self._listeners.remove(callback)
+
+    def _emit(self, event: GloveEvent) -> None:
+        self._events.put(event)
+
+    def _deliver(self, event: GloveEvent) -> None:
+        for callback in list(self._listeners):
+            try:
+                callback(event)
+            except Exception:  # a broken listener must not stop the glove's safety loop
+                log.exception("glove event listener failed on %s", type(event).__name__)
+
+    def _dispatch_loop(self) -> None:
+        while True:
+            event = self._events.get()
+            if event is None:
+                return
+            self._deliver(event)
+
+    def _dispatch_now(self) -> None:
+        if self._dispatcher is not None:
+            return
+        while True:
+            try:
+                event = self._events.get_nowait()
+            except queue.Empty:
+                return
+            if event is not None:
+                self._deliver(event)
+
+    # ----------------------------------------------------------------- state
+    @property
+    def electrode_map(self) -> ElectrodeMap:
+        if self._map is None:
+            raise StimulationStopped("the glove is not open")
+        return self._map
+
+    @property
+    def fault(self) -> FaultEvent | EmergencyStop | None:
+        """What latched the output off, or None when stimulation may run."""
+        return self._latched
+
+    @property
+    def limit_ma(self) -> float:
+        return self.settings.max_current_ma
+
+    @property
+    def target_ma(self) -> float:
+        return self._target_ma
+
+    @property
+    def level_ma(self) -> float:
+        """The ramped intensity the electrodes are regulated to now."""
+        return self._level_ma
+
+    def impedances_ohm(self) -> list[float]:
+        return [s.impedance_ohm for s in self._electrodes]
+
+    def measure_impedances(self) -> list[float | None]:
+        """Probe every electrode with one weak pulse and return its impedance (None if unseen).
+
+        The probe voltage keeps the current below the clamp even at the lowest plausible skin
+        impedance, so a probe cannot itself trip the over-current check.
+        """
+        try:
+            with self._lock:
+                self._require_running()
+                n = len(self._electrodes)
+                probe_v = min(12.0, 0.8 * self.limit_ma / 1000.0 * safety.PROBE_IMPEDANCE_OHM)
+                if probe_v < safety.MIN_PULSE_V:
+                    return [None] * n  # too low a limit to probe safely; learnt when pulsing
+                cal = self.calibration or NOMINAL
+                pair = (cal.dac_code_for(probe_v), cal.dac_code_for(-probe_v))
+                codes = dict.fromkeys(range(n), pair)
+                before = self.link.read_values(R.PULSE_COUNT)[:n]
+                self._guard(lambda: self.link.write_amplitudes(codes))
+                self._guard(lambda: self.link.write(R.DOT_MASK, (1 << n) - 1))
+                slot_s = n * self.settings.pulse_length_us / 1e6
+                self.clock.sleep(slot_s + 0.002)  # one slot drives every electrode once
+                self._guard(lambda: self.link.write(R.DOT_MASK, 0))
+                board = R.parse_status(self._guard(lambda: self.link.read(R.STATUS)))
+                if board.faults:
+                    self._latch(
+                        safety.fault_kind(board.faults), board.fault_electrode, "impedance probe"
+                    )
+                    return [None] * n
+                volts = self._guard(lambda: self.link.read_values(R.SENSE_V))
+                amps = self._guard(lambda: self.link.read_values(R.SENSE_I))
+                after = self._guard(lambda: self.link.read_values(R.PULSE_COUNT))
+                self._guard(lambda: self.link.read_values(R.PEAK_I))  # reset the peak hold
+                out: list[float | None] = []
+                for e, state in enumerate(self._electrodes):
+                    state.codes = None
+                    state.last_count = None
+                    v, a = abs(volts[e]) / 10.0, abs(amps[e]) / 1e6
+                    if after[e] == before[e] or a < 2e-6:
+                        out.append(None)
+                        continue
+                    z = min(max(v / a, safety.MIN_IMPEDANCE_OHM), safety.MAX_IMPEDANCE_OHM)
+                    state.impedance_ohm = z
+                    state.measured = True
+                    out.append(z)
+                return out
+        except GloveFault as exc:
+            raise StimulationStopped(f"stimulation is stopped: {exc}") from exc
+        finally:
+            self._dispatch_now()
+
+    # ----------------------------------------------------------------- stimulation
+    def present_cell(self, cell: Cell, duration_s: float | None = None) -> None:
+        """Stimulate one braille cell now, for ``duration_s`` (until the next cell if None)."""
+        check_cell(cell)
+        if duration_s is not None and not duration_s > 0:
+            raise ValueError("a cell's duration must be positive")
+        try:
+            with self._lock:
+                self._require_running()
+                mask = self.electrode_map.electrode_mask(cell)
+                now = self.clock.now()
+                self._ramp(now)
+                try:
+                    self._board_mask = -1  # a new cell always starts a new burst
+                    self._write_mask(mask)
+                except GloveFault as exc:
+                    raise StimulationStopped(f"stimulation is stopped: {exc}") from exc
+                self._mask, self._cell = mask, cell
+                self._cell_until = None if duration_s is None else now + duration_s
+                self._emit(CellPresented(now, cell, mask, duration_s, self._level_ma))
+        finally:
+            self._dispatch_now()
+
+    def blank(self) -> None:
+        """No dots: the board stops pulsing but stays armed."""
+        try:
+            with self._lock:
+                self._mask, self._cell, self._cell_until = 0, 0, None
+                if self._latched is None and self._armed:
+                    self._guard(lambda: self.link.write(R.DOT_MASK, 0))
+                    self._board_mask = 0
+        finally:
+            self._dispatch_now()
+
+    def present_cells(
+        self, cells: Sequence[Cell], cell_s: float, gap_s: float = 0.0
+    ) -> list[tuple[float, Cell]]:
+        """Present cells one after another, blocking; stops early on a fault or a stop."""
+        shown: list[tuple[float, Cell]] = []
+        for cell in cells:
+            if self._latched is not None:
+                break
+            self.present_cell(cell, cell_s)
+            shown.append((self.clock.now(), cell))
+            if self.wait(cell_s):
+                break
+            if gap_s > 0:
+                self.blank()
+                if self.wait(gap_s):
+                    break
+        if self._latched is None:
+            self.blank()
+        return shown
+
+    def wait(self, seconds: float) -> bool:
+        """Let time pass (servicing the board when there is no thread); True if stopped."""
+        if self.background:
+            end = self.clock.now() + seconds
+            while True:
+                left = end - self.clock.now()
+                if left <= 0 or self._stop_flag.is_set():
+                    break
+                self._stop_flag.wait(min(left, 0.1))
+        else:
+            left = seconds
+            while left > 1e-12 and not self._stop_flag.is_set():
+                step = min(HEARTBEAT_S, left)
+                self.clock.sleep(step)
+                left -= step
+                self.service()
+        return self._latched is not None
+
+    # ----------------------------------------------------------------- intensity
+    def set_intensity(self, intensity_ma: float, reason: str = "request") -> float:
+        """Ask for an intensity; returns the target after clamping (reached by a ramp)."""
+        if not math.isfinite(intensity_ma):
+            raise ValueError("intensity must be a number of mA")
+        try:
+            with self._lock:
+                self._ramp(self.clock.now())
+                limit = self.limit_ma
+                self._target_ma = max(0.0, min(float(intensity_ma), limit))
+                self._emit(
+                    IntensityChanged(
+                        self.clock.now(), float(intensity_ma), self._target_ma, limit, reason
+                    )
+                )
+                return self._target_ma
+        finally:
+            self._dispatch_now()
+
+    def stronger(self, step_ma: float = 0.5) -> float:
+        return self.set_intensity(self._target_ma + step_ma, "stronger")
+
+    def weaker(self, step_ma: float = 0.5) -> float:
+        return self.set_intensity(self._target_ma - step_ma, "weaker")
+
+    def set_level(self, level: int, levels: int = 10) -> float:
+        """Intensity as a level 0..levels of the allowed maximum (spoken numbers)."""
+        if not 0 <= level <= levels:
+            raise ValueError(f"intensity level {level} is outside 0-{levels}")
+        return self.set_intensity(self.limit_ma * level / levels, "level")
+
+    def update_settings(self, settings: StimulationSettings) -> None:
+        """New limits (a profile or clinician change); the target is clamped to them."""
+        try:
+            with self._lock:
+                self.settings = settings
+                if self._armed and self._latched is None:
+                    self._write_timing()
+                self._target_ma = min(self._target_ma, self.limit_ma)
+                self._level_ma = min(self._level_ma, self.limit_ma)
+                self._emit(
+                    IntensityChanged(
+                        self.clock.now(),
+                        self._target_ma,
+                        self._target_ma,
+                        self.limit_ma,
+                        "settings",
+                    )
+                )
+        finally:
+            self._dispatch_now()
+
+    # ----------------------------------------------------------------- stop and re-arm
+    def emergency_stop(self, source: str = "api") -> None:
+        """Zero the output now; any thread may call it. Latches until ``rearm()``."""
+        self._stop_flag.set()
+        try:
+            with self._lock:
+                if self._latched is None or not isinstance(self._latched, EmergencyStop):
+                    event = EmergencyStop(self.clock.now(), source)
+                    if self._latched is None:
+                        self._latched = event
+                    self._emit(event)
+                self._zero_outputs()
+        finally:
+            self._dispatch_now()
+
+    def rearm(self) -> None:
+        """Clear a latched fault or stop and arm again; intensity ramps up from zero."""
+        try:
+            with self._lock:
+                if not self._opened:
+                    raise StimulationStopped("the glove is not open")
+                self._stop_flag.clear()
+                self._latched = None
+                self._guard(self._disarm_board)
+                self._guard(lambda: self.link.write(R.FAULT_CLEAR, R.FAULT_CLEAR_KEY))
+                board = R.parse_status(self._guard(lambda: self.link.read(R.STATUS)))
+                if board.faults:
+                    self._latch(safety.fault_kind(board.faults), board.fault_electrode, "on re-arm")
+                    raise StimulationStopped("the board's fault did not clear")
+                self._arm()
+                self._emit(Rearmed(self.clock.now()))
+        finally:
+            self._dispatch_now()
+
+    # ----------------------------------------------------------------- the service loop
+    def _run(self) -> None:
+        while not self._closing.wait(HEARTBEAT_S):
+            try:
+                self.service()
+            except Exception as exc:  # never let the safety loop die silently
+                log.exception("glove service loop failed")
+                with self._lock:
+                    self._latch(FaultKind.INTERNAL, None, f"driver error: {exc}")
+
+    def service(self) -> None:
+        """One heartbeat: watchdog, status, sensing, regulation, ramp, telemetry."""
+        try:
+            with self._lock:
+                if not self._armed or self._latched is not None or self._stop_flag.is_set():
+                    return
+                try:
+                    self._service_locked()
+                except GloveFault as exc:
+                    if self._latched is None:  # _guard may have latched it already
+                        self._latch(FaultKind(exc.kind), None, str(exc))
+        finally:
+            self._dispatch_now()
+
+    def _service_locked(self) -> None:
+        now = self.clock.now()
+        self._heartbeat = (self._heartbeat + 1) & 0xFF
+        self.link.write(R.HEARTBEAT, self._heartbeat)
+        board = R.parse_status(self.link.read(R.STATUS))
+        if board.faults or not board.status & R.Status.ARMED:
+            kind = safety.fault_kind(board.faults) if board.faults else FaultKind.INTERNAL
+            self._latch(kind, board.fault_electrode, "reported by the board")
+            return
+        if self._board_mask > 0:
+            self._sense(now)
+            if self._latched is not None:
+                return
+        self._ramp(now)
+        if self._cell_until is not None and now >= self._cell_until:
+            self._mask, self._cell, self._cell_until = 0, 0, None
+        self._write_mask(self._mask)
+        self._telemetry(now)
+
+    def _sense(self, now: float) -> None:
+        n = len(self._electrodes)
+        volts = self.link.read_values(R.SENSE_V)[:n]
+        amps = self.link.read_values(R.SENSE_I)[:n]
+        peaks = self.link.read_values(R.PEAK_I)[:n]
+        counts = self.link.read_values(R.PULSE_COUNT)[:n]
+        for e, state in enumerate(self._electrodes):
+            if state.last_count is None:
+                state.last_count = counts[e]
+                continue
+            new = (counts[e] - state.last_count) & 0xFFFF
+            state.last_count = counts[e]
+            if not new:
+                continue
+            v, ma, peak_ma = volts[e] / 10.0, amps[e] / 1000.0, peaks[e] / 1000.0
+            why = safety.implausible_reading(v, ma, peak_ma, self.limit_ma)
+            if why:
+                self._latch(FaultKind.IMPLAUSIBLE, e, why)
+                return
+            if abs(ma) > 0.02 and abs(v) > 0.5:
+                z = abs(v) / (abs(ma) / 1000.0)
+                state.impedance_ohm = min(
+                    max(z, safety.MIN_IMPEDANCE_OHM), safety.MAX_IMPEDANCE_OHM
+                )
+                state.measured = True
+            sec = state.second
+            sec.pulses += new
+            sec.samples += 1
+            sec.sum_ma += abs(ma)
+            sec.sum_v += abs(v)
+            sec.max_ma = max(sec.max_ma, peak_ma, abs(ma))
+            sec.max_v = max(sec.max_v, abs(v))
+
+    def _telemetry(self, now: float) -> None:
+        second = math.floor(now)
+        if second <= self._second_start:
+            return
+        rows = []
+        for e, state in enumerate(self._electrodes):
+            sec = state.second
+            if sec.pulses:
+                mean_ma = sec.sum_ma / sec.samples
+                mean_v = sec.sum_v / sec.samples
+                z = mean_v / mean_ma if mean_ma > 0.02 else None
+                rows.append(
+                    ElectrodeSecond(e, sec.pulses, mean_ma, sec.max_ma, mean_v, sec.max_v, z)
+                )
+            state.second = _Second()
+        if rows:
+            self._emit(TelemetrySecond(float(self._second_start), tuple(rows)))
+        self._second_start = second
+
+    # ----------------------------------------------------------------- internals
+    def _require_running(self) -> None:
+        if not self._opened:
+            raise StimulationStopped("the glove is not open")
+        if self._latched is not None:
+            raise StimulationStopped(f"stimulation is stopped: {_describe(self._latched)}")
+
+    def _guard(self, action: Callable[[], T]) -> T:
+        """Run a bus action; a bus failure latches a fault (output to zero) and re-raises."""
+        try:
+            return action()
+        except GloveFault as exc:
+            self._latch(FaultKind(exc.kind), None, str(exc))
+            raise
+
+    def _latch(self, kind: FaultKind, electrode: int | None, detail: str) -> None:
+        self._stop_flag.set()
+        event = FaultEvent(self.clock.now(), kind, electrode, detail)
+        if self._latched is None:
+            self._latched = event
+        self._emit(event)
+        log.warning("glove fault %s (electrode %s): %s", kind, electrode, detail)
+        self._zero_outputs()
+
+    def _zero_outputs(self) -> None:
+        """Disarm and clear the mask, retrying; if the bus is dead the watchdog zeroes it."""
+        self._armed = False
+        self._mask, self._cell, self._cell_until = 0, 0, None
+        for attempt in range(DISARM_ATTEMPTS):
+            try:
+                self._disarm_board()
+                return
+            except GloveFault as exc:
+                log.warning("disarm attempt %d failed: %s", attempt + 1, exc)
+                if attempt:
+                    self.clock.sleep(0.001)
+        log.error("could not disarm the glove; its watchdog stops the output within 100 ms")
+
+    def _disarm_board(self) -> None:
+        self.link.write(R.ARM, 0)
+        self.link.write(R.DOT_MASK, 0)
+        self._board_mask = 0
+
+    def _arm(self) -> None:
+        self._write_timing()
+        for state in self._electrodes:
+            state.codes = None
+            state.last_count = None
+        self._level_ma = 0.0  # soft start: every arm ramps up from zero
+        self._ramp_t = self.clock.now()
+        self._target_ma = min(self._target_ma, self.limit_ma)
+        self._guard(lambda: self.link.write(R.ARM, R.ARM_KEY))
+        self._heartbeat = (self._heartbeat + 1) & 0xFF
+        self._guard(lambda: self.link.write(R.HEARTBEAT, self._heartbeat))
+        self._armed = True
+        self._second_start = math.floor(self.clock.now())
+
+    def _write_timing(self) -> None:
+        s = self.settings
+        limit_ua = math.floor(s.max_current_ma * 1000.0)
+        self._guard(lambda: self.link.write(R.CURRENT_LIMIT_UA, limit_ua))
+        self._guard(lambda: self.link.write(R.PHASE_WIDTH_US, s.phase_width_us))
+        self._guard(lambda: self.link.write(R.PULSE_RATE_HZ, s.pulse_rate_hz))
+        self._guard(lambda: self.link.write(R.BURST_PULSES, s.burst_pulses))
+        self._guard(lambda: self.link.write(R.BURST_RATE_HZ, s.burst_rate_hz))
+
+    def _ramp(self, now: float) -> None:
+        self._level_ma = safety.ramp_toward(self._level_ma, self._target_ma, now - self._ramp_t)
+        self._ramp_t = now
+
+    def _write_codes(self, mask: int) -> int:
+        """Write the electrodes' DAC codes for the cell's mask; returns the mask to pulse.
+
+        Electrodes whose plateau would be below MIN_PULSE_V are left out of the board's mask.
+        """
+        cal = self.calibration or NOMINAL
+        changed: dict[int, tuple[int, int]] = {}
+        level = min(self._level_ma, self.limit_ma)
+        board_mask = 0
+        for e, state in enumerate(self._electrodes):
+            if not mask >> e & 1 or level <= 0:
+                continue
+            volts = safety.plateau_voltage_v(level, state.impedance_ohm)
+            if not state.measured:
+                volts = max(volts, safety.MIN_PULSE_V)  # a weak pulse to learn its impedance
+            if volts < safety.MIN_PULSE_V:
+                continue
+            board_mask |= 1 << e
+            codes = (cal.dac_code_for(volts), cal.dac_code_for(-volts))
+            if codes != state.codes:
+                changed[e] = codes
+        if changed:
+            self._guard(lambda: self.link.write_amplitudes(changed))
+            for e, codes in changed.items():
+                self._electrodes[e].codes = codes
+        return board_mask
+
+    def _write_mask(self, cell_mask: int) -> None:
+        board_mask = self._write_codes(cell_mask)
+        if board_mask != self._board_mask:
+            self._guard(lambda: self.link.write(R.DOT_MASK, board_mask))
+            self._board_mask = board_mask
+
+
+def _describe(event: FaultEvent | EmergencyStop) -> str:
+    if isinstance(event, EmergencyStop):
+        return f"emergency stop ({event.source})"
+    where = f" on electrode {event.electrode}" if event.electrode is not None else ""
+    return f"{event.kind.value} fault{where}: {event.detail}"
