@@ -131,7 +131,7 @@ def zero_code_of(measured: Sequence[tuple[int, float]]) -> float:
     near = [(c, v) for c, v in measured if abs(v) <= ZERO_WINDOW_V * 1.5]
     if len(near) < 3:
         raise CalibrationError("the HV sweep has too few points near 0 V to locate zero")
-    slope, intercept, _r2, _worst = fit_line([v for _c, v in near], [c for c, _v in near])
+    _slope, intercept, _r2, _worst = fit_line([v for _c, v in near], [c for c, _v in near])
     return intercept  # code as a function of volts, at 0 V
 
 

@@ -82,8 +82,9 @@ def write_trace_csv(
     t1_s: float,
     rate_hz: float = MIN_RATE_HZ,
     chunk_s: float = 0.25,
+    origin_s: float = 0.0,
 ) -> int:
-    """Write the trace as CSV rows; returns the number of rows.
+    """Write the trace as CSV rows (t_s counted from ``origin_s``); returns the number of rows.
 
     Rows where an electrode carries neither voltage nor current are left out, except the sample
     just before and just after each active stretch, so idle time costs nothing; any sample not
@@ -104,7 +105,7 @@ def write_trace_csv(
             keep[:, :-1] |= active[:, 1:]
             cols = np.nonzero(keep.any(axis=0))[0]
             for c in cols:
-                t_s = f"{trace.t_s[c]:.6f}"
+                t_s = f"{trace.t_s[c] - origin_s:.6f}"
                 for row, e in enumerate(trace.electrodes):
                     if keep[row, c]:
                         v = trace.voltage_v[row, c]

@@ -1,0 +1,371 @@
+"""`fingereye glove calibrate-hv|selftest|stimulate`: the electrotactile glove from the shell.
+
+Without an I2C bus (or with --sim) the board simulator stands in for the glove, so every
+command runs anywhere; the stimulate trace is the simulator's own electrode record.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from app import paths
+from app.errors import BadInput, ExitCode, UsageError
+from app.output import emit_json, say
+from drivers.bus import I2CBus, available_buses, open_bus
+from drivers.cells import dots_label, to_unicode
+from drivers.glove import registers as R
+from drivers.glove.driver import GloveDriver
+from drivers.glove.errors import CalibrationError, GloveNotFound, StimulationStopped
+from drivers.glove.events import (
+    CellPresented,
+    EmergencyStop,
+    FaultEvent,
+    GloveEvent,
+    IntensityChanged,
+)
+from drivers.glove.hv_identification import HvCalibration, identify_hv
+from drivers.glove.link import BoardLink
+from drivers.glove.selftest import selftest
+from drivers.glove.settings import OPAMP_LIMIT_MA, SettingsError, StimulationSettings
+from drivers.glove.simulator import GloveSimulator
+from drivers.glove.trace import MIN_RATE_HZ, render_trace, write_trace_csv
+
+FAULTS = ("open", "short", "overcurrent", "i2c", "crc", "watchdog")
+DEFAULT_CEILING_MA = 6.0
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("glove", help="the electrotactile glove: calibrate, self-test, stimulate")
+    inner: argparse._SubParsersAction[argparse.ArgumentParser] = p.add_subparsers(
+        dest="glove_command", metavar="ACTION", parser_class=type(p)
+    )
+
+    cal = inner.add_parser("calibrate-hv", help="identify the HV converter (gain, offset, R²)")
+    _bus_options(cal)
+    cal.set_defaults(handler=run_calibrate)
+
+    st = inner.add_parser("selftest", help="identity, sensors, impedances, fault path")
+    _bus_options(st)
+    st.set_defaults(handler=run_selftest)
+
+    sm = inner.add_parser("stimulate", help="present text as braille on the glove")
+    sm.add_argument("--text", required=True, help="text to present")
+    sm.add_argument("--intensity", type=float, default=2.0, metavar="MA", help="intensity, mA")
+    sm.add_argument(
+        "--ceiling", type=float, default=DEFAULT_CEILING_MA, metavar="MA",
+        help=f"clinician ceiling, mA (default {DEFAULT_CEILING_MA})",
+    )  # fmt: skip
+    sm.add_argument("--grade", type=int, choices=[1, 2], default=2, help="braille grade")
+    sm.add_argument("--wpm", type=float, default=30.0, help="reading speed, words per minute")
+    sm.add_argument("--trace", metavar="FILE.csv", help="write the simulator's electrode trace")
+    sm.add_argument(
+        "--trace-rate", type=int, default=MIN_RATE_HZ, metavar="HZ",
+        help="trace sample rate (>= 100000)",
+    )  # fmt: skip
+    sm.add_argument(
+        "--inject", metavar="FAULT@SECONDS", help=f"simulate a fault: {'|'.join(FAULTS)}"
+    )
+    _bus_options(sm)
+    sm.set_defaults(handler=run_stimulate)
+
+    def no_action(_args: argparse.Namespace) -> int:
+        p.print_help(sys.stderr)
+        return ExitCode.USAGE
+
+    p.set_defaults(handler=no_action)
+
+
+def _bus_options(p: argparse.ArgumentParser) -> None:
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--sim", action="store_true", help="use the board simulator")
+    where.add_argument("--bus", type=int, metavar="N", help="use I2C bus N (/dev/i2c-N)")
+    p.add_argument(
+        "--address", type=lambda s: int(s, 0), default=R.DEFAULT_ADDRESS,
+        help=f"the board's I2C address (default 0x{R.DEFAULT_ADDRESS:02X})",
+    )  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+
+
+def _open(args: argparse.Namespace) -> tuple[I2CBus, GloveSimulator | None]:
+    """The bus to use: --bus N, --sim, else the first I2C bus, else the simulator."""
+    if args.sim or (args.bus is None and not available_buses()):
+        sim = GloveSimulator(address=args.address)
+        return sim, sim
+    return open_bus(args.bus if args.bus is not None else available_buses()[0]), None
+
+
+def calibration_path(serial: int) -> Path:
+    return paths.data_dir() / "glove" / f"FE-{serial:08X}.hv.json"
+
+
+def stored_calibration(serial: int) -> HvCalibration | None:
+    path = calibration_path(serial)
+    if not path.exists():
+        return None
+    try:
+        cal = HvCalibration.load(path)
+    except CalibrationError:
+        return None  # unreadable: identify again rather than stimulate on a bad line
+    return cal if cal.serial == serial else None
+
+
+def _identity(link: BoardLink) -> R.Identity:
+    ident = R.parse_identity(link.read(R.IDENTITY))
+    if ident.who_am_i != R.WHO_AM_I_VALUE:
+        raise GloveNotFound(f"no Finger-Eye glove at 0x{link.address:02X}")
+    return ident
+
+
+def _identity_json(ident: R.Identity) -> dict[str, object]:
+    return {
+        "who_am_i": f"0x{ident.who_am_i:02X}",
+        "firmware": f"{ident.fw_major}.{ident.fw_minor}",
+        "electrodes": ident.electrodes,
+        "serial": ident.serial_text,
+    }
+
+
+# --------------------------------------------------------------------------- calibrate-hv
+def run_calibrate(args: argparse.Namespace) -> ExitCode:
+    bus, sim = _open(args)
+    try:
+        link = BoardLink(bus, args.address)
+        ident = _identity(link)
+        link.write(R.ARM, 0)  # identification runs on the test load with electrodes off
+        link.write(R.DOT_MASK, 0)
+        cal, points = identify_hv(link, serial=ident.serial)
+    finally:
+        bus.close()
+    path = calibration_path(ident.serial)
+    cal.save(path)
+    doc = {
+        "glove": _identity_json(ident),
+        "simulated": sim is not None,
+        "gain": round(cal.gain, 4),
+        "offset_v": round(cal.offset_v, 4),
+        "r_squared": round(cal.r_squared, 7),
+        "worst_residual_v": round(cal.worst_residual_v, 4),
+        "zero_code": None if cal.zero_code is None else round(cal.zero_code, 2),
+        "points": cal.points,
+        "sweep": [{"dac_code": c, "sensed_v": round(v, 3)} for c, v in points],
+        "saved": str(path),
+    }
+    if args.json:
+        emit_json(doc)
+    else:
+        say(f"HV converter of glove {ident.serial_text}{' (simulated)' if sim else ''}:")
+        say(f"  gain {cal.gain:.3f}, offset {cal.offset_v:+.3f} V")
+        say(f"  R² {cal.r_squared:.6f}, worst residual {cal.worst_residual_v:.3f} V")
+        say(f"  {cal.points} points; saved to {path}")
+    return ExitCode.OK
+
+
+# --------------------------------------------------------------------------- selftest
+def run_selftest(args: argparse.Namespace) -> ExitCode:
+    bus, sim = _open(args)
+    try:
+        doc = selftest(bus, sim, args.address, stored_calibration)
+    finally:
+        bus.close()
+    if args.json:
+        emit_json(doc)
+    else:
+        for check in doc["checks"]:
+            mark = "ok  " if check["ok"] else "FAIL"
+            say(f"{mark} {check['name']}: {check['detail']}")
+        say("self-test passed" if doc["ok"] else "self-test FAILED")
+    return ExitCode.OK if doc["ok"] else ExitCode.HARDWARE_FAULT
+
+
+# --------------------------------------------------------------------------- stimulate
+def _parse_inject(spec: str | None) -> tuple[str, float] | None:
+    if spec is None:
+        return None
+    kind, sep, when = spec.partition("@")
+    try:
+        seconds = float(when)
+    except ValueError:
+        seconds = math.nan
+    if not sep or kind not in FAULTS or not math.isfinite(seconds) or seconds < 0:
+        raise UsageError(f"--inject wants FAULT@SECONDS with FAULT one of {', '.join(FAULTS)}")
+    return kind, seconds
+
+
+def run_stimulate(args: argparse.Namespace) -> ExitCode:
+    from app.braille import BrailleTranslator
+
+    inject = _parse_inject(args.inject)
+    if not math.isfinite(args.intensity) or args.intensity < 0:
+        raise BadInput(f"intensity {args.intensity} mA must be a positive number")
+    if not math.isfinite(args.ceiling) or not 0 <= args.ceiling <= OPAMP_LIMIT_MA:
+        raise BadInput(f"clinician ceiling {args.ceiling} mA must be 0-{OPAMP_LIMIT_MA:.0f} mA")
+    if not 1 <= args.wpm <= 300:
+        raise BadInput(f"reading speed {args.wpm} wpm is outside 1-300")
+    if args.trace_rate < MIN_RATE_HZ:
+        raise BadInput(f"trace rate must be at least {MIN_RATE_HZ} Hz")
+    if not args.text.strip():
+        raise BadInput("nothing to present: --text is empty")
+    translator = BrailleTranslator(args.grade)
+    words = translator.translate_words(args.text)
+    try:
+        settings = StimulationSettings(
+            profile_intensity_ma=min(args.intensity, OPAMP_LIMIT_MA),
+            clinician_ceiling_ma=args.ceiling,
+        )
+    except SettingsError as exc:
+        raise BadInput(str(exc)) from exc
+    bus, sim = _open(args)
+    if sim is None and (inject or args.trace):
+        bus.close()
+        raise UsageError("--inject and --trace need the simulator (--sim)")
+    events: list[GloveEvent] = []
+    t_open = time.monotonic()
+    shown: list[dict[str, Any]] = []
+    try:
+        link = BoardLink(bus, args.address)
+        calibration = stored_calibration(_identity(link).serial)
+        driver = GloveDriver(bus, settings, address=args.address, calibration=calibration)
+        driver.add_listener(events.append)
+        try:
+            driver.open()
+            t_start = driver.clock.now()
+            if inject and sim is not None:
+                sim.inject(inject[0], t_start + inject[1])
+            _present_words(driver, words, args.wpm, shown, t_start)
+        finally:
+            driver.close()
+        t_end = driver.clock.now()
+    finally:
+        bus.close()
+    doc = _stimulate_doc(args, settings, driver, events, shown, t_start, t_end - t_start)
+    if sim is not None:
+        doc["trace"] = _trace_doc(sim, args, t_open, t_end + 0.01, t_start)
+    stopped = driver.fault is not None
+    if args.json:
+        emit_json(doc)
+    else:
+        for item in shown:
+            say(f"{item['t_s']:7.3f} s  {item['unicode']}  {item['dots']}  ({item['word']})")
+        used, limit = doc["intensity"]["used_ma"], doc["intensity"]["limit_ma"]
+        say(f"intensity used {used:.2f} mA (asked {args.intensity:.2f}, limit {limit:.2f} mA)")
+        for fault in doc["faults"]:
+            say(f"SAFETY STOP at {fault['t_s']:.3f} s: {fault['kind']} {fault['detail']}")
+        if sim is not None and args.trace:
+            say(f"trace: {doc['trace']['rows']} rows in {args.trace}")
+    return ExitCode.SAFETY_STOP if stopped else ExitCode.OK
+
+
+def _present_words(
+    driver: GloveDriver, words: list[Any], wpm: float, shown: list[dict[str, Any]], t0: float
+) -> None:
+    word_s = 60.0 / wpm
+    for word in words:
+        if not word.cells:
+            continue
+        # A word's time is shared by its cells, within what a reader can feel.
+        cell_s = min(2.0, max(0.15, word_s / len(word.cells)))
+        for cell in word.cells:
+            try:
+                driver.present_cell(cell, cell_s)
+            except StimulationStopped:
+                return
+            shown.append(
+                {
+                    "t_s": round(driver.clock.now() - t0, 4),
+                    "cell": cell,
+                    "unicode": to_unicode([cell]),
+                    "dots": dots_label(cell),
+                    "word": word.text,
+                    "duration_s": round(cell_s, 3),
+                }
+            )
+            if driver.wait(cell_s):
+                return
+        driver.blank()
+        if driver.wait(cell_s):  # a pause the length of a cell between words
+            return
+
+
+def _stimulate_doc(
+    args: argparse.Namespace,
+    settings: StimulationSettings,
+    driver: GloveDriver,
+    events: list[GloveEvent],
+    shown: list[dict[str, Any]],
+    t0: float,
+    duration_s: float,
+) -> dict[str, Any]:
+    levels = [e.intensity_ma for e in events if isinstance(e, CellPresented)]
+    faults = [
+        {
+            "t_s": round(e.t_s - t0, 4),
+            "kind": e.kind.value,
+            "electrode": e.electrode,
+            "detail": e.detail,
+        }
+        for e in events
+        if isinstance(e, FaultEvent)
+    ]
+    stops = [
+        {"t_s": round(e.t_s - t0, 4), "source": e.source}
+        for e in events
+        if isinstance(e, EmergencyStop)
+    ]
+    changes = [e for e in events if isinstance(e, IntensityChanged)]
+    return {
+        "text": args.text,
+        "grade": args.grade,
+        "simulated": isinstance(driver.link.bus, GloveSimulator),
+        "glove": _identity_json(driver.identity) if driver.identity else None,
+        "cells": shown,
+        "intensity": {
+            "requested_ma": args.intensity,
+            "ceiling_ma": args.ceiling,
+            "limit_ma": round(settings.max_current_ma, 4),
+            "used_ma": round(min(args.intensity, settings.max_current_ma), 4),
+            "max_ramped_ma": round(max(levels), 4) if levels else 0.0,
+            "changes": len(changes),
+        },
+        "settings": {
+            "phase_width_us": settings.phase_width_us,
+            "pulse_rate_hz": settings.pulse_rate_hz,
+            "burst_pulses": settings.burst_pulses,
+            "burst_rate_hz": settings.burst_rate_hz,
+        },
+        "faults": faults,
+        "emergency_stops": stops,
+        "stopped": driver.fault is not None,
+        "duration_s": round(duration_s, 3),
+    }
+
+
+def _trace_doc(
+    sim: GloveSimulator, args: argparse.Namespace, t0_s: float, t1_s: float, origin_s: float
+) -> dict[str, Any]:
+    """Limits seen on the simulator's trace, and the CSV (t_s from the start of stimulation)."""
+    doc: dict[str, Any] = {"rate_hz": args.trace_rate, "t0_s": round(t0_s - origin_s, 4)}
+    max_ma = 0.0
+    max_v = 0.0
+    t = t0_s
+    while t < t1_s:  # in chunks: a long session never needs its whole trace in memory
+        trace = render_trace(sim, t, min(t1_s, t + 0.5), args.trace_rate)
+        if trace.current_ma.size:
+            max_ma = max(max_ma, float(abs(trace.current_ma).max()))
+            max_v = max(max_v, float(abs(trace.voltage_v).max()))
+        t += 0.5
+    doc["max_abs_current_ma"] = round(max_ma, 4)
+    doc["max_abs_voltage_v"] = round(max_v, 3)
+    if args.trace:
+        try:
+            doc["rows"] = write_trace_csv(
+                sim, args.trace, t0_s, t1_s, args.trace_rate, origin_s=origin_s
+            )
+        except OSError as exc:
+            raise BadInput(f"cannot write {args.trace}: {exc.strerror or exc}") from exc
+        doc["path"] = args.trace
+    return doc
