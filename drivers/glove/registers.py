@@ -111,7 +111,7 @@ AMP = _r(
     "AMP",
     0x40,
     2,
-    "rw",
+    "w",
     count=16,
     description="per electrode at AMP + 4e: DAC code of phase 1, of phase 2 (<= phase 1)",
 )

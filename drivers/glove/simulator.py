@@ -301,8 +301,6 @@ class GloveSimulator:
         }
         if reg in values:
             return reg.encode([values[reg]])
-        if reg is R.AMP:
-            return reg.encode(self.amp)
         raise OSError(errno.EREMOTEIO, f"register {reg.name} has no read path")
 
     def _write(self, register: int, payload: list[int], now: int) -> None:
