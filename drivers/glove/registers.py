@@ -23,7 +23,7 @@ FAULT_CLEAR_KEY = 0x5A
 DAC_BITS = 16
 DAC_MAX_CODE = (1 << DAC_BITS) - 1
 DAC_MID_CODE = 1 << (DAC_BITS - 1)  # 0 V at the converter's input
-DAC_FULL_SCALE_V = 5.7  # converter input at code 0 is -5.7 V, at 65536 would be +5.7 V
+DAC_FULL_SCALE_V = 6.0  # converter input at code 0 is -6 V, at 65536 would be +6 V
 
 
 @dataclass(frozen=True)
