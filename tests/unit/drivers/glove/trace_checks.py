@@ -33,6 +33,8 @@ def pulse_charges(sim: GloveSimulator, t0_s: float, t1_s: float) -> list[tuple[f
     for rec in sim.pulse_records(t0_s, t1_s):
         start = rec.start_us / 1e6
         end = start + rec.wave.duration_us / 1e6
+        if end > min(t1_s, sim.now_s()):
+            continue  # still running: its second phase has not happened yet
         tr = render_trace(sim, start, end, DENSE_HZ, electrodes=[rec.electrode])
         amps_ma = tr.current_ma[0]
         dt_s = 1.0 / DENSE_HZ
