@@ -34,7 +34,7 @@ def fault_kind(flags: R.FaultFlag) -> FaultKind:
 
 
 def ramp_toward(level_ma: float, target_ma: float, elapsed_s: float) -> float:
-    """One ramp step: at most 0.5 mA per 100 ms toward the target."""
+    """One ramp step toward the target (MAX_RAMP_MA_PER_S)."""
     step = MAX_RAMP_MA_PER_S * max(0.0, elapsed_s)
     if target_ma > level_ma:
         return min(target_ma, level_ma + step)

@@ -20,7 +20,7 @@ from drivers.glove.errors import GloveError
 from drivers.glove.hv_identification import HvCalibration, identify_hv
 from drivers.glove.link import BoardLink
 from drivers.glove.safety import MIN_IMPEDANCE_OHM
-from drivers.glove.settings import StimulationSettings
+from drivers.glove.settings import MAX_RAMP_MA_PER_S, StimulationSettings
 from drivers.glove.simulator import GloveSimulator
 from drivers.glove.trace import render_trace
 
@@ -146,7 +146,7 @@ def _all_dots(driver: GloveDriver) -> int:
 def _current_sense(driver: GloveDriver, link: BoardLink, checks: list[dict[str, Any]]) -> None:
     driver.set_intensity(TEST_INTENSITY_MA)
     driver.present_cell(_all_dots(driver))
-    driver.wait(TEST_INTENSITY_MA / 5.0 + 0.15)  # the ramp reaches the test intensity
+    driver.wait(TEST_INTENSITY_MA / MAX_RAMP_MA_PER_S + 0.15)  # the ramp reaches it
     if driver.fault is not None:
         _check(checks, "current sense", False, f"fault while pulsing: {driver.fault}")
         return

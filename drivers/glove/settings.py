@@ -9,7 +9,9 @@ from drivers.glove.errors import GloveError
 OPAMP_LIMIT_MA = 10.0  # the HV op-amp's absolute maximum output current
 RAIL_V = 300.0  # the converter's rails
 MAX_COMMAND_V = 295.0  # commanded plateau voltages stay below the rails
-MAX_RAMP_MA_PER_S = 5.0  # intensity changes at most 0.5 mA per 100 ms
+# Intensity changes at most 0.5 mA per 100 ms: 4 mA/s leaves room for the 20 ms heartbeat tick
+# at which the ramp advances, so no 100 ms window on the electrodes sees more than 0.5 mA.
+MAX_RAMP_MA_PER_S = 4.0
 PHASE_WIDTH_RANGE_US = (50, 500)
 PHASE_WIDTH_STEP_US = 10  # the board's pulse timer ticks every 10 us
 INTERPHASE_GAP_US = 40  # zero-volt gap between the phases: the converter settles to 0 V

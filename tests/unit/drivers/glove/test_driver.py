@@ -37,7 +37,7 @@ def plateaus_ma(sim: GloveSimulator, t0: float, t1: float, electrode: int) -> li
 
 
 def test_a_cell_drives_exactly_its_electrodes_at_the_intensity(rig: Rig) -> None:
-    rig.driver.wait(0.5)  # the soft start ramps to the 2 mA default
+    rig.driver.wait(0.6)  # the soft start ramps to the 2 mA default
     cell = cell_from_dots([1, 2, 5])
     t0 = rig.clock.now()
     rig.driver.present_cell(cell, 0.3)
@@ -87,11 +87,19 @@ def test_intensity_is_clamped_to_the_smallest_limit() -> None:
 
 
 def test_charge_per_phase_and_density_limit_the_current() -> None:
-    s = StimulationSettings(profile_intensity_ma=8, clinician_ceiling_ma=9, phase_width_us=500,
-                            charge_per_phase_limit_uc=1.5)  # fmt: skip
+    s = StimulationSettings(
+        profile_intensity_ma=8,
+        clinician_ceiling_ma=9,
+        phase_width_us=500,
+        charge_per_phase_limit_uc=1.5,
+    )
     assert s.max_current_ma == pytest.approx(3.0)  # 1.5 uC / 500 us
-    s = StimulationSettings(profile_intensity_ma=8, clinician_ceiling_ma=9,
-                            electrode_area_mm2=1.0, current_density_limit_ma_per_mm2=2.5)  # fmt: skip
+    s = StimulationSettings(
+        profile_intensity_ma=8,
+        clinician_ceiling_ma=9,
+        electrode_area_mm2=1.0,
+        current_density_limit_ma_per_mm2=2.5,
+    )
     assert s.max_current_ma == pytest.approx(2.5)
 
 
@@ -102,17 +110,16 @@ def test_intensity_changes_ramp_on_the_electrodes() -> None:
     r.driver.wait(0.5)
     t0 = r.clock.now()
     r.driver.set_intensity(4.0)
-    r.driver.wait(1.0)
+    r.driver.wait(1.2)
     recs = [x for x in r.sim.pulse_records(t0 - 0.1, r.clock.now()) if x.electrode == 0]
     times = np.array([x.start_us / 1e6 for x in recs])
     amps = np.array([x.wave.sense_a * 1000 for x in recs])
-    # Between any two pulses at least 50 ms apart, at most 0.5 mA per 100 ms (plus 2%
-    # regulation error) was added.
+    # No 100 ms window saw more than 0.5 mA added (plus 0.03 mA of regulation error).
     dt = times[None, :] - times[:, None]
     rise = amps[None, :] - amps[:, None]
-    pairs = dt >= 0.05
-    assert np.all(rise[pairs] <= 5.0 * dt[pairs] + 0.08), "more than 0.5 mA per 100 ms"
-    assert rise[pairs].max() > 2.5  # and it did ramp up
+    window = (dt > 0) & (dt <= 0.1)
+    assert rise[window].max() <= 0.5 + 0.03, "more than 0.5 mA per 100 ms"
+    assert rise[window].max() > 0.3  # and it did ramp
     assert amps[-1] == pytest.approx(4.0, rel=0.03)
     r.driver.close()
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import pytest
@@ -29,7 +30,7 @@ def test_register_document_ships_in_the_package() -> None:
 
 def test_registers_are_data_without_overlaps() -> None:
     spans = sorted((r.address, r.address + r.size, r.name) for r in R.REGISTERS)
-    for (_a0, end, name), (start, _e1, other) in zip(spans, spans[1:], strict=False):
+    for (_a0, end, name), (start, _e1, other) in itertools.pairwise(spans):
         assert end <= start, f"{name} overlaps {other}"
     assert all(r.size + 1 <= R.MAX_BLOCK_BYTES for r in R.REGISTERS if "r" in r.access)
 
@@ -81,7 +82,7 @@ def test_heartbeats_count_with_pec(wire) -> None:  # type: ignore[no-untyped-def
     driver.wait(0.1)
     beats = bus.writes(0x13)
     assert len(beats) == 5  # every 20 ms
-    for (value, pec), (next_value, _p) in zip(beats, beats[1:], strict=False):
+    for (value, pec), (next_value, _p) in itertools.pairwise(beats):
         assert next_value == (value + 1) & 0xFF
         assert pec == crc8([A << 1, 0x13, value])
     driver.close()
@@ -92,7 +93,7 @@ def test_amplitude_writes_cover_consecutive_electrodes_atomically() -> None:
     link = BoardLink(fake)
     link.write_amplitudes({0: (40000, 25000), 1: (40001, 25001), 4: (33000, 32000)})
     assert [reg for reg, _ in fake.written] == [0x40, 0x50]
-    reg, data = fake.written[0]
+    _reg, data = fake.written[0]
     assert list(data[:-1]) == [0x40, 0x9C, 0xA8, 0x61, 0x41, 0x9C, 0xA9, 0x61]
     assert data[-1] == crc8([0x54, 0x40, *data[:-1]])
 
@@ -111,7 +112,7 @@ def test_wrong_identity_or_firmware_is_refused() -> None:
     with pytest.raises(GloveNotFound, match="not a Finger-Eye glove"):
         GloveDriver(fake, background=False).open()
     fake.registers[0:8] = bytes([0xE7, 2, 0, 6, 0, 0, 0, 0])
-    with pytest.raises(GloveNotFound, match="firmware 2.0"):
+    with pytest.raises(GloveNotFound, match=r"firmware 2\.0"):
         GloveDriver(fake, background=False).open()
     # Nothing was armed on a board the driver does not know.
     assert all(reg != R.ARM.address for reg, _ in fake.written)

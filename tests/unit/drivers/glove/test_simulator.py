@@ -31,7 +31,7 @@ def status(link: BoardLink) -> R.BoardStatus:
 
 
 def test_bad_pec_write_is_discarded_latches_crc_and_disarms() -> None:
-    sim, link, clock = board()
+    sim, link, _clock = board()
     start_pulsing(link, 0b1)
     sim.write_i2c_block_data(0x2A, R.DOT_MASK.address, [0x3F, 0x00])  # wrong PEC
     st = status(link)
