@@ -441,21 +441,26 @@ class GloveDriver:
     def rearm(self) -> None:
         """Clear a latched fault or stop and arm again; intensity ramps up from zero."""
         try:
-            with self._lock:
-                if not self._opened:
-                    raise StimulationStopped("the glove is not open")
-                self._stop_flag.clear()
-                self._latched = None
-                self._guard(self._disarm_board)
-                self._guard(lambda: self.link.write(R.FAULT_CLEAR, R.FAULT_CLEAR_KEY))
-                board = R.parse_status(self._guard(lambda: self.link.read(R.STATUS)))
-                if board.faults:
-                    self._latch(safety.fault_kind(board.faults), board.fault_electrode, "on re-arm")
-                    raise StimulationStopped("the board's fault did not clear")
-                self._arm()
-                self._emit(Rearmed(self.clock.now()))
+            self._rearm()
+        except GloveFault as exc:
+            raise StimulationStopped(f"could not re-arm: {exc}") from exc
         finally:
             self._dispatch_now()
+
+    def _rearm(self) -> None:
+        with self._lock:
+            if not self._opened:
+                raise StimulationStopped("the glove is not open")
+            self._stop_flag.clear()
+            self._latched = None
+            self._guard(self._disarm_board)
+            self._guard(lambda: self.link.write(R.FAULT_CLEAR, R.FAULT_CLEAR_KEY))
+            board = R.parse_status(self._guard(lambda: self.link.read(R.STATUS)))
+            if board.faults:
+                self._latch(safety.fault_kind(board.faults), board.fault_electrode, "on re-arm")
+                raise StimulationStopped("the board's fault did not clear")
+            self._arm()
+            self._emit(Rearmed(self.clock.now()))
 
     # ----------------------------------------------------------------- the service loop
     def _run(self) -> None:

@@ -433,7 +433,11 @@ class GloveSimulator:
         if running and current is not None and not new_burst:
             anchor = current.anchor_us
         else:
-            busy_until = current.in_progress_end_us(now) if running and current else now
+            # A pulse still running (from any recent segment) completes before the new burst.
+            busy_until = now
+            for seg in reversed(self.segments[-4:]):
+                if seg.end_us + seg.pulse_us > now:
+                    busy_until = max(busy_until, seg.in_progress_end_us(now))
             anchor = ceil_tick(max(now + self.latency_us, busy_until))
         out = self.converter.output_v
         self.segments.append(
@@ -526,8 +530,8 @@ class GloveSimulator:
         with self._lock:
             now = self._now_us()
             self._advance(now)
-            lo = math.floor(t0_s * 1e6)
-            hi = min(math.ceil(t1_s * 1e6), now)
+            lo = math.floor(t0_s * 1e6 + 1e-3)  # within a nanosecond of a tick is on it
+            hi = min(math.ceil(t1_s * 1e6 - 1e-3), now)
             out: list[PulseRecord] = []
             for seg in self.segments:
                 if seg.start_us >= hi or seg.end_us + seg.pulse_us <= lo:

@@ -34,9 +34,14 @@ class Trace:
         return self.current_ma[self.electrodes.index(electrode)]
 
 
+# Times are float seconds on a clock near 1e2-1e6 s; a sample closer than this (in samples) to a
+# window edge is taken to be on it, so [start, end) of a pulse never grabs its neighbour's sample.
+EDGE_TOLERANCE = 1e-4
+
+
 def _grid(t0_s: float, t1_s: float, rate_hz: float) -> np.ndarray:
-    k0 = math.ceil(t0_s * rate_hz - 1e-9)
-    k1 = math.ceil(t1_s * rate_hz - 1e-9)
+    k0 = math.ceil(t0_s * rate_hz - EDGE_TOLERANCE)
+    k1 = math.ceil(t1_s * rate_hz - EDGE_TOLERANCE)
     return np.arange(k0, max(k0, k1), dtype=np.int64)
 
 
@@ -63,8 +68,8 @@ def render_trace(
                 continue
             row = chosen.index(rec.electrode)
             end_us = rec.start_us + rec.wave.duration_us
-            a = max(k0, math.ceil(rec.start_us / sample_us - 1e-9))
-            b = min(k0 + len(ks), math.ceil(end_us / sample_us - 1e-9))
+            a = max(k0, math.ceil(rec.start_us / sample_us - EDGE_TOLERANCE))
+            b = min(k0 + len(ks), math.ceil(end_us / sample_us - EDGE_TOLERANCE))
             if b <= a:
                 continue
             local = np.arange(a, b, dtype=np.int64)

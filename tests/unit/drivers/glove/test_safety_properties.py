@@ -1,0 +1,262 @@
+"""Property-based safety: random settings, commands, bus errors and faults; invariants on the trace.
+
+Every invariant is measured on the simulator's electrode trace (what flowed) or on the wire
+(heartbeats and arm writes as the board saw them), never on the driver's own bookkeeping.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from drivers.glove import GloveDriver, GloveSimulator, ManualClock, StimulationSettings
+from drivers.glove import registers as R
+from drivers.glove.errors import StimulationStopped
+from drivers.glove.trace import render_trace
+from tests.unit.drivers.glove.trace_checks import pulse_charges
+
+
+class TimedBus:
+    """Records (time, op, register, data) of every transfer before passing it on."""
+
+    def __init__(self, sim: GloveSimulator, clock: ManualClock) -> None:
+        self.sim = sim
+        self.clock = clock
+        self.log: list[tuple[float, str, int, tuple[int, ...]]] = []
+
+    def read_i2c_block_data(self, a: int, reg: int, n: int, force: bool | None = None) -> list[int]:
+        self.log.append((self.clock.now(), "read", reg, ()))
+        return self.sim.read_i2c_block_data(a, reg, n)
+
+    def write_i2c_block_data(
+        self, a: int, reg: int, data: Sequence[int], force: bool | None = None
+    ) -> None:
+        self.log.append((self.clock.now(), "write", reg, tuple(data)))
+        self.sim.write_i2c_block_data(a, reg, data)
+
+    def read_byte_data(self, a: int, reg: int, force: bool | None = None) -> int:
+        return self.sim.read_byte_data(a, reg)
+
+    def write_byte_data(self, a: int, reg: int, value: int, force: bool | None = None) -> None:
+        self.sim.write_byte_data(a, reg, value)
+
+    def write_byte(self, a: int, value: int, force: bool | None = None) -> None:
+        self.sim.write_byte(a, value)
+
+    def close(self) -> None:
+        pass
+
+
+profile_settings = st.builds(
+    StimulationSettings,
+    profile_intensity_ma=st.floats(0.2, 10.0),
+    clinician_ceiling_ma=st.floats(0.2, 10.0),
+    phase_width_us=st.integers(5, 50).map(lambda k: 10 * k),
+    pulse_rate_hz=st.integers(50, 1000),
+    burst_pulses=st.integers(1, 8),
+    burst_rate_hz=st.integers(5, 40),
+    charge_per_phase_limit_uc=st.floats(0.2, 3.0),
+)
+
+command = st.one_of(
+    st.tuples(st.just("cell"), st.integers(0, 255), st.one_of(st.none(), st.floats(0.02, 0.3))),
+    st.tuples(st.just("intensity"), st.floats(-1.0, 15.0)),
+    st.tuples(st.just("stronger")),
+    st.tuples(st.just("weaker")),
+    st.tuples(st.just("level"), st.integers(0, 10)),
+    st.tuples(st.just("wait"), st.floats(0.005, 0.25)),
+    st.tuples(st.just("stall"), st.floats(0.03, 0.2)),
+    st.tuples(
+        st.just("fault"),
+        st.sampled_from(["short", "open", "overcurrent", "i2c", "crc", "watchdog", "sensor"]),
+    ),
+    st.tuples(st.just("recover")),
+    st.tuples(st.just("rearm")),
+    st.tuples(st.just("stop")),
+    st.tuples(st.just("blank")),
+)
+
+
+def run(s: StimulationSettings, commands: list[tuple[Any, ...]]) -> dict[str, Any]:
+    clock = ManualClock()
+    sim = GloveSimulator(clock, sweat_drop=0.0)
+    bus = TimedBus(sim, clock)
+    driver = GloveDriver(bus, s, clock=clock, background=False)
+    # Moments after which the output must be zero: (time, transfers on the wire before it).
+    deadlines: list[tuple[float, int]] = []
+    injected: list[tuple[str, float, int]] = []  # kind, time, transfers logged before it
+    t_start = clock.now()
+    driver.open()
+    for cmd in commands:
+        name = cmd[0]
+        try:
+            if name == "cell":
+                driver.present_cell(cmd[1], cmd[2])
+            elif name == "intensity":
+                if cmd[1] >= 0:
+                    driver.set_intensity(cmd[1])
+            elif name == "stronger":
+                driver.stronger()
+            elif name == "weaker":
+                driver.weaker()
+            elif name == "level":
+                driver.set_level(cmd[1])
+            elif name == "wait":
+                driver.wait(cmd[1])
+            elif name == "stall":
+                clock.advance(cmd[1])  # the driver's thread is starved: no heartbeat
+            elif name == "fault":
+                sim.inject(cmd[1], clock.now())
+                injected.append((cmd[1], clock.now(), len(bus.log)))
+                driver.wait(0.03)
+            elif name == "recover":
+                sim.inject("recover", clock.now())
+                injected.append(("recover", clock.now(), len(bus.log)))
+            elif name == "rearm":
+                driver.rearm()
+            elif name == "stop":
+                deadlines.append((clock.now(), len(bus.log)))
+                driver.emergency_stop("test")
+            elif name == "blank":
+                driver.blank()
+        except StimulationStopped:
+            pass  # stopped is a correct answer to anything after a fault
+    driver.wait(0.05)
+    deadlines.append((clock.now(), len(bus.log)))
+    driver.close()
+    clock.advance(0.2)
+    return {
+        "sim": sim,
+        "bus": bus,
+        "t0": t_start,
+        "t1": clock.now(),
+        "deadlines": deadlines,
+        "injected": injected,
+    }
+
+
+def wire_deadlines(out: dict[str, Any]) -> list[tuple[float, int]]:
+    """Fault moments visible on the wire: heartbeat gaps over 100 ms, bus errors, corruption."""
+    log = out["bus"].log
+    found: list[tuple[float, int]] = []
+    armed = False
+    last_beat = 0.0
+    for i, (t, op, reg, data) in enumerate(log):
+        if op == "write" and reg == R.ARM.address:
+            armed = data[0] == R.ARM_KEY
+            last_beat = t
+        if op == "write" and reg == R.HEARTBEAT.address and armed:
+            if t - last_beat > 0.1:
+                found.append((last_beat + 0.1, i))
+            last_beat = t
+    if armed and out["t1"] - last_beat > 0.1:
+        found.append((last_beat + 0.1, len(log)))
+    for kind, t_inj, logged in out["injected"]:
+        if kind in ("i2c", "crc") and len(log) > logged:
+            found.append((log[logged][0], logged))  # the first transfer after it is the bad one
+        if kind == "short":
+            # Detected by the first pulse on the shorted skin, unless contact recovered first.
+            healed = [t for k, t, _n in out["injected"] if k == "recover" and t >= t_inj]
+            until = min(healed, default=out["t1"])
+            recs = out["sim"].pulse_records(t_inj, until)
+            if recs and recs[0].start_us / 1e6 < until:
+                t_fault = recs[0].start_us / 1e6
+                found.append((t_fault, sum(1 for t, *_ in log if t <= t_fault)))
+    return found
+
+
+def next_arm_after(out: dict[str, Any], index: int) -> float:
+    """When the board was next armed after the given point on the wire (else the end)."""
+    for tw, op, reg, data in out["bus"].log[index:]:
+        if op == "write" and reg == R.ARM.address and data[0] == R.ARM_KEY:
+            return tw
+    return out["t1"]
+
+
+def activity(
+    sim: GloveSimulator, t0: float, t1: float, rate: float = 200_000
+) -> tuple[float, float]:
+    """Max |current| and |voltage| in a window; also checks one electrode at a time."""
+    max_ma = max_v = 0.0
+    t = t0
+    while t < t1:
+        tr = render_trace(sim, t, min(t1, t + 0.25), rate)
+        if tr.current_ma.size:
+            assert (tr.current_ma != 0).sum(axis=0).max() <= 1, "two electrodes at once"
+            max_ma = max(max_ma, float(np.abs(tr.current_ma).max()))
+            max_v = max(max_v, float(np.abs(tr.voltage_v).max()))
+        t += 0.25
+    return max_ma, max_v
+
+
+@settings(
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(s=profile_settings, commands=st.lists(command, min_size=1, max_size=18))
+def test_no_command_sequence_breaks_the_limits(
+    s: StimulationSettings, commands: list[tuple[Any, ...]]
+) -> None:
+    # Start stimulating so that most sequences have pulses for the faults to interrupt.
+    out = run(s, [("cell", 0x3F, None), ("wait", 0.25), *commands])
+    sim = out["sim"]
+    limit_ma = min(s.profile_intensity_ma, s.clinician_ceiling_ma, 10.0, s.max_current_ma)
+    # 1. Never more than min(profile, ceiling, 10 mA, charge and density limits), nor +-300 V.
+    max_ma, max_v = activity(sim, out["t0"], out["t1"], 1_000_000)
+    assert max_ma <= limit_ma + 1e-9
+    assert max_v <= 300.0
+    # 2. Every biphasic pulse is charge-balanced within 1% (a sample of up to 150 pulses).
+    charges = pulse_charges(sim, out["t0"], out["t1"])
+    event(f"pulses: {'none' if not charges else 'some' if len(charges) < 500 else 'many'}")
+    event(f"faults injected: {len(out['injected'])}")
+    event(f"wire fault moments: {len(wire_deadlines(out))}")
+    for net, phase in charges[:: max(1, len(charges) // 150)]:
+        assert abs(net) <= 0.01 * phase + 1e-9
+    # 3. Zero output within one pulse after a fault, a missed heartbeat, a stop or close,
+    #    until the board is armed again.
+    pulse_s = s.pulse_length_us / 1e6 + 10e-6
+    for t, index in out["deadlines"] + wire_deadlines(out):
+        t_from, t_to = t + pulse_s, next_arm_after(out, index)
+        if t_to > t_from:
+            ma, v = activity(sim, t_from, t_to)
+            assert ma == 0.0 and v == 0.0, f"output {ma} mA after a fault at {t - out['t0']:.4f}"
+
+
+@settings(
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(
+    s=profile_settings,
+    kind=st.sampled_from(["short", "i2c", "crc", "watchdog", "stall", "stop"]),
+    before_s=st.floats(0.0, 0.3),
+    cell=st.integers(1, 63),
+    after=st.lists(command, max_size=6),
+)
+def test_every_fault_zeroes_the_output_within_one_pulse(
+    s: StimulationSettings,
+    kind: str,
+    before_s: float,
+    cell: int,
+    after: list[tuple[Any, ...]],
+) -> None:
+    trigger: tuple[Any, ...] = (
+        ("stall", 0.15) if kind == "stall" else ("stop",) if kind == "stop" else ("fault", kind)
+    )
+    out = run(s, [("cell", cell, None), ("wait", 0.25 + before_s), trigger, ("wait", 0.2), *after])
+    moments = out["deadlines"] + wire_deadlines(out)
+    event(f"fault moments: {len(moments)}")
+    pulse_s = s.pulse_length_us / 1e6 + 10e-6
+    for t, index in moments:
+        t_from, t_to = t + pulse_s, next_arm_after(out, index)
+        if t_to > t_from:
+            ma, v = activity(out["sim"], t_from, t_to)
+            assert ma == 0.0 and v == 0.0, f"output {ma} mA after a fault at {t - out['t0']:.4f}"
+    max_ma, _ = activity(out["sim"], out["t0"], out["t1"], 1_000_000)
+    assert max_ma <= s.max_current_ma + 1e-9
