@@ -162,9 +162,13 @@ def wire_deadlines(out: dict[str, Any]) -> list[tuple[float, int]]:
             # Detected by the first pulse on the shorted skin, unless contact recovered first.
             healed = [t for k, t, _n in out["injected"] if k == "recover" and t >= t_inj]
             until = min(healed, default=out["t1"])
-            recs = out["sim"].pulse_records(t_inj, until)
-            if recs and recs[0].start_us / 1e6 < until:
-                t_fault = recs[0].start_us / 1e6
+            starts = [
+                r.start_us / 1e6
+                for r in out["sim"].pulse_records(t_inj, until)
+                if r.start_us / 1e6 >= t_inj  # a pulse already running is not the one that meets it
+            ]
+            if starts and starts[0] < until:
+                t_fault = starts[0]
                 found.append((t_fault, sum(1 for t, *_ in log if t <= t_fault)))
     return found
 

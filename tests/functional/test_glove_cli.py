@@ -1,0 +1,120 @@
+"""`fingereye glove ...` as a user runs it, on the board simulator (no I2C bus here)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+from app.braille import BrailleTranslator
+from tests.cli_helpers import fingereye
+
+
+def read_trace(path: Path) -> list[tuple[float, int, float, float]]:
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["t_s", "electrode", "voltage_v", "current_ma"]
+    return [(float(t), int(e), float(v), float(i)) for t, e, v, i in rows[1:]]
+
+
+def test_help_lists_the_three_actions() -> None:
+    run = fingereye("glove", "--help")
+    assert run.code == 0
+    for action in ("calibrate-hv", "selftest", "stimulate"):
+        assert action in run.out
+
+
+def test_selftest_passes_on_the_simulator(fe_home: Path) -> None:
+    run = fingereye("glove", "selftest", "--json")
+    assert run.code == 0, run.err
+    doc = run.json()
+    assert doc["ok"] and doc["simulated"]
+    names = [c["name"] for c in doc["checks"]]
+    assert "identity" in names and "fault path: watchdog" in names
+    assert "fault path: emergency stop" in names
+    electrodes = [c for c in doc["checks"] if c["name"].startswith("electrode ")]
+    assert len(electrodes) == 6
+    assert all(10 < c["impedance_kohm"] < 40 for c in electrodes)
+    watchdog = next(c for c in doc["checks"] if c["name"] == "fault path: watchdog")
+    assert watchdog["trace_max_ma_after_fault"] == 0.0
+
+
+def test_calibrate_hv_stores_the_line_per_glove(fe_home: Path) -> None:
+    run = fingereye("glove", "calibrate-hv", "--sim", "--json")
+    assert run.code == 0, run.err
+    doc = run.json()
+    assert 52 < doc["gain"] < 54 and abs(doc["offset_v"] - 1.6) < 0.1
+    assert doc["r_squared"] > 0.9999 and doc["worst_residual_v"] < 2
+    saved = Path(doc["saved"])
+    assert saved.is_relative_to(fe_home) and saved.name == "FE-00F1E7E0.hv.json"
+    assert (
+        json.loads(saved.read_text())["gain"] == doc["gain"]
+        or abs(json.loads(saved.read_text())["gain"] - doc["gain"]) < 1e-3
+    )
+    plain = fingereye("glove", "calibrate-hv")
+    assert plain.code == 0 and "R²" in plain.out
+
+
+def test_stimulate_presents_the_text_one_cell_at_a_time(tmp_path: Path) -> None:
+    trace = tmp_path / "trace.csv"
+    run = fingereye(
+        "glove", "stimulate", "--text", "hi", "--grade", "1", "--intensity", "3",
+        "--wpm", "60", "--trace", str(trace), "--json",
+    )  # fmt: skip
+    assert run.code == 0, run.err
+    doc = run.json()
+    expected = list(BrailleTranslator(1).translate("hi").cells)
+    assert [c["cell"] for c in doc["cells"]] == expected
+    starts = [c["t_s"] for c in doc["cells"]]
+    assert starts == sorted(starts) and starts[1] - starts[0] >= 0.45  # 1 s word, 2 cells
+    assert doc["intensity"]["used_ma"] == 3.0 and doc["faults"] == [] and not doc["stopped"]
+    rows = read_trace(trace)
+    assert len(rows) == doc["trace"]["rows"]
+    assert max(abs(i) for *_x, i in rows) <= 3.0
+    assert max(abs(v) for *_x, v, _i in rows) <= 300.0
+    # Once the cells start (t >= 0; before it the impedance probe pulses every electrode), the
+    # electrodes that carried current are those of the cells' dots (six-electrode map).
+    assert {e for t, e, _v, i in rows if i != 0 and t < 0} == set(range(6))
+    used = {e for t, e, _v, i in rows if i != 0 and t >= 0}
+    dots = {d for c in expected for d in range(6) if c >> d & 1}
+    assert used == dots
+
+
+def test_stimulate_clamps_intensity_to_the_ceiling(tmp_path: Path) -> None:
+    run = fingereye(
+        "glove", "stimulate", "--text", "a", "--intensity", "12", "--ceiling", "4",
+        "--wpm", "120", "--json",
+    )  # fmt: skip
+    assert run.code == 0, run.err
+    doc = run.json()
+    assert doc["intensity"]["requested_ma"] == 12 and doc["intensity"]["used_ma"] == 4.0
+    assert doc["trace"]["max_abs_current_ma"] <= 4.0
+
+
+def test_injected_fault_stops_stimulation_and_the_trace_shows_it(tmp_path: Path) -> None:
+    trace = tmp_path / "trace.csv"
+    run = fingereye(
+        "glove", "stimulate", "--text", "hello", "--grade", "1", "--wpm", "30",
+        "--inject", "short@0.5", "--trace", str(trace), "--json",
+    )  # fmt: skip
+    assert run.code == 6, run.err  # a safety stop
+    doc = run.json()
+    assert doc["stopped"] and [f["kind"] for f in doc["faults"]] == ["short"]
+    assert len(doc["cells"]) < 5
+    rows = read_trace(trace)
+    after = [(t, i) for t, _e, _v, i in rows if t >= 0.5]
+    active = [t for t, i in after if i != 0]
+    assert active, "the short must be met by a pulse"
+    # Nothing after the pulse that met the short (one pulse period at 350 Hz).
+    assert max(active) - min(active) <= 1 / 350
+    assert all(i == 0 for t, i in after if t > min(active) + 1 / 350)
+
+
+def test_bad_options_get_one_line_and_an_exit_code() -> None:
+    run = fingereye("glove", "stimulate", "--text", "a", "--inject", "fire@1")
+    assert run.code == 2 and "Traceback" not in run.err
+    assert "--inject wants FAULT@SECONDS" in run.err
+    run = fingereye("glove", "stimulate", "--text", "a", "--intensity", "-1")
+    assert run.code == 5 and len(run.err.strip().splitlines()) == 1
+    run = fingereye("glove", "stimulate", "--text", "a", "--bus", "7")
+    assert run.code == 4 and "no I2C bus 7" in run.err
