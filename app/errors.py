@@ -5,6 +5,7 @@ from __future__ import annotations
 import enum
 
 from drivers.errors import DriverError, HardwareFault, MissingDriverDependency
+from drivers.glove.errors import StimulationStopped
 from profiles.errors import ProfileError, ProfileNotFound
 from vision.errors import BadImage, MissingOcrEngine, VisionError
 
@@ -57,6 +58,8 @@ def exit_code_for(exc: BaseException) -> ExitCode:
         return ExitCode.BAD_INPUT
     if isinstance(exc, (MissingOcrEngine, MissingDriverDependency)):
         return ExitCode.MISSING_DEPENDENCY
+    if isinstance(exc, StimulationStopped):
+        return ExitCode.SAFETY_STOP
     if isinstance(exc, HardwareFault):
         return ExitCode.HARDWARE_FAULT
     if isinstance(exc, ProfileError):

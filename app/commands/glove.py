@@ -254,7 +254,8 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
         used, limit = doc["intensity"]["used_ma"], doc["intensity"]["limit_ma"]
         say(f"intensity used {used:.2f} mA (asked {args.intensity:.2f}, limit {limit:.2f} mA)")
         for fault in doc["faults"]:
-            say(f"SAFETY STOP at {fault['t_s']:.3f} s: {fault['kind']} {fault['detail']}")
+            where = "" if fault["electrode"] is None else f" on electrode {fault['electrode']}"
+            say(f"SAFETY STOP at {fault['t_s']:.3f} s: {fault['kind']}{where} ({fault['detail']})")
         if sim is not None and args.trace:
             say(f"trace: {doc['trace']['rows']} rows in {args.trace}")
     return ExitCode.SAFETY_STOP if stopped else ExitCode.OK
