@@ -111,6 +111,7 @@ class GloveDriver:
         self._cell_until: float | None = None
         self._heartbeat = 0
         self._second_start = 0.0
+        self._sense_limit_ma = 0.0  # a higher limit still valid for readings not yet checked
 
     # ----------------------------------------------------------------- life cycle
     def open(self) -> GloveDriver:
@@ -406,11 +407,17 @@ class GloveDriver:
         """New limits (a profile or clinician change); the target is clamped to them."""
         try:
             with self._lock:
+                # Pulses sensed before the change were clamped at the old limit: judge them by it.
+                self._sense_limit_ma = max(self._sense_limit_ma, self.limit_ma)
                 self.settings = settings
-                if self._armed and self._latched is None:
-                    self._write_timing()
                 self._target_ma = min(self._target_ma, self.limit_ma)
                 self._level_ma = min(self._level_ma, self.limit_ma)
+                if self._armed and self._latched is None:
+                    # Lower the amplitudes before the clamp, or the next pulse would meet a
+                    # clamp below its command and read as an over-current.
+                    self._board_mask = -1
+                    self._write_mask(self._mask)
+                    self._write_timing()
                 self._emit(
                     IntensityChanged(
                         self.clock.now(),
@@ -511,6 +518,14 @@ class GloveDriver:
         amps = self.link.read_values(R.SENSE_I)[:n]
         peaks = self.link.read_values(R.PEAK_I)[:n]
         counts = self.link.read_values(R.PULSE_COUNT)[:n]
+        try:
+            self._check_sensed(volts, amps, peaks, counts)
+        finally:
+            self._sense_limit_ma = 0.0  # the peak hold is cleared: back to the current limit
+
+    def _check_sensed(
+        self, volts: list[int], amps: list[int], peaks: list[int], counts: list[int]
+    ) -> None:
         for e, state in enumerate(self._electrodes):
             if state.last_count is None:
                 state.last_count = counts[e]
@@ -520,7 +535,8 @@ class GloveDriver:
             if not new:
                 continue
             v, ma, peak_ma = volts[e] / 10.0, amps[e] / 1000.0, peaks[e] / 1000.0
-            why = safety.implausible_reading(v, ma, peak_ma, self.limit_ma)
+            limit = max(self.limit_ma, self._sense_limit_ma)
+            why = safety.implausible_reading(v, ma, peak_ma, limit)
             if why:
                 self._latch(FaultKind.IMPLAUSIBLE, e, why)
                 return

@@ -32,7 +32,8 @@ from drivers.glove.settings import INTERPHASE_GAP_US, OPAMP_LIMIT_MA, PULSE_TAIL
 
 INJECTABLE = ("open", "short", "overcurrent", "i2c", "crc", "watchdog", "sensor", "recover")
 LOAD_FAULTS = ("open", "short", "overcurrent", "recover")
-OVERCURRENT_IMPEDANCE_FACTOR = 0.25  # a sudden drop, as with sweat under pressure
+OVERCURRENT_IMPEDANCE_FACTOR = 0.25
+MAX_PULSE_US = 2 * 500 + INTERPHASE_GAP_US + PULSE_TAIL_US  # a sudden drop, as with sweat under pressure
 
 
 @dataclass(frozen=True)
@@ -361,6 +362,15 @@ class GloveSimulator:
         if not ok:
             self._fault(R.FaultFlag.CONFIG, None, now)
             return
+        current = {
+            R.PHASE_WIDTH_US: self.phase_width_us,
+            R.PULSE_RATE_HZ: self.pulse_rate_hz,
+            R.BURST_PULSES: self.burst_pulses,
+            R.BURST_RATE_HZ: self.burst_rate_hz,
+            R.CURRENT_LIMIT_UA: self.current_limit_ua,
+        }[reg]
+        if value == current:
+            return  # rewriting a setting unchanged does not disturb the pulse train
         if reg is R.PHASE_WIDTH_US:
             self.phase_width_us = value
         elif reg is R.PULSE_RATE_HZ:
@@ -435,7 +445,9 @@ class GloveSimulator:
         else:
             # A pulse still running (from any recent segment) completes before the new burst.
             busy_until = now
-            for seg in reversed(self.segments[-4:]):
+            for seg in reversed(self.segments):
+                if seg.end_us + MAX_PULSE_US <= now:
+                    break  # segments end in order: none earlier can still be pulsing
                 if seg.end_us + seg.pulse_us > now:
                     busy_until = max(busy_until, seg.in_progress_end_us(now))
             anchor = ceil_tick(max(now + self.latency_us, busy_until))

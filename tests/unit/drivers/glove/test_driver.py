@@ -288,6 +288,20 @@ def test_lowering_the_ceiling_takes_effect_at_once(rig: Rig) -> None:
     assert rig.driver.target_ma == pytest.approx(1.0)
 
 
+def test_lowering_the_ceiling_between_heartbeats_is_not_a_sensor_fault() -> None:
+    r = Rig(StimulationSettings(profile_intensity_ma=3.0)).open()
+    r.driver.present_cell(0x3F)
+    r.driver.wait(1.0)
+    r.clock.advance(0.07)  # a whole burst at 3 mA since the last heartbeat
+    r.driver.update_settings(StimulationSettings(profile_intensity_ma=1.0))
+    r.driver.wait(0.3)
+    assert r.driver.fault is None
+    t = r.clock.now()
+    r.driver.wait(0.3)
+    assert max_abs(r.sim, t, r.clock.now())[0] <= 1.0
+    r.driver.close()
+
+
 def test_pulses_are_charge_balanced(rig: Rig) -> None:
     t0 = rig.clock.now()
     rig.driver.present_cell(0x3F)

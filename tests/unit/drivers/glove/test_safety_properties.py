@@ -62,7 +62,14 @@ profile_settings = st.builds(
     charge_per_phase_limit_uc=st.floats(0.2, 3.0),
 )
 
+limits = st.builds(
+    StimulationSettings,
+    profile_intensity_ma=st.floats(0.2, 10.0),
+    clinician_ceiling_ma=st.floats(0.2, 10.0),
+)
+
 command = st.one_of(
+    st.tuples(st.just("settings"), limits),
     st.tuples(st.just("cell"), st.integers(0, 255), st.one_of(st.none(), st.floats(0.02, 0.3))),
     st.tuples(st.just("intensity"), st.floats(-1.0, 15.0)),
     st.tuples(st.just("stronger")),
@@ -90,6 +97,7 @@ def run(s: StimulationSettings, commands: list[tuple[Any, ...]]) -> dict[str, An
     deadlines: list[tuple[float, int]] = []
     injected: list[tuple[str, float, int]] = []  # kind, time, transfers logged before it
     t_start = clock.now()
+    limit_changes: list[tuple[float, float]] = [(t_start, s.max_current_ma)]
     driver.open()
     for cmd in commands:
         name = cmd[0]
@@ -123,6 +131,14 @@ def run(s: StimulationSettings, commands: list[tuple[Any, ...]]) -> dict[str, An
                 driver.emergency_stop("test")
             elif name == "blank":
                 driver.blank()
+            elif name == "settings":
+                # A clinician or profile change of the limits (timing kept as it was).
+                new = StimulationSettings(
+                    **{**vars(driver.settings), "profile_intensity_ma": cmd[1].profile_intensity_ma,
+                       "clinician_ceiling_ma": cmd[1].clinician_ceiling_ma}
+                )  # fmt: skip
+                limit_changes.append((clock.now(), new.max_current_ma))
+                driver.update_settings(new)
         except StimulationStopped:
             pass  # stopped is a correct answer to anything after a fault
     driver.wait(0.05)
@@ -136,6 +152,7 @@ def run(s: StimulationSettings, commands: list[tuple[Any, ...]]) -> dict[str, An
         "t1": clock.now(),
         "deadlines": deadlines,
         "injected": injected,
+        "limits": limit_changes,
     }
 
 
@@ -209,11 +226,22 @@ def test_no_command_sequence_breaks_the_limits(
     # Start stimulating so that most sequences have pulses for the faults to interrupt.
     out = run(s, [("cell", 0x3F, None), ("wait", 0.25), *commands])
     sim = out["sim"]
-    limit_ma = min(s.profile_intensity_ma, s.clinician_ceiling_ma, 10.0, s.max_current_ma)
-    # 1. Never more than min(profile, ceiling, 10 mA, charge and density limits), nor +-300 V.
-    max_ma, max_v = activity(sim, out["t0"], out["t1"], 1_000_000)
-    assert max_ma <= limit_ma + 1e-9
-    assert max_v <= 300.0
+    # 1. Never more than min(profile, ceiling, 10 mA, charge and density limits), nor +-300 V;
+    #    a new limit holds from one pulse after it was set (the pulse in progress completes).
+    changes = out["limits"]
+    pulse_s = s.pulse_length_us / 1e6 + 10e-6
+    for k, (t, limit_ma) in enumerate(changes):
+        t_end = changes[k + 1][0] if k + 1 < len(changes) else out["t1"]
+        earlier = max(lim for _t, lim in changes[: k + 1])  # the pulse in progress may use it
+        if k and t_end > t:
+            edge_ma, _v = activity(sim, t, min(t + pulse_s, t_end), 1_000_000)
+            assert edge_ma <= earlier + 1e-9
+        if t_end > t + pulse_s or k == 0:
+            start = t if k == 0 else t + pulse_s
+            max_ma, max_v = activity(sim, start, t_end, 1_000_000)
+            assert max_ma <= limit_ma + 1e-9
+            assert max_v <= 300.0
+        assert limit_ma <= min(10.0, s.charge_per_phase_limit_uc / s.phase_width_us * 1000)
     # 2. Every biphasic pulse is charge-balanced within 1% (a sample of up to 150 pulses).
     charges = pulse_charges(sim, out["t0"], out["t1"])
     event(f"pulses: {'none' if not charges else 'some' if len(charges) < 500 else 'many'}")
@@ -223,7 +251,6 @@ def test_no_command_sequence_breaks_the_limits(
         assert abs(net) <= 0.01 * phase + 1e-9
     # 3. Zero output within one pulse after a fault, a missed heartbeat, a stop or close,
     #    until the board is armed again.
-    pulse_s = s.pulse_length_us / 1e6 + 10e-6
     for t, index in out["deadlines"] + wire_deadlines(out):
         t_from, t_to = t + pulse_s, next_arm_after(out, index)
         if t_to > t_from:
