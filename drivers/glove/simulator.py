@@ -32,8 +32,8 @@ from drivers.glove.settings import INTERPHASE_GAP_US, OPAMP_LIMIT_MA, PULSE_TAIL
 
 INJECTABLE = ("open", "short", "overcurrent", "i2c", "crc", "watchdog", "sensor", "recover")
 LOAD_FAULTS = ("open", "short", "overcurrent", "recover")
-OVERCURRENT_IMPEDANCE_FACTOR = 0.25
-MAX_PULSE_US = 2 * 500 + INTERPHASE_GAP_US + PULSE_TAIL_US  # a sudden drop, as with sweat under pressure
+OVERCURRENT_IMPEDANCE_FACTOR = 0.25  # a sudden drop, as with sweat under pressure
+MAX_PULSE_US = 2 * 500 + INTERPHASE_GAP_US + PULSE_TAIL_US
 
 
 @dataclass(frozen=True)
