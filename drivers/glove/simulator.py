@@ -514,7 +514,10 @@ class GloveSimulator:
                     if self.fault_time_s is None:
                         self.fault_time_s = (start + pw) / 1e6
                     self.armed = False
-                    seg.end_us = min(seg.end_us, start + 1)
+                    # Nothing after this pulse: also not from segments opened by writes that
+                    # came while it was running (before its sense instant).
+                    for later in self.segments[i:]:
+                        later.end_us = min(later.end_us, start + 1)
                     break
             if seg.end_us != math.inf and seg.end_us + seg.pulse_us <= until_us and i == self._live:
                 self._live += 1

@@ -192,3 +192,20 @@ def test_trace_any_window_any_rate_and_csv(tmp_path) -> None:  # type: ignore[no
     assert len(lines) == rows + 1 and rows > 100
     currents = [float(line.split(",")[3]) for line in lines[1:]]
     assert max(abs(c) for c in currents) <= 5.0
+
+
+def test_a_fault_met_by_a_running_pulse_also_stops_what_was_written_meanwhile() -> None:
+    sim, link, clock = board()
+    start_pulsing(link, 0b1, code_delta=10_000, limit_ua=8000)
+    t0 = clock.now()
+    clock.advance(0.06)
+    link.write(R.HEARTBEAT, 1)
+    burst2_us = min(r.start_us for r in sim.pulse_records(t0, clock.now())) + 66_670
+    sim.inject("short", burst2_us / 1e6 - 0.001, electrode=0)
+    clock.advance(burst2_us / 1e6 + 50e-6 - clock.now())  # inside the first pulse, before sensing
+    link.write_amplitudes({0: (32768 + 9000, 32768 - 9000)})  # a regulation write
+    clock.advance(0.05)
+    link.write(R.HEARTBEAT, 2)
+    assert status(link).faults & R.FaultFlag.SHORT
+    starts = [r.start_us for r in sim.pulse_records(burst2_us / 1e6, clock.now())]
+    assert starts == [burst2_us], "a pulse after the one that met the short"
