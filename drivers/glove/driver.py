@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import logging
 import math
-import queue
 import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TypeVar
 
 from drivers.bus import I2CBus
@@ -23,40 +22,27 @@ from drivers.cells import Cell, ElectrodeMap, check_cell, electrode_map_for
 from drivers.glove import registers as R
 from drivers.glove import safety
 from drivers.glove.clock import Clock, RealClock
+from drivers.glove.dispatch import EventDispatcher, Listener
 from drivers.glove.errors import GloveFault, GloveNotFound, StimulationStopped
 from drivers.glove.events import (
     CellPresented,
-    ElectrodeSecond,
     EmergencyStop,
     FaultEvent,
     FaultKind,
     GloveEvent,
     IntensityChanged,
     Rearmed,
-    TelemetrySecond,
 )
 from drivers.glove.hv_identification import NOMINAL, HvCalibration, identify_hv
 from drivers.glove.link import BoardLink
 from drivers.glove.settings import StimulationSettings
+from drivers.glove.telemetry import TelemetryRecorder
 
 log = logging.getLogger(__name__)
 
 HEARTBEAT_S = 0.02  # five heartbeats per 100 ms watchdog window
 DISARM_ATTEMPTS = 3
-Listener = Callable[[GloveEvent], None]
 T = TypeVar("T")
-
-
-@dataclass
-class _Second:
-    """Per-electrode telemetry accumulated over one second."""
-
-    pulses: int = 0
-    samples: int = 0
-    sum_ma: float = 0.0
-    sum_v: float = 0.0
-    max_ma: float = 0.0
-    max_v: float = 0.0
 
 
 @dataclass
@@ -65,7 +51,6 @@ class _ElectrodeState:
     measured: bool = False
     codes: tuple[int, int] | None = None
     last_count: int | None = None
-    second: _Second = field(default_factory=_Second)
 
 
 class GloveDriver:
@@ -95,9 +80,7 @@ class GloveDriver:
         self._stop_flag = threading.Event()  # set by emergency_stop without waiting for the lock
         self._closing = threading.Event()
         self._thread: threading.Thread | None = None
-        self._dispatcher: threading.Thread | None = None
-        self._events: queue.SimpleQueue[GloveEvent | None] = queue.SimpleQueue()
-        self._listeners: list[Listener] = []
+        self._dispatch = EventDispatcher()
         self._latched: FaultEvent | EmergencyStop | None = None
         self._armed = False
         self._opened = False
@@ -110,7 +93,7 @@ class GloveDriver:
         self._cell: Cell = 0
         self._cell_until: float | None = None
         self._heartbeat = 0
-        self._second_start = 0.0
+        self._telemetry_recorder = TelemetryRecorder(0, 0.0)
         self._sense_limit_ma = 0.0  # a higher limit still valid for readings not yet checked
 
     # ----------------------------------------------------------------- life cycle
@@ -139,6 +122,7 @@ class GloveDriver:
                     f"the glove {ident.electrodes}"
                 )
             self._electrodes = [_ElectrodeState() for _ in range(ident.electrodes)]
+            self._telemetry_recorder = TelemetryRecorder(ident.electrodes, self.clock.now())
             self._guard(self._disarm_board)
             self._guard(lambda: self.link.write(R.FAULT_CLEAR, R.FAULT_CLEAR_KEY))
             if self.calibration is None:
@@ -152,10 +136,7 @@ class GloveDriver:
         if self.background:
             self._thread = threading.Thread(target=self._run, name="glove-heartbeat", daemon=True)
             self._thread.start()
-            self._dispatcher = threading.Thread(
-                target=self._dispatch_loop, name="glove-events", daemon=True
-            )
-            self._dispatcher.start()
+            self._dispatch.start()
         self._dispatch_now()
         return self
 
@@ -179,48 +160,21 @@ class GloveDriver:
             if self._thread is not None and self._thread is not threading.current_thread():
                 self._thread.join(timeout=2.0)
             self._thread = None
-            self._events.put(None)
-            if self._dispatcher is not None and self._dispatcher is not threading.current_thread():
-                self._dispatcher.join(timeout=2.0)
-            self._dispatcher = None
-            self._dispatch_now()
+            self._dispatch.stop()
 
     # ----------------------------------------------------------------- listeners
     def add_listener(self, callback: Listener) -> None:
         """Receive every event; called from the driver's event thread, so return quickly."""
-        self._listeners.append(callback)
+        self._dispatch.add(callback)
 
     def remove_listener(self, callback: Listener) -> None:
-        if callback in self._listeners:
-            self._listeners.remove(callback)
+        self._dispatch.remove(callback)
 
     def _emit(self, event: GloveEvent) -> None:
-        self._events.put(event)
-
-    def _deliver(self, event: GloveEvent) -> None:
-        for callback in list(self._listeners):
-            try:
-                callback(event)
-            except Exception:  # a broken listener must not stop the glove's safety loop
-                log.exception("glove event listener failed on %s", type(event).__name__)
-
-    def _dispatch_loop(self) -> None:
-        while True:
-            event = self._events.get()
-            if event is None:
-                return
-            self._deliver(event)
+        self._dispatch.emit(event)
 
     def _dispatch_now(self) -> None:
-        if self._dispatcher is not None:
-            return
-        while True:
-            try:
-                event = self._events.get_nowait()
-            except queue.Empty:
-                return
-            if event is not None:
-                self._deliver(event)
+        self._dispatch.flush()
 
     # ----------------------------------------------------------------- state
     @property
@@ -546,32 +500,12 @@ class GloveDriver:
                     max(z, safety.MIN_IMPEDANCE_OHM), safety.MAX_IMPEDANCE_OHM
                 )
                 state.measured = True
-            sec = state.second
-            sec.pulses += new
-            sec.samples += 1
-            sec.sum_ma += abs(ma)
-            sec.sum_v += abs(v)
-            sec.max_ma = max(sec.max_ma, peak_ma, abs(ma))
-            sec.max_v = max(sec.max_v, abs(v))
+            self._telemetry_recorder.add(e, new, ma, v, peak_ma)
 
     def _telemetry(self, now: float) -> None:
-        second = math.floor(now)
-        if second <= self._second_start:
-            return
-        rows = []
-        for e, state in enumerate(self._electrodes):
-            sec = state.second
-            if sec.pulses:
-                mean_ma = sec.sum_ma / sec.samples
-                mean_v = sec.sum_v / sec.samples
-                z = mean_v / mean_ma if mean_ma > 0.02 else None
-                rows.append(
-                    ElectrodeSecond(e, sec.pulses, mean_ma, sec.max_ma, mean_v, sec.max_v, z)
-                )
-            state.second = _Second()
-        if rows:
-            self._emit(TelemetrySecond(float(self._second_start), tuple(rows)))
-        self._second_start = second
+        record = self._telemetry_recorder.roll(now)
+        if record is not None:
+            self._emit(record)
 
     # ----------------------------------------------------------------- internals
     def _require_running(self) -> None:
@@ -628,7 +562,7 @@ class GloveDriver:
         self._heartbeat = (self._heartbeat + 1) & 0xFF
         self._guard(lambda: self.link.write(R.HEARTBEAT, self._heartbeat))
         self._armed = True
-        self._second_start = math.floor(self.clock.now())
+        self._telemetry_recorder.restart(self.clock.now())
 
     def _write_timing(self) -> None:
         s = self.settings
