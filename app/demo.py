@@ -2,14 +2,25 @@
 
 from __future__ import annotations
 
+import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import TextIO
 
 from app.braille import BrailleTranslator
+from app.presenter import (
+    PageEnded,
+    PageWord,
+    Presenter,
+    PresenterEvent,
+    PresenterSettings,
+    WordPresented,
+)
 from drivers.braille_out.base import BrailleOutput
+from drivers.cells import to_unicode
 from drivers.speech.base import SpeechOutput
 from vision.boxes import Word
 from vision.image_io import load_image
@@ -59,29 +70,47 @@ def run_demo(
     words: list[DemoWord],
     braille: BrailleOutput,
     speech: SpeechOutput,
-    reading_speed_wpm: int = 60,
+    settings: PresenterSettings,
     seconds: float | None = None,
-    clock: Callable[[], float] = time.monotonic,
-    sleep: Callable[[float], None] = time.sleep,
+    listeners: Sequence[Callable[[PresenterEvent], None]] = (),
 ) -> int:
-    """Present the words at a readable pace; returns how many were presented."""
-    word_s = 60.0 / reading_speed_wpm
-    start = clock()
-    presented = 0
-    previous_line = None
-    for word in words:
-        if seconds is not None and clock() - start >= seconds:
-            break
-        if previous_line is not None and word.line != previous_line:
-            sleep(word_s * 0.5)  # a longer pause at a line end, as a braille reader has
-        previous_line = word.line
-        t0 = clock()
-        braille.show(word.cells, word.text)
-        speech.speak(word.text)
-        speech.wait(timeout_s=word_s * 4)
-        remaining = word_s - (clock() - t0)
-        if remaining > 0:
-            sleep(remaining)
-        presented += 1
+    """Present the words through the presenter until the page ends or ``seconds`` pass.
+
+    Returns how many words were presented.
+    """
+    page = [PageWord(w.text, w.line, w.cells) for w in words]
+    presented: list[int] = []
+    ended = threading.Event()
+
+    def count(event: PresenterEvent) -> None:
+        if isinstance(event, WordPresented):
+            presented.append(event.index)
+        elif isinstance(event, PageEnded):
+            ended.set()
+
+    translator = BrailleTranslator(settings.grade, settings.code)
+    presenter = Presenter(braille, speech, translator, settings)
+    presenter.add_listener(count)
+    for listener in listeners:
+        presenter.add_listener(listener)
+    deadline = None if seconds is None else time.monotonic() + seconds
+    with presenter:
+        presenter.load_page(page)
+        while not ended.is_set():
+            remaining = None if deadline is None else deadline - time.monotonic()
+            if remaining is not None and remaining <= 0:
+                break
+            ended.wait(0.1 if remaining is None else min(0.1, remaining))
     braille.clear()
-    return presented
+    return len(presented)
+
+
+def word_printer(stream: TextIO) -> Callable[[PresenterEvent], None]:
+    """What a sighted helper sees: each presented word's braille and print, one line each."""
+
+    def show(event: PresenterEvent) -> None:
+        if isinstance(event, WordPresented):
+            stream.write(f"{to_unicode(event.cells)}  {event.text}\n")
+            stream.flush()
+
+    return show

@@ -20,6 +20,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--page", help="read this page image instead of the sample")
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end (headless)")
     p.add_argument("--user", default="guest", help="whose session log this reading goes to")
+    p.add_argument(
+        "--bus", type=int, metavar="N", help="the glove on I2C bus N (default: the simulator)"
+    )
     add_interface_options(p, no_speech=False)
     p.set_defaults(handler=run)
 
@@ -40,33 +43,57 @@ def run(args: argparse.Namespace) -> ExitCode:
 
 
 def run_headless(args: argparse.Namespace) -> ExitCode:
-    """The foundation's non-TUI run: words as Unicode braille lines on stdout, and speech."""
+    """The non-TUI run: the page's words to the (simulated) glove and to speech, each word's
+    braille shown on stdout for a sighted helper, and the session in the log."""
     from app import paths
-    from app.demo import page_words, run_demo, sample_page_path
-    from app.sessions.adapters import LoggingBraille, logged_session
-    from drivers.braille_out.base import BrailleOutput, NullBraille, TerminalBraille
+    from app.demo import page_words, run_demo, sample_page_path, word_printer
+    from app.presenter import PresenterSettings
+    from app.sessions.adapters import logged_session
+    from app.sessions.live import glove_listener, presenter_listener
+    from drivers.braille_out.glove import GloveBraille
     from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
     page = args.page or sample_page_path()
     words = page_words(page, args.grade)
+    mode = "braille" if args.no_speech else "both"
+    settings = PresenterSettings(
+        mode=mode,
+        reading_speed_wpm=args.wpm,
+        grade=args.grade,
+        speech_rate_wpm=max(120, min(450, args.wpm * 2)),
+    )
     speech: SpeechOutput
     if args.no_speech or not EspeakSpeech.check():
         speech = NullSpeech()
     else:
-        speech = EspeakSpeech(rate_wpm=max(120, args.wpm * 2))
+        speech = EspeakSpeech(rate_wpm=settings.speech_rate_wpm)
         if getattr(getattr(speech, "player", None), "name", "") == "null":
             warn("No sound card found: speech goes to a silent sink.")
-    braille: BrailleOutput = NullBraille() if args.json else TerminalBraille(sys.stdout)
-    mode = "braille" if args.no_speech else "both"
-    settings = {"reading_speed_wpm": args.wpm, "grade": args.grade, "page": str(page)}
+    glove = GloveBraille.open(args.bus)
+    profile = {"reading_speed_wpm": args.wpm, "grade": args.grade, "page": str(page)}
+    listeners = [] if args.json else [word_printer(sys.stdout)]
     try:
         # Every reading session goes to the session log, the demo's too.
-        with logged_session(paths.database_path(), args.user, settings, mode, speech) as session:
-            braille = LoggingBraille(braille, session)
-            presented = run_demo(words, braille, speech, args.wpm, args.seconds)
+        with logged_session(paths.database_path(), args.user, profile, mode, speech) as session:
+            glove.driver.add_listener(glove_listener(session))
+            presented = run_demo(
+                words,
+                glove,
+                speech,
+                settings,
+                args.seconds,
+                [*listeners, presenter_listener(session)],
+            )
     finally:
+        glove.close()  # every electrode at zero, whatever happened
         speech.close()
-        braille.close()
     if args.json:
-        emit_json({"page": str(page), "words_on_page": len(words), "words_presented": presented})
+        emit_json(
+            {
+                "page": str(page),
+                "words_on_page": len(words),
+                "words_presented": presented,
+                "glove": "simulated" if args.bus is None else f"i2c-{args.bus}",
+            }
+        )
     return ExitCode.OK

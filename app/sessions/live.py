@@ -1,0 +1,56 @@
+"""Feeding a live reading into the session log: the glove driver's and the presenter's events
+mapped to the log's own record types (see docs/clinician.md for the mapping)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from app.presenter import events as pe
+from app.sessions import events as ev
+from app.sessions.writer import SessionHandle
+from drivers.glove import events as ge
+
+
+def glove_listener(session: SessionHandle) -> Callable[[object], None]:
+    """A glove-driver listener that records faults, stops, intensity and per-second telemetry."""
+
+    def listen(event: object) -> None:
+        if session.ended:
+            return
+        if isinstance(event, ge.TelemetrySecond):
+            for e in event.electrodes:
+                if e.impedance_kohm is None:
+                    continue  # no pulse was sensed on it that second: nothing to summarise
+                session.record(
+                    ev.ElectrodeSummary(
+                        e.electrode,
+                        e.mean_current_ma,
+                        e.max_current_ma,
+                        e.max_voltage_v,
+                        e.impedance_kohm,
+                    )
+                )
+        elif isinstance(event, ge.FaultEvent):
+            session.record(ev.Fault(str(event.kind), event.detail, event.electrode))
+        elif isinstance(event, ge.EmergencyStop):
+            session.record(ev.EmergencyStop(event.source))
+        elif isinstance(event, ge.IntensityChanged):
+            session.record(ev.IntensityChanged(event.target_ma))
+
+    return listen
+
+
+def presenter_listener(session: SessionHandle) -> Callable[[pe.PresenterEvent], None]:
+    """A presenter listener that records words presented, pauses and mode changes."""
+
+    def listen(event: pe.PresenterEvent) -> None:
+        if session.ended:
+            return
+        if isinstance(event, pe.WordPresented):
+            session.record(ev.WordPresented(event.text, tuple(event.cells)))
+        elif isinstance(event, pe.Paused):
+            session.record(ev.Pause(event.paused))
+        elif isinstance(event, pe.ModeChanged):
+            session.record(ev.ModeChanged(event.mode))
+
+    return listen
