@@ -1,0 +1,1 @@
+"""The paper's PTZ rapid-OCR pipeline: virtual scene, calibration, run time."""
