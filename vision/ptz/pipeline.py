@@ -1,0 +1,246 @@
+"""Run time of the PTZ rapid-OCR method: word boxes on the zoom-0 image, each word cut from the
+first zoomed view that holds it whole, binarized, laid out in one large image, one Tesseract call.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from vision.boxes import Box, Word, text_of
+from vision.errors import BadImage
+from vision.image_io import to_gray
+from vision.ocr.base import OcrEngine, PageSegMode
+from vision.preprocess import binarize, word_boxes
+from vision.ptz import geometry as g
+from vision.ptz.calibrate import Calibration
+
+BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
+CUT_PAD_PX = 6  # frame pixels around each cut
+MAX_SPLITS = 10
+
+
+@dataclass
+class WordCut:
+    """One word box: where it is in zoom-0, which view it was cut from, its binarized pixels."""
+
+    box0: Box
+    view: int
+    frame_box: Box  # in the corrected board frame
+    enlargement: float
+    binary: np.ndarray
+
+    def as_json(self) -> dict[str, object]:
+        return {
+            "box": self.box0.as_list(),
+            "view": self.view,
+            "frame_box": self.frame_box.as_list(),
+            "enlargement": round(self.enlargement, 2),
+        }
+
+
+@dataclass
+class PtzReading:
+    words: list[Word]  # boxes in zoom-0 pixels
+    cuts: list[WordCut]
+    layout: np.ndarray
+    layout_origin_px: tuple[int, int]  # frame position of the layout's top-left pixel
+    mean_enlargement: float
+    boxes_found: int
+    boxes_unplaced: int
+    timings_ms: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def text(self) -> str:
+        return text_of(self.words)
+
+
+def find_word_boxes(zoom0_gray: np.ndarray, calib: Calibration) -> tuple[list[Box], np.ndarray]:
+    """Gaussian smoothing, adaptive Gaussian threshold, connected components: word boxes on
+    the zoom-0 image, kept where they lie on the calibrated area."""
+    ink = drop_specks(binarize(zoom0_gray))
+    boxes = word_boxes(ink)
+    to_mm = np.linalg.inv(calib.h0)
+    b = calib.board
+    kept = []
+    h, w = zoom0_gray.shape[:2]
+    for box in boxes:
+        cx, cy = g.apply_h(to_mm, np.array([[box.cx, box.cy]]))[0]
+        if 0 <= cx <= b.width_mm and 0 <= cy <= b.height_mm:
+            x, y = max(0, box.x - BOX_PAD_PX), max(0, box.y - BOX_PAD_PX)
+            x2, y2 = min(w, box.x2 + BOX_PAD_PX), min(h, box.y2 + BOX_PAD_PX)
+            kept.append(Box(x, y, x2 - x, y2 - y))
+    return kept, ink
+
+
+def drop_specks(ink: np.ndarray, min_area_px: int = 3) -> np.ndarray:
+    """Noise specks out of an ink mask. Unlike a close view's clean-up, large blobs stay: in the
+    wide view small print runs together into whole paragraphs, which are split later."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(ink, connectivity=8)
+    keep = stats[:, cv2.CC_STAT_AREA] >= min_area_px
+    keep[0] = False
+    return np.where(keep[labels], 255, 0).astype(np.uint8) if n > 1 else ink
+
+
+def view_queue(box: Box, calib: Calibration) -> list[int]:
+    """The views whose H1 maps the box completely into them, most central first."""
+    corners = g.rect_corners(box.x, box.y, box.w, box.h)
+    centre = np.array([g.FRAME_W / 2, g.FRAME_H / 2])
+    queue = []
+    for i, v in enumerate(calib.views):
+        mapped = g.apply_h(v.h1, corners)
+        if g.inside_polygon(mapped, g.frame_outline(), margin_px=2.0):
+            queue.append((float(np.linalg.norm(mapped.mean(axis=0) - centre)), i))
+    return [i for _, i in sorted(queue)]
+
+
+def choose_view(box: Box, calib: Calibration, outlines: list[np.ndarray]) -> int | None:
+    """With H = H2 . H1, the first view in the queue whose corrected outline holds the box."""
+    corners = g.rect_corners(box.x, box.y, box.w, box.h)
+    for i in view_queue(box, calib):
+        mapped = g.apply_h(calib.views[i].h, corners)
+        if g.inside_polygon(mapped, outlines[i], margin_px=CUT_PAD_PX + 1):
+            return i
+    return None
+
+
+def split_box(box: Box, ink: np.ndarray) -> tuple[Box, Box]:
+    """Two halves of a box too large for any view, cut where the ink is thinnest."""
+    patch = ink[box.y : box.y2, box.x : box.x2]
+    along_x = box.w * 0.75 >= box.h  # lines are wide: cut between words rather than lines
+    profile = patch.sum(axis=0 if along_x else 1).astype(float)
+    n = len(profile)
+    lo, hi = n // 3, max(n // 3 + 1, 2 * n // 3)
+    at = lo + int(np.argmin(profile[lo:hi])) if n >= 3 else max(1, n // 2)
+    if along_x:
+        return Box(box.x, box.y, at, box.h), Box(box.x + at, box.y, box.w - at, box.h)
+    return Box(box.x, box.y, box.w, at), Box(box.x, box.y + at, box.w, box.h - at)
+
+
+def assign_views(
+    boxes: list[Box], ink: np.ndarray, calib: Calibration
+) -> tuple[list[tuple[Box, int]], int]:
+    """Each box with the view it will be cut from; boxes no view holds are split, then dropped."""
+    outlines = [v.outline_in_frame() for v in calib.views]
+    placed: list[tuple[Box, int]] = []
+    unplaced = 0
+    pending = [(b, 0) for b in boxes]
+    while pending:
+        box, depth = pending.pop()
+        view = choose_view(box, calib, outlines)
+        if view is not None:
+            placed.append((box, view))
+        elif depth < MAX_SPLITS and min(box.w, box.h) >= 2:
+            pending += [(half, depth + 1) for half in split_box(box, ink)]
+        else:
+            unplaced += 1
+    placed.sort(key=lambda bv: (bv[0].y, bv[0].x))
+    return placed, unplaced
+
+
+def binarize_cut(gray: np.ndarray, frame_px_per_mm: float) -> np.ndarray:
+    """Ink black on white: divide out the local light (a closing wider than any stroke), Otsu."""
+    k = int(frame_px_per_mm * 2.2) | 1
+    smooth = cv2.GaussianBlur(gray, (3, 3), 0)
+    background = cv2.morphologyEx(
+        smooth, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    )
+    norm = smooth.astype(np.float32) / np.maximum(background.astype(np.float32), 8.0)
+    norm8 = np.clip(norm * 255, 0, 255).astype(np.uint8)
+    otsu, _ = cv2.threshold(norm8, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    # Otsu on a cut with little ink splits the paper's noise: keep the threshold in ink's range.
+    thr = float(np.clip(otsu, 0.4 * 255, 0.62 * 255))
+    return np.where(norm8 < thr, 0, 255).astype(np.uint8)
+
+
+def cut_word(
+    box: Box, view_index: int, view_gray: np.ndarray, calib: Calibration
+) -> WordCut:
+    """The word's corrected box cut from its zoomed view at the frame's (high) resolution."""
+    v = calib.views[view_index]
+    corners = g.apply_h(v.h, g.rect_corners(box.x, box.y, box.w, box.h))
+    x0, y0 = np.floor(corners.min(axis=0)).astype(int) - CUT_PAD_PX
+    x1, y1 = np.ceil(corners.max(axis=0)).astype(int) + CUT_PAD_PX
+    m = g.translation(-x0, -y0) @ v.h2
+    patch = cv2.warpPerspective(
+        view_gray, m, (int(x1 - x0), int(y1 - y0)), flags=cv2.INTER_CUBIC,
+        borderMode=cv2.BORDER_REPLICATE,
+    )
+    jac = _local_scale(v.h, np.array([box.cx, box.cy]))
+    return WordCut(
+        box, view_index, Box(int(x0), int(y0), int(x1 - x0), int(y1 - y0)), jac,
+        binarize_cut(patch, calib.frame_px_per_mm),
+    )
+
+
+def _local_scale(h: np.ndarray, point: np.ndarray) -> float:
+    p = np.array([point, point + [1, 0], point + [0, 1]])
+    q = g.apply_h(h, p)
+    return float(np.sqrt(abs(np.linalg.det(np.array([q[1] - q[0], q[2] - q[0]])))))
+
+
+def layout_words(cuts: list[WordCut]) -> tuple[np.ndarray, tuple[int, int]]:
+    """Every binarized word in one large white image at its place relative to the first word.
+
+    H2 takes every view to the same board frame, so a word's frame position is its zoom-0
+    position magnified by the enlargement factor, perspective removed.
+    """
+    if not cuts:
+        return np.full((32, 32), 255, np.uint8), (0, 0)
+    margin = 40
+    x0 = min(c.frame_box.x for c in cuts) - margin
+    y0 = min(c.frame_box.y for c in cuts) - margin
+    x1 = max(c.frame_box.x2 for c in cuts) + margin
+    y1 = max(c.frame_box.y2 for c in cuts) + margin
+    canvas = np.full((y1 - y0, x1 - x0), 255, np.uint8)
+    for c in cuts:
+        fx, fy = c.frame_box.x - x0, c.frame_box.y - y0
+        region = canvas[fy : fy + c.binary.shape[0], fx : fx + c.binary.shape[1]]
+        np.minimum(region, c.binary, out=region)
+    return canvas, (int(x0), int(y0))
+
+
+def read_ptz(
+    zoom0: np.ndarray, views: list[np.ndarray], calib: Calibration, engine: OcrEngine
+) -> PtzReading:
+    """The whole run time: segment, assign views, cut, layout, one Tesseract call."""
+    if len(views) != len(calib.views):
+        raise BadImage(f"{len(views)} zoomed views for a calibration of {len(calib.views)}")
+    if zoom0 is None or zoom0.size == 0:
+        raise BadImage("the zoom-0 image is empty")
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal t
+        now = time.perf_counter()
+        timings[name] = (now - t) * 1000
+        t = now
+
+    gray0 = to_gray(zoom0)
+    boxes, ink = find_word_boxes(gray0, calib)
+    lap("segment")
+    placed, unplaced = assign_views(boxes, ink, calib)
+    lap("assign")
+    grays = [to_gray(v) for v in views]
+    cuts = [cut_word(box, i, grays[i], calib) for box, i in placed]
+    lap("cut")
+    layout, origin = layout_words(cuts)
+    lap("layout")
+    dpi = round(calib.frame_px_per_mm * 25.4)
+    result = engine.recognize(layout, PageSegMode.AUTO, dpi=dpi)
+    lap("ocr")
+    back = calib.h0 @ g.scaling(1 / calib.frame_px_per_mm) @ g.translation(*origin)
+    words = []
+    for w in result.words:
+        c = g.apply_h(back, g.rect_corners(w.box.x, w.box.y, w.box.w, w.box.h))
+        lo, hi = c.min(axis=0), c.max(axis=0)
+        box0 = Box(int(lo[0]), int(lo[1]), max(1, int(hi[0] - lo[0])), max(1, int(hi[1] - lo[1])))
+        words.append(Word(w.text, box0, w.conf, w.line))
+    mean_enl = float(np.mean([c.enlargement for c in cuts])) if cuts else 0.0
+    return PtzReading(
+        words, cuts, layout, origin, mean_enl, len(boxes), unplaced, timings
+    )
