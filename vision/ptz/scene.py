@@ -145,6 +145,9 @@ class Scene:
     lighting: str = "even"
     effects: CameraEffects = field(default_factory=CameraEffects)
     camera_mm: tuple[float, float, float] = (0.0, -250.0, 400.0)
+    # The pan-tilt base is mounted pitched down, so the views of the table stay within the
+    # EVI-D100's +-25 degree tilt range.
+    mount_pitch_deg: float = 58.0
     seed: int = 0
     _layers: list[_Layer] = field(default_factory=list, init=False, repr=False)
 
@@ -178,14 +181,20 @@ class Scene:
             [[1, 0, -b.width_mm / 2], [0, -1, b.height_mm / 2], [0, 0, 1]], dtype=np.float64
         )
 
+    def mount(self) -> np.ndarray:
+        """World-to-base rotation of the pan-tilt head (pitched down by ``mount_pitch_deg``)."""
+        a = math.radians(self.mount_pitch_deg)
+        return np.array(
+            [[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]]
+        )
+
     def home_pose(self) -> tuple[float, float]:
         """Pan and tilt that aim the camera at the centre of the reading area."""
-        return g.aim_at(-self.camera_centre)
+        return g.aim_at(self.mount() @ -self.camera_centre)
 
     def plane_to_image(self, pan_deg: float, tilt_deg: float, zoom: float) -> np.ndarray:
-        return g.plane_to_image(
-            g.intrinsics(zoom), g.rotation(pan_deg, tilt_deg), self.camera_centre
-        )
+        r = g.rotation(pan_deg, tilt_deg) @ self.mount()
+        return g.plane_to_image(g.intrinsics(zoom), r, self.camera_centre)
 
     def render(self, pan_deg: float, tilt_deg: float, zoom: float) -> np.ndarray:
         """One 640 x 480 BGR frame as the camera at this pose would deliver it."""
