@@ -51,6 +51,7 @@ class PtzReading:
     mean_enlargement: float
     boxes_found: int
     boxes_unplaced: int
+    layout_boxes: list[Box] = field(default_factory=list)  # each word's box in the layout
     timings_ms: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -242,5 +243,13 @@ def read_ptz(
         words.append(Word(w.text, box0, w.conf, w.line))
     mean_enl = float(np.mean([c.enlargement for c in cuts])) if cuts else 0.0
     return PtzReading(
-        words, cuts, layout, origin, mean_enl, len(boxes), unplaced, timings
+        words,
+        cuts,
+        layout,
+        origin,
+        mean_enl,
+        len(boxes),
+        unplaced,
+        [w.box for w in result.words],
+        timings,
     )
