@@ -53,12 +53,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("ptz", help="PTZ pipeline vs zoom-0 Tesseract vs image stitching")
     p.add_argument("--pages", nargs="+", metavar="PAGE", help="page names or image paths")
     p.add_argument(
-        "--lighting", nargs="+", default=["even"], metavar="L",
+        "--lighting",
+        nargs="+",
+        default=["even"],
+        metavar="L",
         help=f"lighting conditions, or 'all' for the six: {', '.join(LIGHTINGS)}",
     )
     p.add_argument("--no-stitch", action="store_true", help="skip the (slow) stitching baseline")
     p.add_argument(
-        "--compare-engines", action="store_true",
+        "--compare-engines",
+        action="store_true",
         help="also time our OCR step with pytesseract (subprocess) against tesserocr",
     )
     p.add_argument("--json", action="store_true", help="print one JSON document")
@@ -94,8 +98,14 @@ def _score(ws: ModuleType, truth: str, text: str) -> dict[str, float]:
 
 
 def measure_one(
-    image: Path, truth: str, lighting: str, calib: Calibration, engine: OcrEngine,
-    ws: ModuleType, stitch: bool = True, other_engine: OcrEngine | None = None,
+    image: Path,
+    truth: str,
+    lighting: str,
+    calib: Calibration,
+    engine: OcrEngine,
+    ws: ModuleType,
+    stitch: bool = True,
+    other_engine: OcrEngine | None = None,
 ) -> dict[str, Any]:
     cam = VirtualPtzCamera(Scene.for_page(image, lighting))
     zoom0, views = capture_views(cam, calib)
@@ -126,7 +136,7 @@ def measure_one(
 
     if stitch:
         t = time.perf_counter()
-        stitcher = cv2.Stitcher_create(cv2.Stitcher_SCANS)
+        stitcher = cv2.Stitcher_create(cv2.Stitcher_SCANS)  # type: ignore[attr-defined]
         try:
             status, pano = stitcher.stitch(views)
         except cv2.error:
@@ -157,7 +167,7 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
     per_page: dict[str, Any] = {}
     for page in dict.fromkeys(r["page"] for r in runs):
         rs = [r for r in runs if r["page"] == page]
-        entry = {
+        entry: dict[str, Any] = {
             m: {
                 "accuracy": _mean([r[m]["accuracy"] for r in rs]),
                 "recall": _mean([r[m]["recall"] for r in rs]),
@@ -173,7 +183,7 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
                 entry["ours"]["accuracy"] >= entry["stitching"]["accuracy"]
             )
         per_page[page] = entry
-    overall = {
+    overall: dict[str, Any] = {
         m: {
             "accuracy": _mean([r[m]["accuracy"] for r in runs]),
             "recall": _mean([r[m]["recall"] for r in runs]),
@@ -250,7 +260,8 @@ def run(args: argparse.Namespace) -> ExitCode:
         say("  ".join(parts))
     for page, entry in doc["per_page"].items():
         line = f"mean {page}: " + ", ".join(
-            f"{m} {100 * entry[m]['accuracy']:.1f}%" for m in ("ours", "zoom0_tesseract", "stitching")
+            f"{m} {100 * entry[m]['accuracy']:.1f}%"
+            for m in ("ours", "zoom0_tesseract", "stitching")
             if m in entry
         )
         if "stitch_time_over_ours" in entry:

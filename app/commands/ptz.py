@@ -1,4 +1,4 @@
-"""`fingereye ptz calibrate|read`: the paper's PTZ rapid-OCR method with a real or virtual camera."""
+"""`fingereye ptz calibrate|read`: the paper's PTZ rapid-OCR method, real or virtual camera."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import time
 from collections.abc import Callable
 from contextlib import ExitStack
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -127,12 +128,16 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
     if args.json:
         emit_json(doc)
     else:
-        say(f"Calibration written to {args.out} ({len(calib.views)} views, {calib.duration_s:.1f} s).")
+        say(
+            f"Calibration written to {args.out} "
+            f"({len(calib.views)} views, {calib.duration_s:.1f} s)."
+        )
         say(
             f"Board at {calib.board_distance_mm:.0f} mm, tilted {calib.board_tilt_deg:.1f} deg; "
             f"H0 error {calib.h0_error_px:.2f} px."
         )
-        for i, v in enumerate(doc["views"]):  # type: ignore[arg-type]
+        rows: list[dict[str, Any]] = doc["views"]  # type: ignore[assignment]
+        for i, v in enumerate(rows):
             say(
                 f"view {i + 1:2d}: pan {v['pan_deg']:7.2f} tilt {v['tilt_deg']:6.2f} "
                 f"zoom {v['zoom']:5.2f}  H1 {v['h1_error_px']:.2f} px "
@@ -229,10 +234,7 @@ def run_read(args: argparse.Namespace) -> ExitCode:
             say("No text found on the page.")
         for line in text.splitlines():
             say(line)
-        say(
-            "Stages (ms): "
-            + ", ".join(f"{k} {v:.0f}" for k, v in reading.timings_ms.items())
-        )
+        say("Stages (ms): " + ", ".join(f"{k} {v:.0f}" for k, v in reading.timings_ms.items()))
     return ExitCode.OK
 
 
@@ -254,4 +256,3 @@ def write_annotations(
         if not cv2.imwrite(str(folder / f"word_{i + 1:04d}.png"), picture):
             raise BadInput(f"cannot write pictures to {folder}")
     return len(reading.words)
-

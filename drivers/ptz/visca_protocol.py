@@ -70,11 +70,11 @@ def reply_header(address: int) -> int:
 
 
 def pan_to_steps(pan_deg: float) -> int:
-    return int(round(pan_deg * PAN_STEPS_PER_DEG))
+    return round(pan_deg * PAN_STEPS_PER_DEG)
 
 
 def tilt_to_steps(tilt_deg: float) -> int:
-    return int(round(tilt_deg * TILT_STEPS_PER_DEG))
+    return round(tilt_deg * TILT_STEPS_PER_DEG)
 
 
 def steps_to_pan(steps: int) -> float:
@@ -89,7 +89,7 @@ def zoom_to_position(zoom: float) -> int:
     """Magnification to the lens position. The EVI-D100's lens is close to logarithmic in
     its position; measure a unit's own table if the aim must be exact (H1 is measured anyway)."""
     z = min(max(zoom, 1.0), OPTICAL_ZOOM)
-    return int(round(ZOOM_MAX_POSITION * math.log(z) / math.log(OPTICAL_ZOOM)))
+    return round(ZOOM_MAX_POSITION * math.log(z) / math.log(OPTICAL_ZOOM))
 
 
 def position_to_zoom(position: int) -> float:

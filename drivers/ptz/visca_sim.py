@@ -7,6 +7,7 @@ full buffer or stall, so the driver's time-outs and retries are exercised agains
 
 from __future__ import annotations
 
+import contextlib
 import os
 import select
 import threading
@@ -56,10 +57,8 @@ class SimulatedViscaCamera:
         self._stop.set()
         self._thread.join(timeout=2)
         for fd in (self._master, self._slave):
-            try:
+            with contextlib.suppress(OSError):
                 os.close(fd)
-            except OSError:
-                pass
 
     def __enter__(self) -> SimulatedViscaCamera:
         return self

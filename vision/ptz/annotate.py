@@ -9,7 +9,16 @@ import numpy as np
 from vision.boxes import Box
 
 RED = (0, 0, 255)
-DOT_POSITIONS = {1: (0, 0), 2: (0, 1), 3: (0, 2), 4: (1, 0), 5: (1, 1), 6: (1, 2), 7: (0, 3), 8: (1, 3)}
+DOT_POSITIONS = {
+    1: (0, 0),
+    2: (0, 1),
+    3: (0, 2),
+    4: (1, 0),
+    5: (1, 1),
+    6: (1, 2),
+    7: (0, 3),
+    8: (1, 3),
+}
 
 
 def draw_cells(cells_dots: list[tuple[int, ...]], height_px: int = 90) -> np.ndarray:
@@ -31,7 +40,10 @@ def draw_cells(cells_dots: list[tuple[int, ...]], height_px: int = 90) -> np.nda
 
 
 def demo_view(
-    zoom0: np.ndarray, box0: Box, word_binary: np.ndarray, cells_dots: list[tuple[int, ...]],
+    zoom0: np.ndarray,
+    box0: Box,
+    word_binary: np.ndarray,
+    cells_dots: list[tuple[int, ...]],
     text: str,
 ) -> np.ndarray:
     """One picture: enlarged word and its braille on top, the zoom-0 frame with the box below."""
@@ -51,5 +63,7 @@ def demo_view(
     y = 20 + word.shape[0]
     band[y : y + cells.shape[0], 10 : 10 + cells.shape[1]] = cells
     label = "".join(ch if ord(ch) < 128 else "?" for ch in text)[:40]
-    cv2.putText(band, label, (10, band_h - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 0, 0), 1, cv2.LINE_AA)
+    cv2.putText(
+        band, label, (10, band_h - 12), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 0, 0), 1, cv2.LINE_AA
+    )
     return np.vstack([band, frame])

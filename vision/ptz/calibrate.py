@@ -16,8 +16,8 @@ import numpy as np
 from vision.image_io import to_gray
 from vision.ptz import geometry as g
 from vision.ptz.homography import (
-    Features,
     CalibrationError,
+    Features,
     centre_square_vertices,
     fit_homography_lsq,
     match_homography,
@@ -221,8 +221,8 @@ def anchor_poses(
 
 
 def board_square_of(point_mm: np.ndarray, board: Board) -> tuple[int, int]:
-    col = int(math.floor(point_mm[0] / board.square_mm))
-    row = int(math.floor(point_mm[1] / board.square_mm))
+    col = math.floor(point_mm[0] / board.square_mm)
+    row = math.floor(point_mm[1] / board.square_mm)
     if not (0 <= col < board.cols and 0 <= row < board.rows):
         raise CalibrationError("the zoomed view's centre square is off the board")
     return col, row
@@ -308,9 +308,7 @@ def refine_h2(
         near = np.linalg.norm(all_px - centre, axis=1) < radius_px
         if near.sum() < 8:
             continue
-        cand, ok = cv2.findHomography(
-            all_px[near], all_mm[near] * frame_px_per_mm, cv2.RANSAC, 3.0
-        )
+        cand, ok = cv2.findHomography(all_px[near], all_mm[near] * frame_px_per_mm, cv2.RANSAC, 3.0)
         if cand is None or ok is None or ok.sum() < 8:
             continue
         inl = ok.ravel().astype(bool)
@@ -336,8 +334,9 @@ def calibrate(
     h0, _ = board_homography(to_gray(zoom0), board)
     poses = anchor_poses(h0, home, board, grid, overlap)
     frames = [source.capture_at(*pose) for pose in poses]
-    calib = calibrate_frames(zoom0, list(zip(poses, frames, strict=True)), home, board,
-                             frame_px_per_mm)
+    calib = calibrate_frames(
+        zoom0, list(zip(poses, frames, strict=True)), home, board, frame_px_per_mm
+    )
     calib.duration_s = time.perf_counter() - t0
     return calib, [zoom0, *frames]
 

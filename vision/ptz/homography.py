@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -24,14 +25,14 @@ class Features:
     descriptors: np.ndarray  # N x 128 float32
 
 
-_SIFT: cv2.SIFT | None = None
+_SIFT: Any = None
 
 
 def sift_features(gray: np.ndarray, upscale: float = 1.0) -> Features:
     """SIFT keypoints and descriptors; ``upscale`` > 1 finds the small features of a wide view."""
     global _SIFT
     if _SIFT is None:
-        _SIFT = cv2.SIFT_create(nfeatures=4000, contrastThreshold=0.02)
+        _SIFT = cv2.SIFT_create(nfeatures=4000, contrastThreshold=0.02)  # type: ignore[attr-defined]
     img = gray
     if upscale != 1.0:
         img = cv2.resize(gray, None, fx=upscale, fy=upscale, interpolation=cv2.INTER_CUBIC)
@@ -67,7 +68,9 @@ def match_homography(
     if h is None or mask is None or int(mask.sum()) < 8:
         raise CalibrationError("RANSAC found no consistent homography between the views")
     inl = mask.ravel().astype(bool)
-    return MatchResult(h / h[2, 2], int(inl.sum()), len(good), g.reprojection_error_px(h, a[inl], b[inl]))
+    return MatchResult(
+        h / h[2, 2], int(inl.sum()), len(good), g.reprojection_error_px(h, a[inl], b[inl])
+    )
 
 
 # --- H2: the square nearest the centre -------------------------------------------------------
@@ -122,12 +125,12 @@ def _intersect(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def refine_corners_harris(gray: np.ndarray, points: np.ndarray, window_px: int = 9) -> np.ndarray:
     """Move each point to the strongest Harris corner near it, then to sub-pixel accuracy."""
-    f = np.float32(gray)
+    f = gray.astype(np.float32)
     response = cv2.cornerHarris(f, 5, 3, 0.04)
     out = []
     h, w = gray.shape[:2]
     for x, y in np.asarray(points, dtype=np.float64):
-        x0, y0 = int(round(x)), int(round(y))
+        x0, y0 = round(x), round(y)
         xa, xb = max(0, x0 - window_px), min(w, x0 + window_px + 1)
         ya, yb = max(0, y0 - window_px), min(h, y0 + window_px + 1)
         if xb <= xa or yb <= ya:

@@ -157,9 +157,7 @@ def binarize_cut(gray: np.ndarray, frame_px_per_mm: float) -> np.ndarray:
     return np.where(norm8 < thr, 0, 255).astype(np.uint8)
 
 
-def cut_word(
-    box: Box, view_index: int, view_gray: np.ndarray, calib: Calibration
-) -> WordCut:
+def cut_word(box: Box, view_index: int, view_gray: np.ndarray, calib: Calibration) -> WordCut:
     """The word's corrected box cut from its zoomed view at the frame's (high) resolution."""
     v = calib.views[view_index]
     corners = g.apply_h(v.h, g.rect_corners(box.x, box.y, box.w, box.h))
@@ -167,18 +165,24 @@ def cut_word(
     x1, y1 = np.ceil(corners.max(axis=0)).astype(int) + CUT_PAD_PX
     m = g.translation(-x0, -y0) @ v.h2
     patch = cv2.warpPerspective(
-        view_gray, m, (int(x1 - x0), int(y1 - y0)), flags=cv2.INTER_CUBIC,
+        view_gray,
+        m,
+        (int(x1 - x0), int(y1 - y0)),
+        flags=cv2.INTER_CUBIC,
         borderMode=cv2.BORDER_REPLICATE,
     )
     jac = _local_scale(v.h, np.array([box.cx, box.cy]))
     return WordCut(
-        box, view_index, Box(int(x0), int(y0), int(x1 - x0), int(y1 - y0)), jac,
+        box,
+        view_index,
+        Box(int(x0), int(y0), int(x1 - x0), int(y1 - y0)),
+        jac,
         binarize_cut(patch, calib.frame_px_per_mm),
     )
 
 
 def _local_scale(h: np.ndarray, point: np.ndarray) -> float:
-    p = np.array([point, point + [1, 0], point + [0, 1]])
+    p = np.array([point, [*point, 1, 0], [*point, 0, 1]])
     q = g.apply_h(h, p)
     return float(np.sqrt(abs(np.linalg.det(np.array([q[1] - q[0], q[2] - q[0]])))))
 

@@ -55,7 +55,7 @@ class Board:
 def render_board_texture(board: Board, px_per_mm: float = 8.0) -> np.ndarray:
     """The board as a grey texture: black squares, white squares each holding a random symbol."""
     rng = np.random.default_rng(board.seed)
-    s = int(round(board.square_mm * px_per_mm))
+    s = round(board.square_mm * px_per_mm)
     tex = np.full((board.rows * s, board.cols * s), PAPER_ALBEDO, np.uint8)
     glyphs = "ABCDEFGHJKLMNPQRSTUVWXYZ23456789#@%&?"
     fonts = (cv2.FONT_HERSHEY_SIMPLEX, cv2.FONT_HERSHEY_DUPLEX, cv2.FONT_HERSHEY_TRIPLEX)
@@ -69,18 +69,21 @@ def render_board_texture(board: Board, px_per_mm: float = 8.0) -> np.ndarray:
             for _ in range(int(rng.integers(1, 3))):
                 text = "".join(rng.choice(list(glyphs), size=int(rng.integers(1, 3))))
                 scale = float(rng.uniform(0.9, 1.8)) * s / 90
-                thick = max(2, int(round(scale * 2.5)))
+                thick = max(2, round(scale * 2.5))
                 font = int(rng.choice(fonts))
                 (tw, th), _ = cv2.getTextSize(text, font, scale, thick)
                 mx, my = max(1, s - tw - s // 5), max(1, s - th - s // 5)
                 org = (s // 10 + int(rng.integers(0, mx)), s // 10 + th + int(rng.integers(0, my)))
                 cv2.putText(cell, text, org, font, scale, INK_ALBEDO, thick, cv2.LINE_AA)
             if rng.random() < 0.6:
-                centre = (int(rng.integers(s // 4, 3 * s // 4)), int(rng.integers(s // 4, 3 * s // 4)))
+                centre = (
+                    int(rng.integers(s // 4, 3 * s // 4)),
+                    int(rng.integers(s // 4, 3 * s // 4)),
+                )
                 cv2.circle(cell, centre, int(rng.integers(s // 14, s // 7)), INK_ALBEDO, -1)
             angle = float(rng.uniform(-25, 25))
             rot = cv2.getRotationMatrix2D((s / 2, s / 2), angle, 1.0)
-            cell = cv2.warpAffine(cell, rot, (s, s), borderValue=PAPER_ALBEDO)
+            cell = np.asarray(cv2.warpAffine(cell, rot, (s, s), borderValue=PAPER_ALBEDO))
             # Keep a clean white rim so the square's edges stay straight for the Hough lines.
             rim = max(2, s // 12)
             cell[:rim, :] = cell[-rim:, :] = PAPER_ALBEDO
@@ -184,9 +187,7 @@ class Scene:
     def mount(self) -> np.ndarray:
         """World-to-base rotation of the pan-tilt head (pitched down by ``mount_pitch_deg``)."""
         a = math.radians(self.mount_pitch_deg)
-        return np.array(
-            [[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]]
-        )
+        return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
 
     def home_pose(self) -> tuple[float, float]:
         """Pan and tilt that aim the camera at the centre of the reading area."""
@@ -204,9 +205,11 @@ class Scene:
             # Sample from the pyramid level nearest the frame's scale so nothing aliases.
             jac = h_plane @ layer.texture_to_plane(0)
             centre = np.array([[layer.pyramid[0].shape[1] / 2, layer.pyramid[0].shape[0] / 2]])
-            d = g.apply_h(jac, centre + [[1, 0], [0, 1]]) - g.apply_h(jac, centre)
+            d = g.apply_h(jac, centre + np.array([[1, 0], [0, 1]])) - g.apply_h(jac, centre)
             scale = math.sqrt(abs(np.linalg.det(d)))
-            level = int(np.clip(math.floor(-math.log2(max(scale, 1e-6))), 0, len(layer.pyramid) - 1))
+            level = int(
+                np.clip(math.floor(-math.log2(max(scale, 1e-6))), 0, len(layer.pyramid) - 1)
+            )
             m = h_plane @ layer.texture_to_plane(level)
             cv2.warpPerspective(
                 layer.pyramid[level],
@@ -234,8 +237,8 @@ class Scene:
         frame = np.clip(signal, 0, 255).astype(np.uint8)
         ok, data = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, e.jpeg_quality])
         if not ok:  # pragma: no cover - OpenCV always encodes a grey frame
-            return cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
-        return cv2.imdecode(data, cv2.IMREAD_COLOR)
+            return np.asarray(cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR))
+        return np.asarray(cv2.imdecode(data, cv2.IMREAD_COLOR))
 
 
 def lighting_field(name: str, h_plane: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -266,7 +269,9 @@ def lighting_field(name: str, h_plane: np.ndarray) -> tuple[np.ndarray, float, f
         light = 1.0 - 0.62 * inside
     else:
         raise ValueError(f"unknown lighting {name!r}")
-    full = cv2.resize(light.astype(np.float32), (g.FRAME_W, g.FRAME_H), interpolation=cv2.INTER_LINEAR)
+    full = cv2.resize(
+        light.astype(np.float32), (g.FRAME_W, g.FRAME_H), interpolation=cv2.INTER_LINEAR
+    )
     return full, gain, flare
 
 

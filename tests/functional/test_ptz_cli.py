@@ -1,0 +1,115 @@
+"""`fingereye ptz calibrate` and `fingereye ptz read` end to end, as a user runs them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+
+from app.bench.ptz import SCANS, load_wordscore
+from tests.cli_helpers import fingereye
+
+PHOTOTEST = SCANS / "phototest.tif"
+
+
+def test_calibrate_then_read_a_page_with_the_virtual_camera(tmp_path: Path) -> None:
+    calib = tmp_path / "ptz.json"
+    frames = tmp_path / "frames"
+    run = fingereye(
+        "ptz",
+        "calibrate",
+        "--simulate",
+        "--out",
+        str(calib),
+        "--json",
+        "--save-frames",
+        str(tmp_path / "board"),
+    )
+    assert run.code == 0, run.err
+    doc = run.json()
+    assert len(doc["views"]) == 18 and calib.exists()
+    assert all(v["h1_error_px"] < 1.0 and v["h2_error_px"] < 1.0 for v in doc["views"])
+    assert doc["board"]["h0_error_px"] < 1.0
+
+    annotate = tmp_path / "demo"
+    run = fingereye(
+        "ptz",
+        "read",
+        "--simulate",
+        str(PHOTOTEST),
+        "--lighting",
+        "gradient",
+        "--calib",
+        str(calib),
+        "--json",
+        "--annotate",
+        str(annotate),
+        "--save-frames",
+        str(frames),
+    )
+    assert run.code == 0, run.err
+    doc = run.json()
+    ws = load_wordscore()
+    truth = PHOTOTEST.with_suffix(".txt").read_text()
+    assert ws.accuracy(truth, doc["text"]) >= 0.95
+    assert doc["braille"].strip() and all(
+        0x2800 <= ord(c) < 0x2900 for c in doc["braille"] if not c.isspace()
+    )
+    assert set(doc["timings_ms"]) == {"segment", "assign", "cut", "layout", "ocr"}
+    pictures = sorted(annotate.glob("word_*.png"))
+    assert len(pictures) == len(doc["words"]) == doc["annotated"]
+    first = cv2.imread(str(pictures[0]))
+    assert first.shape[1] == 640 and first.shape[0] > 480  # zoom-0 frame plus the word band
+    red = (first[:, :, 2] > 200) & (first[:, :, 1] < 60) & (first[:, :, 0] < 60)
+    assert red.sum() > 20  # the word's red rectangle
+
+    # The same frames replayed from a folder give the same words.
+    again = fingereye("ptz", "read", "--images", str(frames), "--calib", str(calib), "--json")
+    assert again.code == 0, again.err
+    assert again.json()["text"] == doc["text"]
+
+    # Calibrating from stored frames works too.
+    redo = fingereye(
+        "ptz",
+        "calibrate",
+        "--images",
+        str(tmp_path / "board"),
+        "--out",
+        str(tmp_path / "again.json"),
+        "--json",
+    )
+    assert redo.code == 0, redo.err
+    assert len(redo.json()["views"]) == 18
+
+
+def test_bad_calibration_file_is_one_line_and_exit_5(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text("{ not json")
+    run = fingereye("ptz", "read", "--simulate", str(PHOTOTEST), "--calib", str(bad))
+    assert run.code == 5
+    assert "Traceback" not in run.err and len(run.err.strip().splitlines()) == 1
+
+
+def test_source_is_required() -> None:
+    run = fingereye("ptz", "read", "--calib", "x.json")
+    assert run.code == 2 and "one of the arguments" in run.err
+
+
+def test_bench_ptz_json_on_phototest() -> None:
+    run = fingereye(
+        "bench",
+        "ptz",
+        "--pages",
+        "phototest",
+        "--lighting",
+        "dim",
+        "--no-stitch",
+        "--json",
+        timeout=300,
+    )
+    assert run.code == 0, run.err
+    doc = run.json()
+    (r,) = doc["runs"]
+    assert r["lighting"] == "dim" and r["ours"]["accuracy"] >= 0.9
+    assert r["zoom0_tesseract"]["accuracy"] < r["ours"]["accuracy"]
+    assert doc["per_page"]["phototest"]["ours"]["accuracy"] == r["ours"]["accuracy"]

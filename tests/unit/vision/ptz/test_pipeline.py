@@ -1,0 +1,83 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.bench.ptz import SCANS
+from drivers.ptz.virtual import VirtualPtzCamera
+from vision.boxes import Box
+from vision.errors import BadImage
+from vision.ocr import best_engine
+from vision.ptz.calibrate import Calibration
+from vision.ptz.frames import capture_views
+from vision.ptz.pipeline import binarize_cut, layout_words, read_ptz, split_box
+from vision.ptz.scene import Scene
+
+
+@pytest.fixture(scope="module")
+def engine():  # type: ignore[no-untyped-def]
+    e = best_engine()
+    yield e
+    e.close()
+
+
+@pytest.mark.parametrize("lighting", ["even", "shadow"])
+def test_phototest_is_read_through_the_zoomed_views(
+    calibration: Calibration,
+    engine,
+    wordscore,
+    lighting: str,  # type: ignore[no-untyped-def]
+) -> None:
+    zoom0, views = capture_views(
+        VirtualPtzCamera(Scene.for_page(SCANS / "phototest.tif", lighting)), calibration
+    )
+    reading = read_ptz(zoom0, views, calibration, engine)
+    truth = (SCANS / "phototest.txt").read_text()
+    assert wordscore.accuracy(truth, reading.text) >= 0.95
+    # Plain Tesseract on the same zoom-0 frame reads next to nothing: the views did the work.
+    assert wordscore.accuracy(truth, engine.recognize(zoom0).text) < 0.3
+    assert reading.mean_enlargement > 4
+    assert set(reading.timings_ms) == {"segment", "assign", "cut", "layout", "ocr"}
+    # Words come back in zoom-0 coordinates, on the page.
+    xs = [w.box.cx for w in reading.words]
+    assert min(xs) > 200 and max(xs) < 440
+
+
+def test_wrong_number_of_views_is_bad_input(calibration: Calibration, engine) -> None:  # type: ignore[no-untyped-def]
+    frame = np.zeros((480, 640, 3), np.uint8)
+    with pytest.raises(BadImage, match="views"):
+        read_ptz(frame, [frame] * 3, calibration, engine)
+
+
+def test_split_box_cuts_at_the_gap_between_words() -> None:
+    ink = np.zeros((20, 100), np.uint8)
+    ink[5:15, 5:45] = 255
+    ink[5:15, 52:95] = 255
+    left, right = split_box(Box(0, 0, 100, 20), ink)
+    assert 45 <= left.x2 <= 52 and right.x == left.x2 and right.x2 == 100
+
+
+def test_binarize_cut_keeps_ink_under_uneven_light() -> None:
+    img = np.full((60, 300), 230, np.float32)
+    for x in range(30, 270, 20):
+        img[20:40, x : x + 3] = 40  # strokes 3 px wide
+    ramp = np.linspace(0.3, 1.0, 300)[None, :]
+    binary = binarize_cut((img * ramp).astype(np.uint8), 10.0)
+    assert (binary[22:38, 31:270:20] == 0).mean() > 0.95
+    assert (binary[:15] == 255).mean() > 0.98
+
+
+def test_layout_places_each_cut_at_its_frame_position() -> None:
+    from vision.ptz.pipeline import WordCut
+
+    a = np.full((10, 20), 255, np.uint8)
+    a[2:8, 2:18] = 0
+    cuts = [
+        WordCut(Box(0, 0, 1, 1), 0, Box(100, 50, 20, 10), 9.0, a),
+        WordCut(Box(0, 0, 1, 1), 1, Box(300, 90, 20, 10), 9.0, a),
+    ]
+    canvas, (ox, oy) = layout_words(cuts)
+    for c in cuts:
+        y, x = c.frame_box.y - oy, c.frame_box.x - ox
+        assert (canvas[y + 2 : y + 8, x + 2 : x + 18] == 0).all()
+    assert canvas.mean() > 240
