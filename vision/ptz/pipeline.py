@@ -14,13 +14,17 @@ from vision.boxes import Box, Word, text_of
 from vision.errors import BadImage
 from vision.image_io import to_gray
 from vision.ocr.base import OcrEngine, PageSegMode
-from vision.preprocess import binarize, word_boxes
+from vision.preprocess import PreprocessSettings, binarize, word_boxes
 from vision.ptz import geometry as g
 from vision.ptz.calibrate import Calibration
 
 BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
 CUT_PAD_PX = 6  # frame pixels around each cut
 MAX_SPLITS = 10
+PICTURE_WINDOW_MM = 6.0
+PICTURE_INK_SHARE = 0.5
+MAX_LETTER_MM = 15.0  # a 40-point capital; anything larger is not a letter
+MIN_DOT_MM = 0.2  # a full stop in 8-point print is larger
 
 
 @dataclass
@@ -62,7 +66,7 @@ class PtzReading:
 def find_word_boxes(zoom0_gray: np.ndarray, calib: Calibration) -> tuple[list[Box], np.ndarray]:
     """Gaussian smoothing, adaptive Gaussian threshold, connected components: word boxes on
     the zoom-0 image, kept where they lie on the calibrated area."""
-    ink = drop_specks(binarize(zoom0_gray))
+    ink = drop_specks(binarize(zoom0_gray, zoom0_settings(zoom0_gray)))
     boxes = word_boxes(ink)
     to_mm = np.linalg.inv(calib.h0)
     b = calib.board
@@ -75,6 +79,14 @@ def find_word_boxes(zoom0_gray: np.ndarray, calib: Calibration) -> tuple[list[Bo
             x2, y2 = min(w, box.x2 + BOX_PAD_PX), min(h, box.y2 + BOX_PAD_PX)
             kept.append(Box(x, y, x2 - x, y2 - y))
     return kept, ink
+
+
+def zoom0_settings(gray: np.ndarray) -> PreprocessSettings:
+    """Threshold offset from the frame's own noise: print at a few pixels is faint grey, so a
+    fixed offset either misses it in glare or finds noise in the dark."""
+    residual = gray.astype(np.float32) - cv2.GaussianBlur(gray, (0, 0), 2.0).astype(np.float32)
+    noise = 1.4826 * float(np.median(np.abs(residual - np.median(residual))))
+    return PreprocessSettings(threshold_c=int(np.clip(round(3.0 * noise), 3, 12)))
 
 
 def drop_specks(ink: np.ndarray, min_area_px: int = 3) -> np.ndarray:
@@ -142,19 +154,29 @@ def assign_views(
     return placed, unplaced
 
 
-def binarize_cut(gray: np.ndarray, frame_px_per_mm: float) -> np.ndarray:
-    """Ink black on white: divide out the local light (a closing wider than any stroke), Otsu."""
+def binarize_cut(gray: np.ndarray, frame_px_per_mm: float, level: float = 0.5) -> np.ndarray:
+    """Ink black on white, thresholded half-way between the local paper and the local ink.
+
+    The paper's level is a closing wider than any stroke, the ink's an erosion of the same
+    size; cutting at mid-contrast keeps a blurred stroke its true width in glare and in
+    shadow alike, and places with no contrast (bare paper) stay white."""
     k = int(frame_px_per_mm * 2.2) | 1
-    smooth = cv2.GaussianBlur(gray, (3, 3), 0)
-    background = cv2.morphologyEx(
-        smooth, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
-    )
-    norm = smooth.astype(np.float32) / np.maximum(background.astype(np.float32), 8.0)
-    norm8 = np.clip(norm * 255, 0, 255).astype(np.uint8)
-    otsu, _ = cv2.threshold(norm8, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-    # Otsu on a cut with little ink splits the paper's noise: keep the threshold in ink's range.
-    thr = float(np.clip(otsu, 0.4 * 255, 0.62 * 255))
-    return np.where(norm8 < thr, 0, 255).astype(np.uint8)
+    # Square kernels and box blurs: separable, so a whole page of cuts stays fast.
+    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
+    smooth8 = cv2.GaussianBlur(gray, (3, 3), 0)
+    paper = cv2.blur(cv2.morphologyEx(smooth8, cv2.MORPH_CLOSE, kernel), (k, k)).astype(np.float32)
+    ink = cv2.blur(cv2.erode(smooth8, kernel), (k, k)).astype(np.float32)
+    smooth = smooth8.astype(np.float32)
+    contrast = paper - ink
+    threshold = ink + level * contrast
+    # Noise lifted by a camera's gain makes a little contrast everywhere; print makes a lot.
+    keep = (smooth < threshold) & (contrast > np.maximum(25.0, 0.35 * paper))
+    # Print covers a fifth of the paper at most; where ink covers more than half of a few
+    # millimetres it is a photograph, whose speckle would only confuse the page layout.
+    window = int(frame_px_per_mm * PICTURE_WINDOW_MM) | 1
+    density = cv2.blur(keep.astype(np.float32), (window, window))
+    keep &= density < PICTURE_INK_SHARE
+    return np.where(keep, 0, 255).astype(np.uint8)
 
 
 def cut_word(box: Box, view_index: int, view_gray: np.ndarray, calib: Calibration) -> WordCut:
@@ -182,9 +204,25 @@ def cut_word(box: Box, view_index: int, view_gray: np.ndarray, calib: Calibratio
 
 
 def _local_scale(h: np.ndarray, point: np.ndarray) -> float:
-    p = np.array([point, [*point, 1, 0], [*point, 0, 1]])
+    p = point + np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
     q = g.apply_h(h, p)
     return float(np.sqrt(abs(np.linalg.det(np.array([q[1] - q[0], q[2] - q[0]])))))
+
+
+def drop_non_text(canvas: np.ndarray, frame_px_per_mm: float) -> np.ndarray:
+    """White out ink bigger than any letter (the page's edge, rules, photographs' frames, which
+    Tesseract's layout analysis would take for columns or tables) and specks smaller than a dot."""
+    ink = (canvas < 128).astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(ink, connectivity=8)
+    if n <= 1:
+        return canvas
+    big = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT])
+    drop = big > MAX_LETTER_MM * frame_px_per_mm
+    drop |= stats[:, cv2.CC_STAT_AREA] < (MIN_DOT_MM * frame_px_per_mm) ** 2  # sensor speckle
+    drop[0] = False
+    out = canvas.copy()
+    out[drop[labels]] = 255
+    return out
 
 
 def layout_words(cuts: list[WordCut]) -> tuple[np.ndarray, tuple[int, int]]:
@@ -234,6 +272,7 @@ def read_ptz(
     cuts = [cut_word(box, i, grays[i], calib) for box, i in placed]
     lap("cut")
     layout, origin = layout_words(cuts)
+    layout = drop_non_text(layout, calib.frame_px_per_mm)
     lap("layout")
     dpi = round(calib.frame_px_per_mm * 25.4)
     result = engine.recognize(layout, PageSegMode.AUTO, dpi=dpi)

@@ -255,8 +255,10 @@ def lighting_field(name: str, h_plane: np.ndarray) -> tuple[np.ndarray, float, f
         light = np.full_like(x_mm, 0.28)
         gain = 2.6
     elif name == "bright":
-        light = np.full_like(x_mm, 1.5)
-        flare = 55.0
+        # Strong light: the paper saturates, the auto-exposure only partly holds it back, and
+        # lens flare lifts the blacks.
+        light = np.full_like(x_mm, 1.25)
+        gain, flare = 0.9, 30.0
     elif name == "gradient":
         light = np.clip(0.3 + 0.9 * (x_mm + 160) / 320, 0.25, 1.25)
     elif name == "spotlight":
