@@ -38,6 +38,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     src.add_argument("--camera", metavar="PORT", help="Sony VISCA camera on serial PORT")
     src.add_argument("--images", metavar="DIR", help="frames taken before (zoom0.png, ...)")
     c.add_argument("--out", required=True, metavar="FILE", help="write the calibration here")
+    c.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="keep the paper's H1 (SIFT) and H2 (four vertices) without refitting on the grid",
+    )
     _camera_options(c)
     c.add_argument("--json", action="store_true", help="print one JSON document")
     c.set_defaults(handler=run_calibrate)
@@ -107,7 +112,9 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
             zoom0, views, home, poses = load_frames(args.images)
             if not poses:
                 raise BadInput(f"{args.images} has no poses.json: the views' poses are needed")
-            calib = calibrate_frames(zoom0, list(zip(poses, views, strict=True)), home)
+            calib = calibrate_frames(
+                zoom0, list(zip(poses, views, strict=True)), home, refine=not args.no_refine
+            )
             frames = [zoom0, *views]
         else:
             if args.simulate:
@@ -119,7 +126,7 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
             else:
                 cam = _open_camera(args, stack)
                 home = _home_pose(args)
-            calib, frames = calibrate(cam, home)
+            calib, frames = calibrate(cam, home, refine=not args.no_refine)
     calib.save(args.out)
     if args.save_frames:
         poses = [(v.pan_deg, v.tilt_deg, v.zoom) for v in calib.views]

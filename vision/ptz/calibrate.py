@@ -235,8 +235,10 @@ def calibrate_view(
     board: Board,
     frame_px_per_mm: float,
     pose: tuple[float, float, float],
+    refine: bool = True,
 ) -> ViewCalibration:
-    """H1 by SIFT + FLANN + RANSAC, H2 from the centre square's four vertices."""
+    """H1 by SIFT + FLANN + RANSAC, H2 from the centre square's four vertices; with ``refine``
+    both are then refitted on every chessboard corner the view shows."""
     view_features = sift_features(view_gray)
     m = match_homography(zoom0_features, view_features)
     h1 = m.h
@@ -252,9 +254,16 @@ def calibrate_view(
     if np.max(np.linalg.norm(vertices_mm[order] - corners_mm, axis=1)) > board.square_mm * 0.35:
         raise CalibrationError("the square found in the zoomed view is not a board square")
     h2_four = fit_homography_lsq(vertices[order], corners_mm * frame_px_per_mm)
-    h2, h2_err, view_px, mm = refine_h2(view_gray, h2_four, board, frame_px_per_mm)
+    if refine:
+        h2, h2_err, view_px, mm = refine_h2(view_gray, h2_four, board, frame_px_per_mm)
+    else:
+        h2, (view_px, mm) = (
+            h2_four,
+            grid_correspondences(view_gray, h2_four, board, frame_px_per_mm),
+        )
+        h2_err = g.reprojection_error_px(h2, view_px, mm * frame_px_per_mm)
     h1_err = m.error_px
-    if len(view_px) >= 8:
+    if refine and len(view_px) >= 8:
         # The same grid corners seen in zoom-0 (through H0) pin H1 down where SIFT, working on
         # the wide view's few-pixel symbols, is loose far from its matches.
         h1 = fit_homography_lsq(g.apply_h(h0, mm), view_px)
@@ -325,6 +334,7 @@ def calibrate(
     frame_px_per_mm: float = 10.0,
     grid: tuple[int, int] = (3, 6),
     overlap: float = 1.3,
+    refine: bool = True,
 ) -> tuple[Calibration, list[np.ndarray]]:
     """The whole calibration with a camera: zoom-0 image, board pose, the anchored views aimed
     and taken, H1 and H2 for each. Returns the calibration and the frames it used."""
@@ -335,7 +345,7 @@ def calibrate(
     poses = anchor_poses(h0, home, board, grid, overlap)
     frames = [source.capture_at(*pose) for pose in poses]
     calib = calibrate_frames(
-        zoom0, list(zip(poses, frames, strict=True)), home, board, frame_px_per_mm
+        zoom0, list(zip(poses, frames, strict=True)), home, board, frame_px_per_mm, refine
     )
     calib.duration_s = time.perf_counter() - t0
     return calib, [zoom0, *frames]
@@ -354,6 +364,7 @@ def calibrate_frames(
     home: tuple[float, float],
     board: Board | None = None,
     frame_px_per_mm: float = 10.0,
+    refine: bool = True,
 ) -> Calibration:
     """Calibration from frames already taken: the zoom-0 frame and each view with its pose."""
     t0 = time.perf_counter()
@@ -373,7 +384,9 @@ def calibrate_frames(
     for i, (pose, frame) in enumerate(views):
         try:
             calibrated.append(
-                calibrate_view(to_gray(frame), zoom0_features, h0, board, frame_px_per_mm, pose)
+                calibrate_view(
+                    to_gray(frame), zoom0_features, h0, board, frame_px_per_mm, pose, refine
+                )
             )
         except CalibrationError as exc:
             raise CalibrationError(f"view {i + 1} of {len(views)}: {exc}") from exc
