@@ -82,10 +82,12 @@ def _open_camera(args: argparse.Namespace, stack: ExitStack) -> PtzCamera:
     from drivers.ptz.video import opencv_frames
     from drivers.ptz.visca import ViscaCamera
 
+    # The serial port first: a missing camera is the likelier fault and the clearer message.
+    cam = ViscaCamera(args.camera, address=args.address)
+    stack.callback(cam.close)
     frames, release = opencv_frames(args.video)
     stack.callback(release)
-    cam = ViscaCamera(args.camera, frames=frames, address=args.address)
-    stack.callback(cam.close)
+    cam.set_frames(frames)
     return cam
 
 

@@ -201,6 +201,10 @@ class ViscaCamera(PtzCamera):
             vp.position_to_zoom(vp.from_nibbles(zm, signed=False)),
         )
 
+    def set_frames(self, frames: Callable[[], np.ndarray]) -> None:
+        """Give the camera its video source after the port is open."""
+        self._frames = frames
+
     def capture(self) -> np.ndarray:
         if self._frames is None:
             raise PtzError("no video source for the VISCA camera (give --video DEVICE)")

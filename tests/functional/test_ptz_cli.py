@@ -113,3 +113,24 @@ def test_bench_ptz_json_on_phototest() -> None:
     assert r["lighting"] == "dim" and r["ours"]["accuracy"] >= 0.9
     assert r["zoom0_tesseract"]["accuracy"] < r["ours"]["accuracy"]
     assert doc["per_page"]["phototest"]["ours"]["accuracy"] == r["ours"]["accuracy"]
+
+
+def test_camera_path_talks_visca_then_reports_a_missing_video_source(tmp_path: Path) -> None:
+    from drivers.ptz.visca_sim import SimulatedViscaCamera
+
+    with SimulatedViscaCamera() as sim:
+        run = fingereye(
+            "ptz",
+            "calibrate",
+            "--camera",
+            sim.port,
+            "--video",
+            str(tmp_path / "none.avi"),
+            "--out",
+            str(tmp_path / "c.json"),
+        )
+        received = list(sim.state.received)
+    assert run.code == 4, run.err
+    assert "video" in run.err and len(run.err.strip().splitlines()) == 1
+    assert received[:2] == [bytes.fromhex("88 30 01 ff"), bytes.fromhex("88 01 00 01 ff")]
+    assert not (tmp_path / "c.json").exists()
