@@ -236,11 +236,18 @@ def calibrate_view(
     frame_px_per_mm: float,
     pose: tuple[float, float, float],
     refine: bool = True,
+    home: tuple[float, float] | None = None,
 ) -> ViewCalibration:
     """H1 by SIFT + FLANN + RANSAC, H2 from the centre square's four vertices; with ``refine``
     both are then refitted on every chessboard corner the view shows."""
     view_features = sift_features(view_gray)
-    m = match_homography(zoom0_features, view_features)
+    prior = None
+    if home is not None:
+        # Where the commanded pan, tilt and zoom put the zoom-0 frame in this view.
+        prior = g.view_to_view(
+            g.intrinsics(1.0), g.rotation(*home), g.intrinsics(pose[2]), g.rotation(*pose[:2])
+        )
+    m = match_homography(zoom0_features, view_features, prior=prior)
     h1 = m.h
     vertices = centre_square_vertices(view_gray)
     # Which board square is it, and which of its corners is which: ask the zoom-0 image.
@@ -385,7 +392,7 @@ def calibrate_frames(
         try:
             calibrated.append(
                 calibrate_view(
-                    to_gray(frame), zoom0_features, h0, board, frame_px_per_mm, pose, refine
+                    to_gray(frame), zoom0_features, h0, board, frame_px_per_mm, pose, refine, home
                 )
             )
         except CalibrationError as exc:

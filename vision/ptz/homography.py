@@ -52,9 +52,18 @@ class MatchResult:
 
 
 def match_homography(
-    src: Features, dst: Features, ratio: float = 0.75, ransac_px: float = 4.0
+    src: Features,
+    dst: Features,
+    ratio: float = 0.75,
+    ransac_px: float = 4.0,
+    prior: np.ndarray | None = None,
+    prior_tolerance_px: float = 80.0,
 ) -> MatchResult:
-    """Homography src -> dst from FLANN-matched SIFT descriptors (Lowe's ratio test), RANSAC."""
+    """Homography src -> dst from FLANN-matched SIFT descriptors (Lowe's ratio test), RANSAC.
+
+    With a ``prior`` (where the camera's commanded pose says src lands in dst), only matches
+    within ``prior_tolerance_px`` of it are kept: the board's symbols repeat, and RANSAC can
+    otherwise settle on a consistent but wrong set."""
     if len(src.descriptors) < 4 or len(dst.descriptors) < 4:
         raise CalibrationError("too few SIFT features to match the views")
     flann = cv2.FlannBasedMatcher({"algorithm": 1, "trees": 5}, {"checks": 64})
@@ -64,6 +73,13 @@ def match_homography(
         raise CalibrationError(f"only {len(good)} SIFT matches between the views (need 8)")
     a = src.keypoints_px[[m.queryIdx for m in good]]
     b = dst.keypoints_px[[m.trainIdx for m in good]]
+    if prior is not None:
+        near = np.linalg.norm(g.apply_h(prior, a) - b, axis=1) < prior_tolerance_px
+        a, b = a[near], b[near]
+        if len(a) < 8:
+            raise CalibrationError(
+                f"only {len(a)} SIFT matches where the camera's pose puts the view (need 8)"
+            )
     h, mask = cv2.findHomography(a, b, cv2.RANSAC, ransac_px, maxIters=4000, confidence=0.999)
     if h is None or mask is None or int(mask.sum()) < 8:
         raise CalibrationError("RANSAC found no consistent homography between the views")

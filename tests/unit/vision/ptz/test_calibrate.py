@@ -86,3 +86,15 @@ def test_a_bad_calibration_file_says_so(tmp_path: Path, content: str) -> None:
 def test_missing_board_is_reported() -> None:
     with pytest.raises(CalibrationError, match="chessboard"):
         find_board(np.full((480, 640), 120, np.uint8), Board())
+
+
+def test_closer_views_calibrate_too(board_scene: Scene) -> None:
+    # Zoomed further in, the board's repeating symbols once fooled RANSAC into a wrong H1;
+    # the commanded pose now guides the matching.
+    from drivers.ptz.virtual import VirtualPtzCamera
+    from vision.ptz.calibrate import calibrate
+
+    calib, _ = calibrate(VirtualPtzCamera(board_scene), board_scene.home_pose(), overlap=1.15)
+    assert len(calib.views) == 18
+    assert max(v.h2_error_px for v in calib.views) < 1.0
+    assert min(v.zoom for v in calib.views) > 4.5
