@@ -129,7 +129,10 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
                 cam = _open_camera(args, stack)
                 home = _home_pose(args)
             calib, frames = calibrate(cam, home, refine=not args.no_refine)
-    calib.save(args.out)
+    try:
+        calib.save(args.out)
+    except OSError as exc:
+        raise BadInput(f"cannot write {args.out}: {exc.strerror or exc}") from exc
     if args.save_frames:
         poses = [(v.pan_deg, v.tilt_deg, v.zoom) for v in calib.views]
         save_frames(args.save_frames, frames[0], frames[1:], calib.home, poses)
