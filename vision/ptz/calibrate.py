@@ -26,6 +26,9 @@ from vision.ptz.homography import (
 from vision.ptz.scene import Board
 
 CALIBRATION_VERSION = 1
+# The corrected board frame (and so the layout Tesseract reads) at 300 dpi: Tesseract's layout
+# analysis works in pixels, and at 10 px/mm it read a multi-column page's blocks out of order.
+FRAME_PX_PER_MM = 300 / 25.4
 
 
 class FrameSource(Protocol):
@@ -338,7 +341,7 @@ def calibrate(
     source: FrameSource,
     home: tuple[float, float],
     board: Board | None = None,
-    frame_px_per_mm: float = 10.0,
+    frame_px_per_mm: float = FRAME_PX_PER_MM,
     grid: tuple[int, int] = (3, 6),
     overlap: float = 1.3,
     refine: bool = True,
@@ -370,7 +373,7 @@ def calibrate_frames(
     views: list[tuple[tuple[float, float, float], np.ndarray]],
     home: tuple[float, float],
     board: Board | None = None,
-    frame_px_per_mm: float = 10.0,
+    frame_px_per_mm: float = FRAME_PX_PER_MM,
     refine: bool = True,
 ) -> Calibration:
     """Calibration from frames already taken: the zoom-0 frame and each view with its pose."""
