@@ -1,0 +1,293 @@
+"""The page model: what the fingertip camera's distant shot of a page tells the follower.
+
+From one whole-page image (a distant shot, a PTZ mosaic, a scan or a photo) the page is read once
+with :func:`vision.read_page.read_page`; the model keeps the words in reading order with their
+boxes and confidence, the lines they sit on, and the features that locate close views on the page
+(a lighting-flattened grey page at a feature scale and its ORB keypoints). OCR never runs again on
+the per-frame path; only unsure words are re-read from a close view (see :mod:`vision.follow`).
+"""
+
+from __future__ import annotations
+
+import bisect
+import multiprocessing
+import os
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from vision.boxes import Box, Word
+from vision.errors import BadImage, VisionError
+from vision.image_io import to_gray
+from vision.ocr.base import OcrEngine
+from vision.read_page import PageReading
+
+# Close views are located on a copy of the page scaled so that text is this tall: about what a
+# 320x240 fingertip frame sees, so ORB and optical flow compare like with like.
+FEATURE_TEXT_HEIGHT_PX = 24.0
+MIN_FEATURE_SCALE = 0.2
+MAX_FEATURE_SCALE = 2.0
+# Tesseract reads picture fragments and page edges as short junk words with very low confidence.
+MIN_WORD_CONF = 30.0
+ORB_FEATURES_PER_MEGAPIXEL = 6000
+MAX_ORB_FEATURES = 40000
+
+
+class PageModelError(VisionError):
+    """The page holds nothing the follower can use (no words, no features)."""
+
+
+@dataclass(frozen=True)
+class Line:
+    """One line of print: its words (ids into ``PageModel.words``) left to right."""
+
+    index: int
+    word_ids: tuple[int, ...]
+    box: Box
+    height_px: float
+    # Centre of the line at x is slope * x + intercept: photographed lines slope and curve.
+    slope: float
+    intercept: float
+
+    def centre_y(self, x: float) -> float:
+        return self.slope * x + self.intercept
+
+
+@dataclass
+class PageFeatures:
+    """Everything used to locate a close view: a flat grey page and its ORB keypoints."""
+
+    scale: float  # feature-image pixels per page pixel
+    flat: np.ndarray  # uint8, lighting flattened, at ``scale``
+    keypoints_xy: np.ndarray  # (N, 2) float32, feature-image pixels
+    descriptors: np.ndarray  # (N, 32) uint8
+    corners_xy: np.ndarray  # (M, 2) float32: corners good to track, feature-image pixels
+    cell_px: int = 64  # corners are bucketed in cells this big, for quick look-up by area
+    cell_start: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    cells_per_row: int = 1
+
+    def __post_init__(self) -> None:
+        h, w = self.flat.shape[:2]
+        self.cells_per_row = w // self.cell_px + 1
+        rows = h // self.cell_px + 1
+        cell = self._cell_of(self.corners_xy)
+        order = np.argsort(cell, kind="stable")
+        self.corners_xy = self.corners_xy[order]
+        self.cell_start = np.searchsorted(cell[order], np.arange(rows * self.cells_per_row + 1))
+
+    def _cell_of(self, xy: np.ndarray) -> np.ndarray:
+        col = (xy[:, 0] // self.cell_px).astype(np.int64)
+        row = (xy[:, 1] // self.cell_px).astype(np.int64)
+        return row * self.cells_per_row + col
+
+    def corners_in(self, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+        """Corners in a rectangle of the feature image (whole cells, so a little more)."""
+        h, w = self.flat.shape[:2]
+        c0 = int(max(0, x0) // self.cell_px)
+        c1 = int(min(w - 1, max(0, x1)) // self.cell_px)
+        r0 = int(max(0, y0) // self.cell_px)
+        r1 = int(min(h - 1, max(0, y1)) // self.cell_px)
+        if c1 < c0 or r1 < r0:
+            return np.zeros((0, 2), np.float32)
+        parts = [
+            self.corners_xy[
+                self.cell_start[r * self.cells_per_row + c0] : self.cell_start[
+                    r * self.cells_per_row + c1 + 1
+                ]
+            ]
+            for r in range(r0, r1 + 1)
+        ]
+        return np.concatenate(parts) if parts else np.zeros((0, 2), np.float32)
+
+
+@dataclass
+class PageModel:
+    """Words, lines and reading order of one page, plus the features that locate close views."""
+
+    shape: tuple[int, int]  # page image (height, width) in pixels
+    words: list[Word]
+    lines: list[Line]
+    text_height_px: float
+    features: PageFeatures
+    line_of_word: list[int] = field(default_factory=list)
+    _line_tops: list[float] = field(default_factory=list, repr=False)
+
+    def __post_init__(self) -> None:
+        self.line_of_word = [0] * len(self.words)
+        for line in self.lines:
+            for wid in line.word_ids:
+                self.line_of_word[wid] = line.index
+        self._line_tops = [ln.box.y for ln in self.lines]
+
+    @property
+    def reading_order(self) -> list[int]:
+        """Word ids in reading order (lines in order, each left to right)."""
+        return [wid for line in self.lines for wid in line.word_ids]
+
+    @property
+    def line_pitch_px(self) -> float:
+        """Typical distance between neighbouring lines' centres."""
+        gaps = []
+        for a, b in zip(self.lines, self.lines[1:], strict=False):
+            gap = b.box.cy - a.box.cy
+            if 0.8 * self.text_height_px < gap < 4 * self.text_height_px:
+                gaps.append(gap)
+        return float(np.median(gaps)) if gaps else 1.6 * self.text_height_px
+
+    def lines_near(self, x: float, y: float, reach_px: float) -> list[Line]:
+        """Lines whose span covers x and whose centre is within reach_px of y, nearest first."""
+        found = []
+        for line in self.lines:
+            b = line.box
+            if b.x - reach_px <= x <= b.x2 + reach_px and b.y - reach_px <= y <= b.y2 + reach_px:
+                found.append((abs(line.centre_y(x) - y), line))
+        found.sort(key=lambda pair: pair[0])
+        return [line for _, line in found]
+
+    def word_in_line_at(self, line: Line, x: float, margin_px: float = 0.0) -> int | None:
+        """The id of the word of ``line`` whose horizontal span holds x (within margin_px)."""
+        lefts = [self.words[wid].box.x for wid in line.word_ids]
+        i = bisect.bisect_right(lefts, x + margin_px) - 1
+        if i < 0:
+            return None
+        wid = line.word_ids[i]
+        box = self.words[wid].box
+        if box.x - margin_px <= x < box.x2 + margin_px:
+            return wid
+        return None
+
+
+def flatten_lighting(gray: np.ndarray) -> np.ndarray:
+    """Divide out slow changes of light (shadows, vignetting, uneven lamps): paper becomes ~230."""
+    h, w = gray.shape[:2]
+    small = cv2.resize(gray, (max(4, w // 16), max(4, h // 16)), interpolation=cv2.INTER_AREA)
+    # Paper is the brightest thing around; a max filter finds it under the ink, a blur smooths it.
+    small = cv2.dilate(small, np.ones((3, 3), np.uint8))
+    small = cv2.blur(small, (5, 5))
+    background = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
+    return cv2.divide(gray, np.maximum(background, 1), scale=230)
+
+
+def page_features(gray: np.ndarray, text_height_px: float) -> PageFeatures:
+    """A lighting-flattened page at the feature scale and its ORB keypoints."""
+    scale = float(
+        np.clip(
+            FEATURE_TEXT_HEIGHT_PX / max(text_height_px, 1.0), MIN_FEATURE_SCALE, MAX_FEATURE_SCALE
+        )
+    )
+    interp = cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR
+    resized = cv2.resize(gray, None, fx=scale, fy=scale, interpolation=interp)
+    flat = flatten_lighting(resized)
+    megapixels = flat.size / 1e6
+    n = int(min(MAX_ORB_FEATURES, max(2000, ORB_FEATURES_PER_MEGAPIXEL * megapixels)))
+    orb = cv2.ORB_create(nfeatures=n, scaleFactor=1.2, nlevels=6, fastThreshold=12)
+    keypoints, descriptors = orb.detectAndCompute(flat, None)
+    if descriptors is None or len(keypoints) < 20:
+        raise PageModelError("the page has too little texture to locate close views on it")
+    xy = np.array([kp.pt for kp in keypoints], dtype=np.float32)
+    corners = cv2.goodFeaturesToTrack(
+        flat, maxCorners=200000, qualityLevel=0.02, minDistance=9, blockSize=5
+    )
+    corners_xy = (
+        corners.reshape(-1, 2).astype(np.float32)
+        if corners is not None
+        else np.zeros((0, 2), np.float32)
+    )
+    return PageFeatures(scale, flat, xy, descriptors, corners_xy)
+
+
+def model_from_reading(image: np.ndarray, reading: PageReading) -> PageModel:
+    """Build the page model from a page image and its reading (words in Tesseract's order)."""
+    if image is None or image.size == 0:
+        raise BadImage("the page image is empty")
+    gray = to_gray(image)
+    kept = [
+        w
+        for w in reading.words
+        if w.conf >= MIN_WORD_CONF and any(ch.isalnum() for ch in w.text) and w.box.area > 0
+    ]
+    if not kept:
+        raise PageModelError("no words were found on the page")
+    text_h = float(np.median([w.box.h for w in kept]))
+    # Tesseract's line numbers follow its reading order (columns, blocks); keep that order.
+    order: list[int] = []
+    groups: dict[int, list[Word]] = {}
+    for w in kept:
+        if w.box.h > 4 * text_h:
+            continue  # a picture or a rule read as a word
+        if w.line not in groups:
+            groups[w.line] = []
+            order.append(w.line)
+        groups[w.line].append(w)
+    words: list[Word] = []
+    lines: list[Line] = []
+    for tess_line in order:
+        members = sorted(groups[tess_line], key=lambda w: w.box.x)
+        ids = []
+        for w in members:
+            ids.append(len(words))
+            words.append(Word(w.text, w.box, w.conf, len(lines)))
+        box = members[0].box
+        for w in members[1:]:
+            box = box.union(w.box)
+        xs = np.array([w.box.cx for w in members])
+        ys = np.array([w.box.cy for w in members])
+        if len(members) >= 2 and np.ptp(xs) > 0:
+            slope, intercept = np.polyfit(xs, ys, 1)
+        else:
+            slope, intercept = 0.0, float(ys.mean())
+        heights = [w.box.h for w in members]
+        lines.append(
+            Line(
+                len(lines),
+                tuple(ids),
+                box,
+                float(np.median(heights)),
+                float(slope),
+                float(intercept),
+            )
+        )
+    return PageModel(
+        shape=(gray.shape[0], gray.shape[1]),
+        words=words,
+        lines=lines,
+        text_height_px=text_h,
+        features=page_features(gray, text_h),
+    )
+
+
+def build_page_model(image: np.ndarray, engine: OcrEngine) -> PageModel:
+    """Read a whole-page image once and build its page model."""
+    from vision.read_page import read_page
+
+    return model_from_reading(image, read_page(image, engine))
+
+
+def _build_in_child(path: str, engine_name: str | None) -> PageModel:
+    from vision.image_io import load_image
+    from vision.ocr import best_engine
+
+    os.environ.setdefault("OMP_THREAD_LIMIT", "1")
+    engine = best_engine(engine_name)
+    try:
+        return build_page_model(load_image(path), engine)
+    finally:
+        engine.close()
+
+
+def build_page_model_isolated(
+    path: str | os.PathLike[str], engine_name: str | None = None, timeout_s: float = 300
+) -> PageModel:
+    """Build the page model in a child process so Tesseract's memory never weighs on the follower.
+
+    Tesseract peaks above 250 MB on a 300 dpi page; the follower itself needs a fraction of that.
+    Errors in the child (bad image, no OCR engine) come back as the same exception.
+    """
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(1) as pool:
+        result = pool.apply_async(_build_in_child, (os.fspath(path), engine_name))
+        try:
+            return result.get(timeout_s)
+        except multiprocessing.TimeoutError as exc:
+            raise PageModelError(f"reading the page took longer than {timeout_s:.0f} s") from exc

@@ -1,0 +1,141 @@
+"""Scoring a follower against a simulated reading: words hit in order, false words, pose error,
+latency and time per frame, with Tesseract-on-every-frame as the baseline in the same run."""
+
+from __future__ import annotations
+
+import resource
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vision.follow import WORD, FollowEvent, Follower, FollowSettings, WordReader
+from vision.page_model import PageModel
+from vision.synth.camera import SimulatedFingertip
+from vision.synth.render import RenderSettings
+from vision.synth.trajectory import TrajectorySettings
+
+
+@dataclass
+class FollowRun:
+    events: list[FollowEvent]
+    frame_ms: list[float]
+    localisation_error_px: list[float]
+    word_sequence: list[int]
+    entry_s: dict[int, float]
+    frame_count: int
+    dropped: dict[str, int] = field(default_factory=dict)
+    close_view_reads: int = 0
+
+    @property
+    def emitted(self) -> list[FollowEvent]:
+        return [e for e in self.events if e.kind == WORD]
+
+
+def in_order_matches(truth: list[int], emitted: list[int]) -> list[tuple[int, int]]:
+    """Longest common subsequence of two word-id sequences, as (truth index, emitted index) pairs."""
+    n, m = len(truth), len(emitted)
+    # Word ids are unique on the page and both sequences mostly ascend, so a band around the
+    # diagonal is not enough (a run may drop whole lines); plain DP on small int arrays is fine.
+    table = np.zeros((n + 1, m + 1), dtype=np.int32)
+    e = np.array(emitted, dtype=np.int64)
+    for i in range(1, n + 1):
+        same = e == truth[i - 1]
+        prev = table[i - 1]
+        row = np.maximum(prev[1:], np.where(same, prev[:-1] + 1, 0))
+        # running max along the row gives max(table[i][j-1], ...)
+        table[i, 1:] = np.maximum.accumulate(row)
+    pairs = []
+    i, j = n, m
+    while i > 0 and j > 0:
+        if truth[i - 1] == emitted[j - 1] and table[i, j] == table[i - 1, j - 1] + 1:
+            pairs.append((i - 1, j - 1))
+            i, j = i - 1, j - 1
+        elif table[i - 1, j] >= table[i, j - 1]:
+            i -= 1
+        else:
+            j -= 1
+    pairs.reverse()
+    return pairs
+
+
+def run_simulated(
+    page: np.ndarray,
+    model: PageModel,
+    trajectory: TrajectorySettings,
+    render: RenderSettings,
+    word_reader: WordReader | None = None,
+    fps: float = 30.0,
+    on_frame: Callable[[int, np.ndarray], None] | None = None,
+) -> FollowRun:
+    """Read a page with the simulated fingertip camera and a follower; collect the raw figures."""
+    sim = SimulatedFingertip(page, model, trajectory, render, fps)
+    follower = Follower(
+        model, FollowSettings(reading_point_frac=render.reading_point_frac), word_reader
+    )
+    rp = sim.reading_point_px
+    events: list[FollowEvent] = []
+    frame_ms: list[float] = []
+    errors: list[float] = []
+    for frame in sim:
+        if on_frame is not None:
+            on_frame(frame.index, frame.image)
+        t0 = time.perf_counter()
+        got = follower.process(frame.image, frame.t_s, frame.index)
+        frame_ms.append((time.perf_counter() - t0) * 1000)
+        events.extend(got)
+        loc = follower.frame_location
+        if loc is not None:
+            x, y = loc.to_page(*rp)
+            errors.append(float(np.hypot(x - frame.pose.x, y - frame.pose.y)))
+    return FollowRun(
+        events,
+        frame_ms,
+        errors,
+        sim.word_sequence,
+        sim.trajectory.word_entry_s,
+        sim.frame_count,
+        dict(follower.stats.dropped),
+        follower.stats.close_view_reads,
+    )
+
+
+def score(run: FollowRun) -> dict[str, float | int]:
+    """The figures of one run (fractions 0-1, milliseconds, page pixels)."""
+    emitted = run.emitted
+    pairs = in_order_matches(run.word_sequence, [e.word_id or -1 for e in emitted])
+    hits = len(pairs)
+    ms_of_frame = dict(enumerate(run.frame_ms))
+    latencies = []
+    for _ti, ej in pairs:
+        ev = emitted[ej]
+        assert ev.word_id is not None
+        lag_s = max(0.0, ev.t_s - run.entry_s[ev.word_id])
+        latencies.append(lag_s * 1000 + ms_of_frame.get(ev.frame_index, 0.0))
+    times = np.array(run.frame_ms) if run.frame_ms else np.zeros(1)
+    err = np.array(run.localisation_error_px) if run.localisation_error_px else np.array([np.nan])
+    return {
+        "frames": run.frame_count,
+        "words_truth": len(run.word_sequence),
+        "words_emitted": len(emitted),
+        "hit_rate": hits / max(len(run.word_sequence), 1),
+        "false_word_rate": (len(emitted) - hits) / max(len(emitted), 1),
+        "median_ms": float(np.median(times)),
+        "p95_ms": float(np.percentile(times, 95)),
+        "localisation_error_px": float(np.median(err)),
+        "localisation_error_p95_px": float(np.percentile(err, 95)),
+        "located_fraction": len(run.localisation_error_px) / max(run.frame_count, 1),
+        "latency_ms": float(np.median(latencies)) if latencies else float("nan"),
+        "events": {
+            k: sum(1 for e in run.events if e.kind == k)
+            for k in sorted({e.kind for e in run.events})
+        },
+        "dropped": run.dropped,
+        "close_view_reads": run.close_view_reads,
+    }
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far (Linux reports kB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
