@@ -27,7 +27,7 @@ from vision.page_model import PageModel, flatten_lighting
 WORK_WIDTH_PX = 320  # frames wider than this are located at this width (a 640x480 view is halved)
 MIN_TRACK_INLIERS = 14
 MIN_RELOC_INLIERS = 14
-MAX_CORNERS = 90
+MAX_CORNERS = 64
 MAX_HINTS = 3
 NEAR_EVERY_N_FRAMES = 3
 WHOLE_EVERY_N_FRAMES = 12
@@ -72,9 +72,9 @@ class Localiser:
         self._last_good: np.ndarray | None = None
         self._frames_lost = 0
         self._lk = {
-            "winSize": (17, 17),
+            "winSize": (13, 13),
             "maxLevel": 3,
-            "criteria": (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03),
+            "criteria": (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 12, 0.05),
         }
 
     @property
@@ -153,7 +153,7 @@ class Localiser:
         if int(ok.sum()) < MIN_TRACK_INLIERS:
             return None, 0
         src, dst = corners[ok], moved[ok]
-        correction, mask = cv2.findHomography(src, dst, cv2.RANSAC, 2.5, maxIters=200)
+        correction, mask = cv2.findHomography(src, dst, cv2.USAC_FAST, 2.5)
         if correction is None or mask is None:
             return None, 0
         inliers = int(mask.sum())

@@ -136,11 +136,17 @@ class PageModel:
         return float(np.median(gaps)) if gaps else 1.6 * self.text_height_px
 
     def lines_near(self, x: float, y: float, reach_px: float) -> list[Line]:
-        """Lines whose span covers x and whose centre is within reach_px of y, nearest first."""
+        """Lines whose span covers x and whose centre is within reach_px of y, nearest first.
+
+        A line covers x from half a text height before its first word to half after its last,
+        so a line that stops short (a heading, the end of a paragraph) is not taken for the one
+        beside it; the distance is to the line's centre at x (lines slope in photographs).
+        """
+        side = 0.5 * self.text_height_px
         found = []
         for line in self.lines:
             b = line.box
-            if b.x - reach_px <= x <= b.x2 + reach_px and b.y - reach_px <= y <= b.y2 + reach_px:
+            if b.x - side <= x <= b.x2 + side and b.y - reach_px <= y <= b.y2 + reach_px:
                 found.append((abs(line.centre_y(x) - y), line))
         found.sort(key=lambda pair: pair[0])
         return [line for _, line in found]
@@ -291,3 +297,41 @@ def build_page_model_isolated(
             return result.get(timeout_s)
         except multiprocessing.TimeoutError as exc:
             raise PageModelError(f"reading the page took longer than {timeout_s:.0f} s") from exc
+
+
+def _ocr_word_in_child(crop: np.ndarray, engine_name: str | None) -> tuple[str, float]:
+    global _CHILD_ENGINE
+    from vision.ocr import best_engine
+    from vision.ocr.base import PageSegMode
+
+    if _CHILD_ENGINE is None:
+        os.environ.setdefault("OMP_THREAD_LIMIT", "1")
+        _CHILD_ENGINE = best_engine(engine_name)
+    return _CHILD_ENGINE.recognize_text(crop, PageSegMode.SINGLE_WORD)
+
+
+_CHILD_ENGINE: OcrEngine | None = None
+
+
+class WordOcrWorker:
+    """Tesseract in a child process for re-reading single words from close views.
+
+    Keeps Tesseract's memory out of the follower's process; each call has a timeout, and a word
+    that cannot be read in time keeps the page's reading (an empty text with confidence 0).
+    """
+
+    def __init__(self, engine_name: str | None = None, timeout_s: float = 5.0) -> None:
+        self._pool = multiprocessing.get_context("spawn").Pool(1)
+        self._engine_name = engine_name
+        self.timeout_s = timeout_s
+
+    def __call__(self, crop: np.ndarray) -> tuple[str, float]:
+        result = self._pool.apply_async(_ocr_word_in_child, (crop, self._engine_name))
+        try:
+            return result.get(self.timeout_s)
+        except multiprocessing.TimeoutError:
+            return "", 0.0
+
+    def close(self) -> None:
+        self._pool.terminate()
+        self._pool.join()

@@ -139,3 +139,82 @@ def score(run: FollowRun) -> dict[str, float | int]:
 def peak_rss_mb() -> float:
     """Peak resident memory of this process so far (Linux reports kB)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def tesseract_baseline_ms(
+    page: np.ndarray,
+    model: PageModel,
+    trajectory: TrajectorySettings,
+    render: RenderSettings,
+    frames: int,
+    fps: float = 30.0,
+) -> list[float]:
+    """Reading every frame with Tesseract (the project's read_page: binarise, enlarge, OCR), in
+    ms, on frames spread over the same simulated reading. Bare Tesseract on a raw rotated frame
+    often gives up at once with no words, which would flatter the baseline."""
+    from vision.ocr import best_engine
+    from vision.read_page import read_page
+
+    sim = SimulatedFingertip(page, model, trajectory, render, fps)
+    engine = best_engine()
+    times = []
+    try:
+        for i in np.linspace(0, sim.frame_count - 1, max(1, frames)).astype(int):
+            image = sim.frame(int(i)).image
+            t0 = time.perf_counter()
+            read_page(image, engine)
+            times.append((time.perf_counter() - t0) * 1000)
+    finally:
+        engine.close()
+    return times
+
+
+def bench_follow(
+    page_path: str,
+    reading_speed_wpm: float = 120.0,
+    frame_size: tuple[int, int] = (320, 240),
+    max_lines: int = 0,
+    baseline_frames: int = 30,
+    close_ocr: bool = True,
+    seed: int = 1,
+) -> dict[str, object]:
+    """The follow benchmark on one page image: the follower, then per-frame Tesseract.
+
+    The page is read in a child process (as `fingereye follow` does), so ``peak_rss_mb`` is the
+    follower's process: page model, simulated camera and follower. The unsure-word OCR worker is
+    a separate process and is not counted. The baseline runs after the peak is taken.
+    """
+    from vision.image_io import load_image
+    from vision.page_model import WordOcrWorker, build_page_model_isolated
+
+    page = load_image(page_path)
+    t0 = time.perf_counter()
+    model = build_page_model_isolated(page_path)
+    model_s = time.perf_counter() - t0
+    trajectory = TrajectorySettings(
+        reading_speed_wpm=reading_speed_wpm, max_lines=max_lines, seed=seed
+    )
+    render = RenderSettings(frame_size=frame_size, seed=seed + 1)
+    reader = WordOcrWorker() if close_ocr else None
+    try:
+        run = run_simulated(page, model, trajectory, render, reader)
+    finally:
+        if reader is not None:
+            reader.close()
+    figures: dict[str, object] = dict(score(run))
+    figures["peak_rss_mb"] = peak_rss_mb()
+    baseline = tesseract_baseline_ms(page, model, trajectory, render, baseline_frames)
+    base_median = float(np.median(baseline))
+    figures["baseline_median_ms"] = base_median
+    figures["baseline_frames"] = len(baseline)
+    figures["speedup"] = base_median / max(float(figures["median_ms"]), 1e-6)  # type: ignore[arg-type]
+    figures.update(
+        page=page_path,
+        reading_speed_wpm=reading_speed_wpm,
+        frame_size=f"{frame_size[0]}x{frame_size[1]}",
+        page_model_s=round(model_s, 2),
+        page_words=len(model.words),
+        page_lines=len(model.lines),
+        truth="the page model's own words in reading order (the simulated reader reads those)",
+    )
+    return figures

@@ -1,0 +1,219 @@
+"""`fingereye follow`: the words under the fingertip camera, as they are reached.
+
+    fingereye follow (--camera N | --video FILE | --folder DIR | --simulate PAGE) [--page IMAGE]
+                     [--json] [--mode braille|audio|both]
+
+The page is read once (the whole-page shot: --page, the simulated page, or else the first usable
+frame of the source); then every frame is located on it and the events stream out: one JSON
+object per line with --json (JSON Lines, ending with a "summary" object), plain lines otherwise.
+With --mode the events also go to a presenter (an object with ``present_word(text, line)`` and
+``present_cue(kind, line)``); until the real presenter is wired in, ``PrintPresenter`` says what
+would be presented.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Protocol, TextIO
+
+import cv2
+import numpy as np
+
+from app.errors import BadInput, ExitCode
+from app.output import emit_json, say
+from drivers.camera import CameraSource, ImageFolderSource, VideoFileSource, open_live_camera
+from drivers.camera.simulated import SimulatedCamera
+from vision.follow import WORD, FollowEvent, Follower, FollowSettings
+from vision.image_io import load_image
+from vision.page_model import (
+    PageModel,
+    PageModelError,
+    WordOcrWorker,
+    build_page_model_isolated,
+)
+from vision.quality import QualityGate
+from vision.synth.render import RenderSettings
+from vision.synth.trajectory import TrajectorySettings
+
+CUE_WORDS = {
+    "line_end": "end of line",
+    "next_line": "next line",
+    "line_jump": "moved to another line",
+    "drift_above": "drifting above the line",
+    "drift_below": "drifting below the line",
+    "on_line": "back on the line",
+    "lost": "tracking lost",
+    "recovered": "tracking recovered",
+}
+
+
+class Presenter(Protocol):
+    """What `follow` needs from the presenter (the outputs issue's presenter provides it)."""
+
+    def present_word(self, text: str, line: int) -> None: ...
+
+    def present_cue(self, kind: str, line: int | None) -> None: ...
+
+
+class PrintPresenter:
+    """Says what would be presented, until the real presenter is wired in."""
+
+    def __init__(self, mode: str, stream: TextIO | None = None) -> None:
+        self.mode = mode
+        self.stream = stream or sys.stdout
+
+    def present_word(self, text: str, line: int) -> None:
+        self.stream.write(f"would present ({self.mode}): word {text!r} on line {line + 1}\n")
+        self.stream.flush()
+
+    def present_cue(self, kind: str, line: int | None) -> None:
+        self.stream.write(f"would present ({self.mode}): cue {CUE_WORDS.get(kind, kind)}\n")
+        self.stream.flush()
+
+
+def present_events(events: Iterable[FollowEvent], presenter: Presenter) -> int:
+    """Feed follow events to a presenter; returns how many were presented."""
+    n = 0
+    for event in events:
+        if event.kind == WORD and event.text is not None:
+            presenter.present_word(event.text, event.line if event.line is not None else 0)
+        else:
+            presenter.present_cue(event.kind, event.line)
+        n += 1
+    return n
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("follow", help="stream the words under the fingertip camera")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--camera", type=int, metavar="N", help="live camera N (USB/V4L2, Pi camera)")
+    src.add_argument("--video", metavar="FILE", help="a recorded fingertip video")
+    src.add_argument("--folder", metavar="DIR", help="a folder of fingertip frames")
+    src.add_argument("--simulate", metavar="PAGE", help="simulated fingertip camera over PAGE")
+    p.add_argument("--page", metavar="IMAGE", help="whole-page shot (default: the first frame)")
+    p.add_argument("--mode", choices=["braille", "audio", "both"], help="also present the events")
+    p.add_argument("--wpm", type=float, default=120.0, help="simulated reading speed")
+    p.add_argument("--frame-size", default="320x240", help="simulated frame size, WxH")
+    p.add_argument("--max-lines", type=int, default=0, help="simulate only the first N lines")
+    p.add_argument("--realtime", action="store_true", help="pace simulated frames at 30 fps")
+    p.add_argument("--no-close-ocr", action="store_true", help="never re-read unsure words")
+    p.add_argument("--json", action="store_true", help="events as JSON lines")
+    p.set_defaults(handler=run)
+
+
+def parse_frame_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError as exc:
+        raise BadInput(f"frame size {text!r} is not WIDTHxHEIGHT, e.g. 320x240") from exc
+    if not (64 <= w <= 1920 and 48 <= h <= 1080):
+        raise BadInput(f"frame size {text} is outside 64x48-1920x1080")
+    return w, h
+
+
+def run(args: argparse.Namespace) -> ExitCode:
+    if not 20 <= args.wpm <= 400:
+        raise BadInput(f"reading speed {args.wpm:g} wpm is outside 20-400")
+    for flag in ("simulate", "video", "page"):
+        value = getattr(args, flag)
+        if value and not Path(value).is_file():
+            raise BadInput(f"no such file: {value}")
+    if args.folder and not Path(args.folder).is_dir():
+        raise BadInput(f"no such folder: {args.folder}")
+    frame_size = parse_frame_size(args.frame_size)
+    try:
+        source, model = _open(args, frame_size)
+    except PageModelError as exc:
+        raise BadInput(f"cannot follow this page: {exc}") from exc
+    reader = None if args.no_close_ocr else WordOcrWorker()
+    presenter = PrintPresenter(args.mode, sys.stderr if args.json else sys.stdout) if args.mode else None
+    follower = Follower(model, FollowSettings(), word_reader=reader)
+    words = 0
+    t0 = time.perf_counter()
+    try:
+        for frame in source.frames():
+            events = follower.process(frame.image, frame.t_s, frame.index)
+            for event in events:
+                words += event.kind == WORD
+                if args.json:
+                    emit_json(event.as_json())
+                else:
+                    say(_describe(event))
+            if presenter is not None:
+                present_events(events, presenter)
+    finally:
+        source.close()
+        if reader is not None:
+            reader.close()
+    stats = follower.stats
+    summary = {
+        "event": "summary",
+        "frames": stats.frames,
+        "located": stats.located,
+        "dropped": stats.dropped,
+        "words": words,
+        "close_view_reads": stats.close_view_reads,
+        "seconds": round(time.perf_counter() - t0, 2),
+    }
+    if args.json:
+        emit_json(summary)
+    else:
+        say(f"{words} words from {stats.frames} frames ({stats.located} located).")
+    return ExitCode.OK
+
+
+def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[CameraSource, PageModel]:
+    if args.simulate:
+        page = load_image(args.simulate)
+        model = build_page_model_isolated(args.simulate)
+        sim = SimulatedCamera(
+            page,
+            model,
+            TrajectorySettings(reading_speed_wpm=args.wpm, max_lines=args.max_lines),
+            RenderSettings(frame_size=frame_size),
+            realtime=args.realtime,
+        )
+        sim.open()
+        return sim, model
+    source: CameraSource
+    if args.video:
+        source = VideoFileSource(args.video)
+    elif args.folder:
+        source = ImageFolderSource(args.folder)
+    else:
+        source = open_live_camera(args.camera)
+    if args.page:
+        load_image(args.page)  # a clear message for a bad page before the child reads it
+        model = build_page_model_isolated(args.page)
+        source.open()
+        return source, model
+    return source, _model_from_first_frame(source)
+
+
+def _model_from_first_frame(source: CameraSource) -> PageModel:
+    """The research's way: the camera first sees the whole page from a distance."""
+    gate = QualityGate()
+    source.open()  # stays open: the frames after the page shot are the close views
+    for _ in range(30):
+        frame = source.read()
+        if frame is None:
+            break
+        if gate.judge(frame.image).ok:
+            with tempfile.TemporaryDirectory() as tmp:
+                path = Path(tmp) / "page.png"
+                cv2.imwrite(str(path), np.ascontiguousarray(frame.image))
+                return build_page_model_isolated(path)
+    raise BadInput("no usable whole-page frame at the start; give the page with --page IMAGE")
+
+
+def _describe(event: FollowEvent) -> str:
+    if event.kind == WORD:
+        where = f"line {event.line + 1}" if event.line is not None else ""
+        extra = ", re-read up close" if event.source == "close_view" else ""
+        return f"{event.t_s:7.2f}s  {event.text}  ({where}{extra})"
+    return f"{event.t_s:7.2f}s  [{CUE_WORDS.get(event.kind, event.kind)}]"
