@@ -9,7 +9,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+# ../shared from the project root; a git worktree elsewhere finds it through FINGEREYE_SHARED.
 SHARED = ROOT.parent / "shared"
+if not SHARED.is_dir():
+    SHARED = Path(os.environ.get("FINGEREYE_SHARED", "/work/shared"))
 DATA = SHARED / "data"
 SCANS = DATA / "ocr" / "scans"
 PHOTOS = DATA / "ocr" / "photos"

@@ -36,7 +36,7 @@ class GateSettings:
     blank_std: float = 7.0
     # Print in focus has strong second derivatives relative to its contrast; a defocused or
     # smeared view keeps contrast but loses them.
-    min_sharpness: float = 0.04
+    min_sharpness: float = 0.3
 
 
 @dataclass(frozen=True)

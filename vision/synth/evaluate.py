@@ -104,7 +104,7 @@ def run_simulated(
 def score(run: FollowRun) -> dict[str, float | int]:
     """The figures of one run (fractions 0-1, milliseconds, page pixels)."""
     emitted = run.emitted
-    pairs = in_order_matches(run.word_sequence, [e.word_id or -1 for e in emitted])
+    pairs = in_order_matches(run.word_sequence, [e.word_id if e.word_id is not None else -1 for e in emitted])
     hits = len(pairs)
     ms_of_frame = dict(enumerate(run.frame_ms))
     latencies = []
