@@ -1,0 +1,105 @@
+"""`fingereye follow` and `fingereye bench follow` as a user runs them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+
+from tests.cli_helpers import fingereye
+from tests.conftest import SCANS
+
+PAGE = str(SCANS / "phototest.tif")
+LINE_1 = "This is a lot of 12 point text to test the".split()
+LINE_2 = "ocr code and see if it works on all types".split()
+
+
+def _events(out: str) -> list[dict[str, object]]:
+    return [json.loads(line) for line in out.splitlines() if line.strip()]
+
+
+def test_simulated_reading_streams_the_words_as_json_lines() -> None:
+    run = fingereye("follow", "--simulate", PAGE, "--max-lines", "2", "--json")
+    assert run.code == 0, run.err
+    events = _events(run.out)
+    words = [e["text"] for e in events if e["event"] == "word"]
+    assert words == LINE_1 + LINE_2
+    kinds = [e["event"] for e in events]
+    assert "line_end" in kinds and "next_line" in kinds
+    assert kinds[-1] == "summary"
+    summary = events[-1]
+    assert summary["words"] == len(words)
+    assert summary["frames"] > 100
+    times = [e["t_s"] for e in events[:-1]]
+    assert times == sorted(times)
+
+
+def test_mode_says_what_would_be_presented() -> None:
+    run = fingereye("follow", "--simulate", PAGE, "--max-lines", "1", "--mode", "audio")
+    assert run.code == 0, run.err
+    presented = [line for line in run.out.splitlines() if line.startswith("would present")]
+    assert presented[:2] == [
+        "would present (audio): cue moved to another line",
+        "would present (audio): word 'This' on line 1",
+    ]
+    assert sum("word" in line for line in presented) == len(LINE_1)
+
+
+def test_mode_with_json_keeps_stdout_json(tmp_path: Path) -> None:
+    run = fingereye("follow", "--simulate", PAGE, "--max-lines", "1", "--mode", "both", "--json")
+    assert run.code == 0, run.err
+    assert all(isinstance(e, dict) for e in _events(run.out))
+    assert "would present (both): word 'This' on line 1" in run.err
+
+
+def test_a_recorded_video_is_followed_on_the_page_given(tmp_path: Path) -> None:
+    from vision.image_io import load_image
+    from vision.page_model import build_page_model_isolated
+    from vision.synth import SimulatedFingertip, TrajectorySettings
+
+    model = build_page_model_isolated(PAGE)
+    sim = SimulatedFingertip(load_image(PAGE), model, TrajectorySettings(max_lines=1))
+    video = tmp_path / "finger.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 30, (320, 240))
+    for frame in sim:
+        writer.write(frame.image)
+    writer.release()
+    run = fingereye("follow", "--video", str(video), "--page", PAGE, "--json")
+    assert run.code == 0, run.err
+    words = [e["text"] for e in _events(run.out) if e["event"] == "word"]
+    assert words == LINE_1
+
+
+def test_bad_input_gets_one_line_and_the_right_exit_code(tmp_path: Path) -> None:
+    missing = fingereye("follow", "--simulate", str(tmp_path / "none.png"))
+    assert missing.code == 5 and missing.err.strip().count("\n") == 0
+    assert "no such file" in missing.err and "Traceback" not in missing.err
+    notimage = tmp_path / "page.png"
+    notimage.write_text("hello")
+    bad = fingereye("follow", "--simulate", str(notimage))
+    assert bad.code == 5 and "Traceback" not in bad.err
+    camera = fingereye("follow", "--camera", "97")
+    assert camera.code == 4 and "no camera" in camera.err
+    size = fingereye("follow", "--simulate", PAGE, "--frame-size", "big")
+    assert size.code == 5 and "WIDTHxHEIGHT" in size.err
+    nosource = fingereye("follow")
+    assert nosource.code == 2
+
+
+def test_bench_follow_reports_the_figures() -> None:
+    run = fingereye(
+        "bench", "follow", "--page", PAGE, "--max-lines", "2", "--baseline-frames", "3", "--json"
+    )
+    assert run.code == 0, run.err
+    doc = run.json()
+    for key in ("hit_rate", "false_word_rate"):
+        assert 0.0 <= doc[key] <= 1.0
+    assert doc["hit_rate"] >= 0.9
+    for key in ("median_ms", "p95_ms", "localisation_error_px", "latency_ms", "peak_rss_mb"):
+        assert doc[key] > 0
+    assert doc["baseline_median_ms"] > doc["median_ms"]
+    assert doc["speedup"] > 1
+    assert doc["words_truth"] == len(LINE_1 + LINE_2)
+    bad = fingereye("bench", "follow", "--page", PAGE, "--wpm", "5")
+    assert bad.code == 5
