@@ -245,25 +245,24 @@ class Follower:
             return
         s = self.settings
         last = line.word_ids[-1]
-        if self._word == last and not self._line_end_said:
-            if x > self.model.words[last].box.x2 + 0.5 * self._th:
-                self._line_end_said = True
-                events.append(FollowEvent(LINE_END, idx, t_s, line=line.index))
+        past_end = x > self.model.words[last].box.x2 + 0.5 * self._th
+        if self._word == last and not self._line_end_said and past_end:
+            self._line_end_said = True
+            events.append(FollowEvent(LINE_END, idx, t_s, line=line.index))
         wid = self.model.word_in_line_at(line, x, margin_px=-s.hysteresis_frac * self._th)
         if wid is None or wid == self._word:
             return
         if self._vx < -s.sweep_speed_text_h_per_s * self._th:
             self._back_word = None
             return  # a return sweep
-        if self._word is not None and wid in line.word_ids and self._word in line.word_ids:
-            if line.word_ids.index(wid) < line.word_ids.index(self._word):
-                # Going back over a word: the start of a return sweep, or a deliberate re-read.
-                # Only a short stay on it says which.
-                if self._back_word is None or self._back_word[0] != wid:
-                    self._back_word = (wid, t_s)
-                    return
-                if t_s - self._back_word[1] < s.reread_dwell_s:
-                    return
+        if self._is_behind(wid, line):
+            # Going back over a word: the start of a return sweep, or a deliberate re-read.
+            # Only a short stay on it says which.
+            if self._back_word is None or self._back_word[0] != wid:
+                self._back_word = (wid, t_s)
+                return
+            if t_s - self._back_word[1] < s.reread_dwell_s:
+                return
         self._back_word = None
         to_say = [wid]
         if self._word is not None and self._vx >= 0:
@@ -275,6 +274,12 @@ class Follower:
             text, conf, source = self._text_of(w, frame, location)
             events.append(FollowEvent(WORD, idx, t_s, w, text, line.index, conf, source))
         self._prev_word, self._word = self._word, wid
+
+    def _is_behind(self, wid: int, line: Line) -> bool:
+        current = self._word
+        if current is None or current not in line.word_ids:
+            return False
+        return line.word_ids.index(wid) < line.word_ids.index(current)
 
     def _text_of(self, wid: int, frame: np.ndarray, location: Location) -> tuple[str, float, str]:
         word = self.model.words[wid]
@@ -297,13 +302,14 @@ class Follower:
         """The word, rectified, from the close view (sharper than the page's distant shot)."""
         b = self.model.words[wid].box
         pad = 0.25 * b.h
-        corners = np.float32(
+        corners = np.array(
             [
                 [b.x - pad, b.y - pad],
                 [b.x2 + pad, b.y - pad],
                 [b.x2 + pad, b.y2 + pad],
                 [b.x - pad, b.y2 + pad],
-            ]
+            ],
+            np.float32,
         )
         to_frame = location.page_to_frame
         in_frame = cv2.perspectiveTransform(corners.reshape(-1, 1, 2), to_frame).reshape(-1, 2)
@@ -314,7 +320,7 @@ class Follower:
         height_in_frame = float(np.linalg.norm(in_frame[3] - in_frame[0]))
         k = max(height_in_frame, 32.0) / (b.h + 2 * pad)
         out_w, out_h = round((b.w + 2 * pad) * k), round((b.h + 2 * pad) * k)
-        target = np.float32([[0, 0], [out_w, 0], [out_w, out_h], [0, out_h]])
+        target = np.array([[0, 0], [out_w, 0], [out_w, out_h], [0, out_h]], np.float32)
         warp = cv2.getPerspectiveTransform(in_frame.astype(np.float32), target)
         return cv2.warpPerspective(frame, warp, (out_w, out_h), flags=cv2.INTER_CUBIC)
 

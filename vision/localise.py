@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -63,7 +64,7 @@ class Localiser:
         self.model = model
         self.features = model.features
         self.work_width_px = work_width_px
-        self._orb = cv2.ORB_create(nfeatures=500, scaleFactor=1.2, nlevels=6, fastThreshold=10)
+        self._orb = cv2.ORB.create(nfeatures=500, scaleFactor=1.2, nlevels=6, fastThreshold=10)
         self._matcher = cv2.BFMatcher(cv2.NORM_HAMMING)
         self._page_index: cv2.FlannBasedMatcher | None = None  # LSH over the whole page, lazily
         # G maps feature-image pixels to work-frame pixels; None when lost.
@@ -71,7 +72,7 @@ class Localiser:
         self._g_prev: np.ndarray | None = None
         self._last_good: np.ndarray | None = None
         self._frames_lost = 0
-        self._lk = {
+        self._lk: dict[str, Any] = {
             "winSize": (13, 13),
             "maxLevel": 3,
             "criteria": (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 12, 0.05),
@@ -96,7 +97,7 @@ class Localiser:
                 was lost, e.g. the start of the next line after a return sweep; tried first.
         """
         gray = to_gray(frame)
-        h, w = gray.shape[:2]
+        w = gray.shape[1]
         k = 1.0
         if w > self.work_width_px:
             k = self.work_width_px / w
@@ -166,9 +167,9 @@ class Localiser:
         return g, inliers
 
     def _corners_in_view(self, g: np.ndarray, w: int, h: int) -> np.ndarray:
-        """The page's corners that g puts inside the frame, in frame pixels (at most MAX_CORNERS)."""
+        """The page's corners that g puts inside the frame, in frame px (at most MAX_CORNERS)."""
         inv = np.linalg.inv(g)
-        frame_corners = np.float64([[0, 0, 1], [w, 0, 1], [w, h, 1], [0, h, 1]]).T
+        frame_corners = np.array([[0, 0, 1], [w, 0, 1], [w, h, 1], [0, h, 1]], np.float64).T
         page = inv @ frame_corners
         page = page[:2] / page[2]
         pts = self.features.corners_in(page[0].min(), page[1].min(), page[0].max(), page[1].max())

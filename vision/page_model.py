@@ -187,7 +187,7 @@ def page_features(gray: np.ndarray, text_height_px: float) -> PageFeatures:
     flat = flatten_lighting(resized)
     megapixels = flat.size / 1e6
     n = int(min(MAX_ORB_FEATURES, max(2000, ORB_FEATURES_PER_MEGAPIXEL * megapixels)))
-    orb = cv2.ORB_create(nfeatures=n, scaleFactor=1.2, nlevels=6, fastThreshold=12)
+    orb = cv2.ORB.create(nfeatures=n, scaleFactor=1.2, nlevels=6, fastThreshold=12)
     keypoints, descriptors = orb.detectAndCompute(flat, None)
     if descriptors is None or len(keypoints) < 20:
         raise PageModelError("the page has too little texture to locate close views on it")

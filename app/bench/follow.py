@@ -60,7 +60,8 @@ def run(args: argparse.Namespace) -> ExitCode:
     say(f"hit rate {figures['hit_rate']:.1%}, false words {figures['false_word_rate']:.1%}")
     say(f"frame time median {figures['median_ms']} ms, p95 {figures['p95_ms']} ms")
     say(f"Tesseract per frame {figures['baseline_median_ms']} ms: {figures['speedup']}x faster")
-    say(f"localisation error {figures['localisation_error_px']} px, latency {figures['latency_ms']} ms")
+    say(f"localisation error {figures['localisation_error_px']} px")
+    say(f"frame to word latency {figures['latency_ms']} ms")
     say(f"peak memory {figures['peak_rss_mb']} MB")
     return ExitCode.OK
 

@@ -28,7 +28,7 @@ from app.errors import BadInput, ExitCode
 from app.output import emit_json, say
 from drivers.camera import CameraSource, ImageFolderSource, VideoFileSource, open_live_camera
 from drivers.camera.simulated import SimulatedCamera
-from vision.follow import WORD, FollowEvent, Follower, FollowSettings
+from vision.follow import WORD, Follower, FollowEvent, FollowSettings
 from vision.image_io import load_image
 from vision.page_model import (
     PageModel,
@@ -131,7 +131,9 @@ def run(args: argparse.Namespace) -> ExitCode:
     except PageModelError as exc:
         raise BadInput(f"cannot follow this page: {exc}") from exc
     reader = None if args.no_close_ocr else WordOcrWorker()
-    presenter = PrintPresenter(args.mode, sys.stderr if args.json else sys.stdout) if args.mode else None
+    presenter = (
+        PrintPresenter(args.mode, sys.stderr if args.json else sys.stdout) if args.mode else None
+    )
     follower = Follower(model, FollowSettings(), word_reader=reader)
     words = 0
     t0 = time.perf_counter()

@@ -20,7 +20,9 @@ def open_live_camera(index: int = 0, width: int = 320, height: int = 240) -> Cam
         if not cls.check():
             continue
         source: CameraSource = (
-            Picamera2Camera(index, width, height) if cls is Picamera2Camera else OpenCVCamera(index, width, height)
+            Picamera2Camera(index, width, height)
+            if cls is Picamera2Camera
+            else OpenCVCamera(index, width, height)
         )
         try:
             source.open()
@@ -28,7 +30,9 @@ def open_live_camera(index: int = 0, width: int = 320, height: int = 240) -> Cam
             errors.append(f"{cls.name}: {exc}")
             continue
         return source
-    raise DeviceNotFound("no camera could be opened (" + "; ".join(errors or ["no camera library"]) + ")")
+    raise DeviceNotFound(
+        "no camera could be opened (" + "; ".join(errors or ["no camera library"]) + ")"
+    )
 
 
 __all__ = [

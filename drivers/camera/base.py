@@ -9,6 +9,7 @@ builds a backlog (the follower wants the finger's position now, not a second ago
 
 from __future__ import annotations
 
+import contextlib
 import queue
 import threading
 import time
@@ -91,10 +92,8 @@ class CaptureThread:
         self._thread.start()
 
     def _put(self, item: Frame | BaseException) -> None:
-        try:
+        with contextlib.suppress(queue.Empty):
             self._latest.get_nowait()  # drop the stale frame
-        except queue.Empty:
-            pass
         self._latest.put_nowait(item)
 
     def _run(self) -> None:

@@ -15,7 +15,9 @@ class OpenCVCamera(CameraSource):
     name = "opencv"
     description = "USB / V4L2 camera through OpenCV"
 
-    def __init__(self, index: int = 0, width: int = 320, height: int = 240, fps: float = 30) -> None:
+    def __init__(
+        self, index: int = 0, width: int = 320, height: int = 240, fps: float = 30
+    ) -> None:
         self.index = index
         self.width, self.height, self.fps = width, height, fps
         self._cap: object | None = None

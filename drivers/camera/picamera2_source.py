@@ -27,7 +27,9 @@ class Picamera2Camera(CameraSource):
         if self._thread is not None:
             return  # already open
         if not self.check():
-            raise MissingDriverDependency("picamera2 is not installed (Raspberry Pi OS: python3-picamera2)")
+            raise MissingDriverDependency(
+                "picamera2 is not installed (Raspberry Pi OS: python3-picamera2)"
+            )
         from picamera2 import Picamera2  # type: ignore[import-not-found]
 
         try:
@@ -43,7 +45,9 @@ class Picamera2Camera(CameraSource):
         cam.configure(config)
         cam.start()
         self._cam = cam
-        self._thread = CaptureThread(lambda: cam.capture_array("main"), f"picamera{self.camera_num}")
+        self._thread = CaptureThread(
+            lambda: cam.capture_array("main"), f"picamera{self.camera_num}"
+        )
         self._thread.start()
 
     def read(self, timeout_s: float = 2.0) -> Frame | None:

@@ -11,8 +11,8 @@ from tests.cli_helpers import fingereye
 from tests.conftest import SCANS
 
 PAGE = str(SCANS / "phototest.tif")
-LINE_1 = "This is a lot of 12 point text to test the".split()
-LINE_2 = "ocr code and see if it works on all types".split()
+LINE_1 = ["This", "is", "a", "lot", "of", "12", "point", "text", "to", "test", "the"]
+LINE_2 = ["ocr", "code", "and", "see", "if", "it", "works", "on", "all", "types"]
 
 
 def _events(out: str) -> list[dict[str, object]]:

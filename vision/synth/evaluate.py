@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vision.follow import WORD, FollowEvent, Follower, FollowSettings, WordReader
+from vision.follow import WORD, Follower, FollowEvent, FollowSettings, WordReader
 from vision.page_model import PageModel
 from vision.synth.camera import SimulatedFingertip
 from vision.synth.render import RenderSettings
@@ -34,7 +34,7 @@ class FollowRun:
 
 
 def in_order_matches(truth: list[int], emitted: list[int]) -> list[tuple[int, int]]:
-    """Longest common subsequence of two word-id sequences, as (truth index, emitted index) pairs."""
+    """Longest common subsequence of two word-id sequences: (truth index, emitted index) pairs."""
     n, m = len(truth), len(emitted)
     # Word ids are unique on the page and both sequences mostly ascend, so a band around the
     # diagonal is not enough (a run may drop whole lines); plain DP on small int arrays is fine.
@@ -101,10 +101,12 @@ def run_simulated(
     )
 
 
-def score(run: FollowRun) -> dict[str, float | int]:
+def score(run: FollowRun) -> dict[str, object]:
     """The figures of one run (fractions 0-1, milliseconds, page pixels)."""
     emitted = run.emitted
-    pairs = in_order_matches(run.word_sequence, [e.word_id if e.word_id is not None else -1 for e in emitted])
+    pairs = in_order_matches(
+        run.word_sequence, [e.word_id if e.word_id is not None else -1 for e in emitted]
+    )
     hits = len(pairs)
     ms_of_frame = dict(enumerate(run.frame_ms))
     latencies = []

@@ -39,7 +39,7 @@ class CloseViewRenderer:
     def __init__(self, page: np.ndarray, text_height_px: float, settings: RenderSettings) -> None:
         gray = to_gray(page)
         # Pyramid of the page so strong reductions are rendered without aliasing.
-        self._levels = [gray.astype(np.float32)]
+        self._levels: list[np.ndarray] = [gray.astype(np.float32)]
         while min(self._levels[-1].shape) > 64 and len(self._levels) < 5:
             self._levels.append(cv2.pyrDown(self._levels[-1]))
         self.settings = settings
@@ -65,7 +65,7 @@ class CloseViewRenderer:
         sim = np.array([[c, -sn, rx], [sn, c, ry], [0, 0, 1]], dtype=np.float64)
         h = sim @ to_origin
         if self.settings.tilt:
-            w_px, h_px = self.settings.frame_size
+            h_px = self.settings.frame_size[1]
             # far edge of the view (top) slightly smaller than the near edge: the finger's pitch
             k = self.settings.tilt / h_px
             tilt = np.array([[1, 0, 0], [0, 1, 0], [0, -k, 1 + k * ry]], dtype=np.float64)
@@ -107,7 +107,8 @@ class CloseViewRenderer:
         if defocus > 0.3:
             view = cv2.GaussianBlur(view, (0, 0), defocus)
         if st.noise_sigma:
-            view = view + self._rng.normal(0.0, st.noise_sigma, view.shape).astype(np.float32)
+            noise = np.asarray(self._rng.normal(0.0, st.noise_sigma, view.shape), np.float32)
+            view = view + noise
         gray = np.clip(view, 0, 255).astype(np.uint8)
         return cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR)
 

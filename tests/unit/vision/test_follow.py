@@ -121,7 +121,10 @@ def test_junk_frames_never_raise(phototest_model: PageModel, junk: object) -> No
 def test_the_score_counts_hits_and_false_words(
     phototest_page: np.ndarray, phototest_model: PageModel
 ) -> None:
-    assert in_order_matches([1, 2, 3, 4], [1, 3, 2, 4]) in ([(0, 0), (1, 2), (3, 3)], [(0, 0), (2, 1), (3, 3)])
+    assert in_order_matches([1, 2, 3, 4], [1, 3, 2, 4]) in (
+        [(0, 0), (1, 2), (3, 3)],
+        [(0, 0), (2, 1), (3, 3)],
+    )
     run = _read(phototest_page, phototest_model, max_lines=2)
     figures = score(run)
     assert figures["hit_rate"] == 1.0 and figures["false_word_rate"] == 0.0

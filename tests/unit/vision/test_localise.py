@@ -16,7 +16,9 @@ from vision.synth.render import CloseViewRenderer, RenderSettings
 from vision.synth.trajectory import Pose
 
 
-def _view(page: np.ndarray, model: PageModel, pose: Pose, **settings: object) -> tuple[np.ndarray, CloseViewRenderer]:
+def _view(
+    page: np.ndarray, model: PageModel, pose: Pose, **settings: object
+) -> tuple[np.ndarray, CloseViewRenderer]:
     renderer = CloseViewRenderer(page, model.text_height_px, RenderSettings(**settings))  # type: ignore[arg-type]
     return renderer.render(pose, 1.0, (0.0, 0.0)), renderer
 

@@ -32,7 +32,7 @@ def test_hand_effects_stay_within_their_ranges(phototest_model: PageModel) -> No
     angles = [p.angle_deg for p in poses]
     heights = [p.height for p in poses if p.phase == "read"]
     assert max(map(abs, angles)) <= 22.0 and max(angles) - min(angles) > 15
-    assert 0.69 <= min(heights) and max(heights) <= 1.31
+    assert min(heights) >= 0.69 and max(heights) <= 1.31
     assert {"read", "line_end", "sweep"} <= {p.phase for p in poses}
     pitch = phototest_model.line_pitch_px
     on_line = [p for p in poses if p.phase == "read" and p.word_id is not None]
@@ -60,7 +60,9 @@ def test_views_show_the_page_where_the_truth_says(
         ys, xs = np.mgrid[20 : size[1] - 20 : 7, 20 : size[0] - 20 : 7]
         pts = inv @ np.stack([xs.ravel(), ys.ravel(), np.ones(xs.size)])
         px, py = (pts[:2] / pts[2]).round().astype(int)
-        inside = (px >= 0) & (py >= 0) & (px < phototest_page.shape[1]) & (py < phototest_page.shape[0])
+        inside = (
+            (px >= 0) & (py >= 0) & (px < phototest_page.shape[1]) & (py < phototest_page.shape[0])
+        )
         page_vals = phototest_page[py[inside], px[inside], 1].astype(float)
         view_vals = frame.image[ys.ravel()[inside], xs.ravel()[inside], 1].astype(float)
         assert np.corrcoef(page_vals, view_vals)[0, 1] > 0.6
