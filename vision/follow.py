@@ -80,6 +80,7 @@ class FollowSettings:
     drift_end_frac: float = 0.2
     hysteresis_frac: float = 0.12  # of the text height: how far into a word before it counts
     sweep_speed_text_h_per_s: float = 25.0  # moving back faster than this is a return sweep
+    crossing_speed_text_h_per_s: float = 10.0  # moving up or down faster: changing lines
     line_switch_dwell_s: float = 0.45
     lost_after_s: float = 0.4
     lost_after_line_end_s: float = 1.6  # a return sweep blurs the view for about half a second
@@ -126,7 +127,8 @@ class Follower:
         self._other_line: tuple[int, float] | None = None  # (line index, since t_s)
         self._last_seen_s: float | None = None
         self._lost_said = False
-        self._vx = 0.0
+        self._vx = 0.0  # the reading point's speed on the page, page px/s (smoothed)
+        self._vy = 0.0
         self._prev_t: float | None = None
         self._back_word: tuple[int, float] | None = None
         self._close_text: dict[int, tuple[str, float] | None] = {}
@@ -159,9 +161,9 @@ class Follower:
         rx, ry = self.settings.reading_point_frac
         x, y = location.to_page(rx * w, ry * h)
         if location.method == "relocalise":
-            self._vx, self._prev_t = 0.0, t_s  # no speed across a gap in tracking
+            self._vx, self._vy, self._prev_t = 0.0, 0.0, t_s  # no speed across a gap in tracking
         else:
-            self._update_velocity(x, t_s)
+            self._update_velocity(x, y, t_s)
         self.last_location, self.last_point, self._last_seen_s = location, (x, y), t_s
         self._follow_line(x, y, idx, t_s, events)
         self._follow_word(x, idx, t_s, frame, location, events)
@@ -190,7 +192,10 @@ class Follower:
                 if self._other_line is None or self._other_line[0] != nearest.index:
                     self._other_line = (nearest.index, t_s)
                 dwelt = t_s - self._other_line[1] >= s.line_switch_dwell_s
-                if at_start or dwelt or far_from_current:
+                # Straight onto a line's start only where a reader goes next: the following
+                # line, or any line once this one is done; elsewhere staying there decides.
+                expected = nearest.index == current.index + 1 or self._line_end_said
+                if (at_start and expected) or dwelt or far_from_current:
                     self._start_line(nearest, idx, t_s, events)
                     return
         else:
@@ -211,8 +216,7 @@ class Follower:
 
     def _centre_of(self, line: Line, x: float) -> float:
         """The line's centre at x, following its words (photographed lines curve)."""
-        words = [self.model.words[w].box for w in line.word_ids]
-        return float(np.interp(x, [b.cx for b in words], [b.cy for b in words]))
+        return line.centre_y(x)
 
     def _check_drift(
         self, x: float, y: float, idx: int, t_s: float, events: list[FollowEvent]
@@ -255,6 +259,8 @@ class Follower:
         if self._vx < -s.sweep_speed_text_h_per_s * self._th:
             self._back_word = None
             return  # a return sweep
+        if abs(self._vy) > s.crossing_speed_text_h_per_s * self._th:
+            return  # crossing lines on the way to another line, not reading this one
         if self._is_behind(wid, line):
             # Going back over a word: the start of a return sweep, or a deliberate re-read.
             # Only a short stay on it says which.
@@ -356,10 +362,11 @@ class Follower:
     def _line_index(self) -> int | None:
         return self._line.index if self._line is not None else None
 
-    def _update_velocity(self, x: float, t_s: float) -> None:
+    def _update_velocity(self, x: float, y: float, t_s: float) -> None:
         if self.last_point is not None and self._prev_t is not None and t_s > self._prev_t:
-            v = (x - self.last_point[0]) / (t_s - self._prev_t)
-            self._vx = 0.5 * self._vx + 0.5 * v
+            dt = t_s - self._prev_t
+            self._vx = 0.5 * self._vx + 0.5 * (x - self.last_point[0]) / dt
+            self._vy = 0.5 * self._vy + 0.5 * (y - self.last_point[1]) / dt
         self._prev_t = t_s
 
 

@@ -46,12 +46,13 @@ class Line:
     word_ids: tuple[int, ...]
     box: Box
     height_px: float
-    # Centre of the line at x is slope * x + intercept: photographed lines slope and curve.
-    slope: float
-    intercept: float
+    # The line's centre runs through its words' centres: photographed lines slope and curve.
+    centres_x: tuple[float, ...]
+    centres_y: tuple[float, ...]
 
     def centre_y(self, x: float) -> float:
-        return self.slope * x + self.intercept
+        """The line's centre at x: through its words' centres, flat beyond its ends."""
+        return float(np.interp(x, self.centres_x, self.centres_y))
 
 
 @dataclass
@@ -226,10 +227,10 @@ def model_from_reading(image: np.ndarray, reading: PageReading) -> PageModel:
             groups[w.line] = []
             order.append(w.line)
         groups[w.line].append(w)
+    rows = _merge_fragments([sorted(groups[n], key=lambda w: w.box.x) for n in order], text_h)
     words: list[Word] = []
     lines: list[Line] = []
-    for tess_line in order:
-        members = sorted(groups[tess_line], key=lambda w: w.box.x)
+    for members in rows:
         ids = []
         for w in members:
             ids.append(len(words))
@@ -237,12 +238,8 @@ def model_from_reading(image: np.ndarray, reading: PageReading) -> PageModel:
         box = members[0].box
         for w in members[1:]:
             box = box.union(w.box)
-        xs = np.array([w.box.cx for w in members])
-        ys = np.array([w.box.cy for w in members])
-        if len(members) >= 2 and np.ptp(xs) > 0:
-            slope, intercept = np.polyfit(xs, ys, 1)
-        else:
-            slope, intercept = 0.0, float(ys.mean())
+        xs = tuple(float(w.box.cx) for w in members)
+        ys = tuple(float(w.box.cy) for w in members)
         heights = [w.box.h for w in members]
         lines.append(
             Line(
@@ -250,8 +247,8 @@ def model_from_reading(image: np.ndarray, reading: PageReading) -> PageModel:
                 tuple(ids),
                 box,
                 float(np.median(heights)),
-                float(slope),
-                float(intercept),
+                xs,
+                ys,
             )
         )
     return PageModel(
@@ -261,6 +258,49 @@ def model_from_reading(image: np.ndarray, reading: PageReading) -> PageModel:
         text_height_px=text_h,
         features=page_features(gray, text_h),
     )
+
+
+def _overlap_fraction(a: Box, b: Box) -> float:
+    """How much of box a lies inside box b."""
+    w = min(a.x2, b.x2) - max(a.x, b.x)
+    h = min(a.y2, b.y2) - max(a.y, b.y)
+    return max(0, w) * max(0, h) / max(a.area, 1)
+
+
+def _merge_fragments(rows: list[list[Word]], text_h: float) -> list[list[Word]]:
+    """Join the pieces of one printed line that Tesseract put in different blocks.
+
+    On photographed, curled pages Tesseract often splits a line and lists the tail (or a stray
+    letter inside another word) elsewhere in its reading order; a finger reads them as one line.
+    """
+    # a small "word" lying mostly inside a bigger word of another line is a misread fragment
+    boxes = [(i, w) for i, row in enumerate(rows) for w in row]
+    kept_rows: list[list[Word]] = []
+    for i, row in enumerate(rows):
+        kept = [
+            w
+            for w in row
+            if not any(
+                j != i and o.box.area > w.box.area and _overlap_fraction(w.box, o.box) > 0.5
+                for j, o in boxes
+            )
+        ]
+        if kept:
+            kept_rows.append(kept)
+    merged = True
+    while merged:
+        merged = False
+        for a in kept_rows:
+            for b in kept_rows:
+                if a is b or not a or not b:
+                    continue
+                gap = b[0].box.x - a[-1].box.x2
+                rise = abs(b[0].box.cy - a[-1].box.cy)
+                if -0.3 * text_h <= gap <= 3 * text_h and rise < 0.6 * text_h:
+                    a.extend(b)
+                    b.clear()
+                    merged = True
+    return [row for row in kept_rows if row]
 
 
 def build_page_model(image: np.ndarray, engine: OcrEngine) -> PageModel:

@@ -186,10 +186,10 @@ def bench_follow(
     follower's process: page model, simulated camera and follower. The unsure-word OCR worker is
     a separate process and is not counted. The baseline runs after the peak is taken.
     """
-    from vision.image_io import load_image
+    from vision.image_io import load_image, to_gray
     from vision.page_model import WordOcrWorker, build_page_model_isolated
 
-    page = load_image(page_path)
+    page = to_gray(load_image(page_path))  # the simulator needs grey only
     t0 = time.perf_counter()
     model = build_page_model_isolated(page_path)
     model_s = time.perf_counter() - t0

@@ -39,7 +39,8 @@ class CloseViewRenderer:
     def __init__(self, page: np.ndarray, text_height_px: float, settings: RenderSettings) -> None:
         gray = to_gray(page)
         # Pyramid of the page so strong reductions are rendered without aliasing.
-        self._levels: list[np.ndarray] = [gray.astype(np.float32)]
+        # uint8 (not float) so a 300 dpi page costs ~11 MB, not ~45 MB, in the follower's process
+        self._levels: list[np.ndarray] = [gray]
         while min(self._levels[-1].shape) > 64 and len(self._levels) < 5:
             self._levels.append(cv2.pyrDown(self._levels[-1]))
         self.settings = settings
@@ -89,8 +90,9 @@ class CloseViewRenderer:
             (w, h),
             flags=cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_CONSTANT,
-            borderValue=235.0,
+            borderValue=235,
         )
+        view = view.astype(np.float32)
         if st.lighting:
             gain = 0.75 + 0.2 * math.sin(t_s / 3.7) + 0.05 * math.sin(t_s * 1.3)
             gx = 0.25 * math.sin(t_s / 2.9)
