@@ -28,8 +28,11 @@ from vision.read_page import PageReading
 FEATURE_TEXT_HEIGHT_PX = 24.0
 MIN_FEATURE_SCALE = 0.2
 MAX_FEATURE_SCALE = 2.0
-# Tesseract reads picture fragments and page edges as short junk words with very low confidence.
-MIN_WORD_CONF = 30.0
+# Tesseract reads pictures, packaging art and page edges as junk words with low confidence; on
+# the shared photos nearly every word under 50 is junk, while real print scores above 80. Words
+# between MIN_WORD_CONF and the follower's unsure level are re-read from close views.
+MIN_WORD_CONF = 50.0
+MIN_HEIGHT_FRAC = 0.4  # of the median word height: specks and fragments, not print
 ORB_FEATURES_PER_MEGAPIXEL = 6000
 MAX_ORB_FEATURES = 40000
 
@@ -221,8 +224,8 @@ def model_from_reading(image: np.ndarray, reading: PageReading) -> PageModel:
     order: list[int] = []
     groups: dict[int, list[Word]] = {}
     for w in kept:
-        if w.box.h > 4 * text_h:
-            continue  # a picture or a rule read as a word
+        if w.box.h > 4 * text_h or w.box.h < MIN_HEIGHT_FRAC * text_h:
+            continue  # a picture or a rule, or a speck, read as a word
         if w.line not in groups:
             groups[w.line] = []
             order.append(w.line)
@@ -296,8 +299,14 @@ def _merge_fragments(rows: list[list[Word]], text_h: float) -> list[list[Word]]:
                     continue
                 gap = b[0].box.x - a[-1].box.x2
                 rise = abs(b[0].box.cy - a[-1].box.cy)
-                if -0.3 * text_h <= gap <= 3 * text_h and rise < 0.6 * text_h:
+                follows = -0.3 * text_h <= gap <= 3 * text_h and rise < 0.6 * text_h
+                # or two halves of one row with their words interleaved
+                overlap = min(a[-1].box.x2, b[-1].box.x2) - max(a[0].box.x, b[0].box.x)
+                level = abs(np.median([w.box.cy for w in a]) - np.median([w.box.cy for w in b]))
+                interleaved = overlap > 0 and level < 0.5 * text_h and a is not b
+                if follows or interleaved:
                     a.extend(b)
+                    a.sort(key=lambda w: w.box.x)
                     b.clear()
                     merged = True
     return [row for row in kept_rows if row]
