@@ -15,7 +15,6 @@ from pathlib import Path
 from app.commands.follow import parse_frame_size
 from app.errors import BadInput, ExitCode
 from app.output import emit_json, say
-from vision.image_io import load_image
 from vision.synth.evaluate import bench_follow
 
 
@@ -40,7 +39,6 @@ def run(args: argparse.Namespace) -> ExitCode:
         raise BadInput(f"no such image: {args.page}")
     if args.baseline_frames < 1 or args.max_lines < 0:
         raise BadInput("--baseline-frames must be at least 1 and --max-lines not negative")
-    load_image(args.page)  # a clear message for a bad image before the child process reads it
     cpu = _pin(args.cpu)
     figures = bench_follow(
         args.page,

@@ -8,6 +8,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from vision.follow import WORD, Follower, FollowEvent, FollowSettings, WordReader
@@ -151,11 +152,17 @@ def tesseract_baseline_ms(
     frames: int,
     fps: float = 30.0,
 ) -> list[float]:
-    """Reading every frame with Tesseract (the project's read_page: binarise, enlarge, OCR), in
-    ms, on frames spread over the same simulated reading. Bare Tesseract on a raw rotated frame
-    often gives up at once with no words, which would flatter the baseline."""
+    """Tesseract on every frame, in ms, on frames spread over the same simulated reading.
+
+    Each frame is binarised as the project's page reader does (adaptive threshold, specks
+    removed) and always given to Tesseract: `read_page` itself skips OCR when it finds no word
+    boxes, and bare Tesseract on a raw, rotated, shadowed view often gives up at once with no
+    words; either would flatter the baseline.
+    """
+    from vision.image_io import to_gray
     from vision.ocr import best_engine
-    from vision.read_page import read_page
+    from vision.ocr.base import PageSegMode
+    from vision.preprocess import binarize, clean_binary
 
     sim = SimulatedFingertip(page, model, trajectory, render, fps)
     engine = best_engine()
@@ -164,7 +171,8 @@ def tesseract_baseline_ms(
         for i in np.linspace(0, sim.frame_count - 1, max(1, frames)).astype(int):
             image = sim.frame(int(i)).image
             t0 = time.perf_counter()
-            read_page(image, engine)
+            ink = clean_binary(binarize(to_gray(image)))
+            engine.recognize(255 - ink, PageSegMode.AUTO)
             times.append((time.perf_counter() - t0) * 1000)
     finally:
         engine.close()
@@ -186,10 +194,13 @@ def bench_follow(
     follower's process: page model, simulated camera and follower. The unsure-word OCR worker is
     a separate process and is not counted. The baseline runs after the peak is taken.
     """
-    from vision.image_io import load_image, to_gray
+    from vision.errors import BadImage
     from vision.page_model import WordOcrWorker, build_page_model_isolated
 
-    page = to_gray(load_image(page_path))  # the simulator needs grey only
+    # grey straight from the file: a 300 dpi colour page would add 25 MB to the peak
+    page = cv2.imread(page_path, cv2.IMREAD_GRAYSCALE)
+    if page is None or page.size == 0:
+        raise BadImage(f"{page_path} is not an image OpenCV reads")
     t0 = time.perf_counter()
     model = build_page_model_isolated(page_path)
     model_s = time.perf_counter() - t0
