@@ -66,6 +66,12 @@ def main() -> dict[str, object]:
             "worst_p95_ms": max(float(r["p95_ms"]) for r in rows),  # type: ignore[arg-type]
             "min_speedup": min(float(r["speedup"]) for r in rows),  # type: ignore[arg-type]
             "max_peak_rss_mb": max(float(r["peak_rss_mb"]) for r in rows),  # type: ignore[arg-type]
+            "min_speedup_vs_auto": min(float(r["speedup_vs_auto"]) for r in rows),  # type: ignore[arg-type]
+            "gate_median_ms": float(np.median([float(r["gate_median_ms"]) for r in rows])),  # type: ignore[arg-type]
+            "median_latency_ms": float(np.median([float(r["latency_ms"]) for r in rows])),  # type: ignore[arg-type]
+            "median_localisation_error_px": float(
+                np.median([float(r["localisation_error_px"]) for r in rows])  # type: ignore[arg-type]
+            ),
         }
     return {"wpm": 120, "summary": summary, "pages": results}
 

@@ -151,29 +151,43 @@ def tesseract_baseline_ms(
     render: RenderSettings,
     frames: int,
     fps: float = 30.0,
-) -> list[float]:
+) -> dict[str, list[float]]:
     """Tesseract on every frame, in ms, on frames spread over the same simulated reading.
 
-    Each frame is binarised as the project's page reader does (adaptive threshold, specks
-    removed) and always given to Tesseract: `read_page` itself skips OCR when it finds no word
-    boxes, and bare Tesseract on a raw, rotated, shadowed view often gives up at once with no
-    words; either would flatter the baseline.
+    "read": each frame prepared as the project's page reader prepares a page (small print
+    enlarged to 18 px, adaptive threshold, specks removed) and read as one block of text, so
+    Tesseract reads every frame. "auto": the same with Tesseract's page layout analysis, which on
+    rotated, shadowed close views usually finds no text and gives up within a few ms (no words).
+    Also the quality gate's time on the same frames ("gate").
     """
     from vision.image_io import to_gray
     from vision.ocr import best_engine
     from vision.ocr.base import PageSegMode
-    from vision.preprocess import binarize, clean_binary
+    from vision.preprocess import binarize, clean_binary, estimate_text_height
+    from vision.quality import QualityGate
+    from vision.read_page import MAX_UPSCALE, MIN_TEXT_HEIGHT_PX
 
     sim = SimulatedFingertip(page, model, trajectory, render, fps)
     engine = best_engine()
-    times = []
+    gate = QualityGate()
+    times: dict[str, list[float]] = {"read": [], "auto": [], "gate": []}
     try:
         for i in np.linspace(0, sim.frame_count - 1, max(1, frames)).astype(int):
             image = sim.frame(int(i)).image
             t0 = time.perf_counter()
-            ink = clean_binary(binarize(to_gray(image)))
-            engine.recognize(255 - ink, PageSegMode.AUTO)
-            times.append((time.perf_counter() - t0) * 1000)
+            gate.judge(image)
+            times["gate"].append((time.perf_counter() - t0) * 1000)
+            for mode, psm in (("read", PageSegMode.SINGLE_BLOCK), ("auto", PageSegMode.AUTO)):
+                t0 = time.perf_counter()
+                gray = to_gray(image)
+                ink = clean_binary(binarize(gray))
+                text_h = estimate_text_height(ink)
+                if text_h < MIN_TEXT_HEIGHT_PX:
+                    k = min(MAX_UPSCALE, MIN_TEXT_HEIGHT_PX / max(text_h, 1.0))
+                    big = cv2.resize(gray, None, fx=k, fy=k, interpolation=cv2.INTER_CUBIC)
+                    ink = clean_binary(binarize(big))
+                engine.recognize(255 - ink, psm)
+                times[mode].append((time.perf_counter() - t0) * 1000)
     finally:
         engine.close()
     return times
@@ -217,10 +231,15 @@ def bench_follow(
     figures: dict[str, object] = dict(score(run))
     figures["peak_rss_mb"] = peak_rss_mb()
     baseline = tesseract_baseline_ms(page, model, trajectory, render, baseline_frames)
-    base_median = float(np.median(baseline))
+    base_median = float(np.median(baseline["read"]))
+    ours = max(float(figures["median_ms"]), 1e-6)  # type: ignore[arg-type]
     figures["baseline_median_ms"] = base_median
-    figures["baseline_frames"] = len(baseline)
-    figures["speedup"] = base_median / max(float(figures["median_ms"]), 1e-6)  # type: ignore[arg-type]
+    figures["baseline_frames"] = len(baseline["read"])
+    figures["speedup"] = base_median / ours
+    figures["baseline_auto_median_ms"] = float(np.median(baseline["auto"]))
+    figures["speedup_vs_auto"] = figures["baseline_auto_median_ms"] / ours  # type: ignore[operator]
+    figures["gate_median_ms"] = float(np.median(baseline["gate"]))
+    figures["gate_max_ms"] = float(np.max(baseline["gate"]))
     figures.update(
         page=page_path,
         reading_speed_wpm=reading_speed_wpm,
