@@ -103,3 +103,18 @@ def test_bench_follow_reports_the_figures() -> None:
     assert doc["words_truth"] == len(LINE_1 + LINE_2)
     bad = fingereye("bench", "follow", "--page", PAGE, "--wpm", "5")
     assert bad.code == 5
+
+
+def test_a_folder_of_frames_is_followed(tmp_path: Path) -> None:
+    from vision.image_io import load_image
+    from vision.page_model import build_page_model_isolated
+    from vision.synth import SimulatedFingertip, TrajectorySettings
+
+    model = build_page_model_isolated(PAGE)
+    sim = SimulatedFingertip(load_image(PAGE), model, TrajectorySettings(max_lines=1))
+    for frame in sim:
+        cv2.imwrite(str(tmp_path / f"frame{frame.index:05d}.png"), frame.image)
+    run = fingereye("follow", "--folder", str(tmp_path), "--page", PAGE)
+    assert run.code == 0, run.err
+    assert "  This  (line 1)" in run.out
+    assert run.out.strip().splitlines()[-1].startswith(f"{len(LINE_1)} words from")

@@ -87,3 +87,18 @@ def test_isolated_build_matches_and_reports_bad_images(tmp_path) -> None:  # typ
     bad.write_bytes(b"not an image")
     with pytest.raises(BadImage):
         build_page_model_isolated(bad)
+
+
+def test_the_word_ocr_worker_reads_a_crop_in_its_own_process(phototest_page: np.ndarray) -> None:
+    from vision.page_model import WordOcrWorker
+
+    worker = WordOcrWorker()
+    try:
+        crop = phototest_page[85:125, 290:375]  # "point" on the first line
+        text, conf = worker(crop)
+        blank_text, blank_conf = worker(np.full((40, 90, 3), 255, np.uint8))
+    finally:
+        worker.close()
+    assert text == "point" and conf > 60
+    # nothing there: Tesseract may guess, but without confidence, so the page's reading stays
+    assert blank_text == "" or blank_conf < 50
