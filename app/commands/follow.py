@@ -6,9 +6,8 @@
 The page is read once (the whole-page shot: --page, the simulated page, or else the first usable
 frame of the source); then every frame is located on it and the events stream out: one JSON
 object per line with --json (JSON Lines, ending with a "summary" object), plain lines otherwise.
-With --mode the events also go to a presenter (an object with ``present_word(text, line)`` and
-``present_cue(kind, line)``); until the real presenter is wired in, ``PrintPresenter`` says what
-would be presented.
+With --mode the events also go to the presenter (braille on the glove — the simulator unless
+--bus — and speech); with --dry-run, ``PrintPresenter`` only says what would be presented.
 """
 
 from __future__ import annotations
@@ -97,6 +96,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     src.add_argument("--simulate", metavar="PAGE", help="simulated fingertip camera over PAGE")
     p.add_argument("--page", metavar="IMAGE", help="whole-page shot (default: the first frame)")
     p.add_argument("--mode", choices=["braille", "audio", "both"], help="also present the events")
+    p.add_argument(
+        "--dry-run", action="store_true", help="with --mode: print what would be presented"
+    )
+    p.add_argument(
+        "--bus", type=int, metavar="N", help="the glove on I2C bus N (default: simulator)"
+    )
     p.add_argument("--wpm", type=float, default=120.0, help="simulated reading speed")
     p.add_argument("--frame-size", default="320x240", help="simulated frame size, WxH")
     p.add_argument("--max-lines", type=int, default=0, help="simulate only the first N lines")
@@ -131,9 +136,7 @@ def run(args: argparse.Namespace) -> ExitCode:
     except PageModelError as exc:
         raise BadInput(f"cannot follow this page: {exc}") from exc
     reader = None if args.no_close_ocr else WordOcrWorker()
-    presenter = (
-        PrintPresenter(args.mode, sys.stderr if args.json else sys.stdout) if args.mode else None
-    )
+    presenter = _presenter_for(args) if args.mode else None
     follower = Follower(model, FollowSettings(), word_reader=reader)
     words = 0
     t0 = time.perf_counter()
@@ -152,6 +155,9 @@ def run(args: argparse.Namespace) -> ExitCode:
         source.close()
         if reader is not None:
             reader.close()
+        close = getattr(presenter, "close", None)
+        if close is not None:
+            close()
     stats = follower.stats
     summary = {
         "event": "summary",
@@ -167,6 +173,23 @@ def run(args: argparse.Namespace) -> ExitCode:
     else:
         say(f"{words} words from {stats.frames} frames ({stats.located} located).")
     return ExitCode.OK
+
+
+def _presenter_for(args: argparse.Namespace) -> Presenter:
+    """The real presenter on the glove (simulated unless --bus) and speech; --dry-run prints."""
+    if args.dry_run:
+        return PrintPresenter(args.mode, sys.stderr if args.json else sys.stdout)
+    from app.follow_presenter import LivePresenter
+    from app.presenter import PresenterSettings
+    from drivers.braille_out.glove import GloveBraille
+    from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
+
+    speech: SpeechOutput = (
+        EspeakSpeech() if args.mode != "braille" and EspeakSpeech.check() else NullSpeech()
+    )
+    glove = GloveBraille.open(args.bus)
+    settings = PresenterSettings(mode=args.mode, reading_speed_wpm=int(args.wpm))
+    return LivePresenter(glove, speech, settings)
 
 
 def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[CameraSource, PageModel]:

@@ -36,7 +36,9 @@ def test_simulated_reading_streams_the_words_as_json_lines() -> None:
 
 
 def test_mode_says_what_would_be_presented() -> None:
-    run = fingereye("follow", "--simulate", PAGE, "--max-lines", "1", "--mode", "audio")
+    run = fingereye(
+        "follow", "--simulate", PAGE, "--max-lines", "1", "--mode", "audio", "--dry-run"
+    )
     assert run.code == 0, run.err
     presented = [line for line in run.out.splitlines() if line.startswith("would present")]
     assert presented[:2] == [
@@ -47,10 +49,46 @@ def test_mode_says_what_would_be_presented() -> None:
 
 
 def test_mode_with_json_keeps_stdout_json(tmp_path: Path) -> None:
-    run = fingereye("follow", "--simulate", PAGE, "--max-lines", "1", "--mode", "both", "--json")
+    run = fingereye(
+        "follow", "--simulate", PAGE, "--max-lines", "1", "--mode", "both", "--json", "--dry-run"
+    )
     assert run.code == 0, run.err
     assert all(isinstance(e, dict) for e in _events(run.out))
     assert "would present (both): word 'This' on line 1" in run.err
+
+
+def test_followed_words_reach_the_braille_output_and_speech() -> None:
+    import time
+
+    from app.commands.follow import present_events
+    from app.follow_presenter import LivePresenter
+    from app.presenter import PresenterSettings
+    from drivers.braille_out.base import RecordingBraille
+    from drivers.speech.base import RecordingSpeech
+    from vision.follow import Follower, FollowSettings
+    from vision.image_io import load_image
+    from vision.page_model import build_page_model_isolated
+    from vision.synth import SimulatedFingertip, TrajectorySettings
+
+    model = build_page_model_isolated(PAGE)
+    sim = SimulatedFingertip(load_image(PAGE), model, TrajectorySettings(max_lines=1))
+    braille, speech = RecordingBraille(), RecordingSpeech()
+    live = LivePresenter(braille, speech, PresenterSettings(mode="both", reading_speed_wpm=120))
+    follower = Follower(model, FollowSettings())
+    try:
+        for frame in sim:
+            present_events(follower.process(frame.image, frame.t_s, frame.index), live)
+            time.sleep(0.002)  # the presenter runs on its own thread, as with a live camera
+        time.sleep(1.0)
+    finally:
+        live.presenter.close()
+    spoken = speech.texts
+    # the finger moves faster than speech, so later words may cut earlier ones short, but every
+    # word the finger entered was started, in reading order
+    assert [t for t in spoken if t in LINE_1][:3] == LINE_1[:3]
+    assert set(LINE_1) <= set(spoken)
+    shown = [s.text for s in braille.shown if s.cells]
+    assert shown and shown[0] == "This"
 
 
 def test_a_recorded_video_is_followed_on_the_page_given(tmp_path: Path) -> None:
