@@ -11,5 +11,17 @@ class ProfileNotFound(ProfileError):
     """No profile of that name."""
 
 
+class ProfileExists(ProfileError):
+    """A profile of that name is already stored."""
+
+
 class InvalidSetting(ProfileError):
     """A setting outside its validated range or of the wrong kind."""
+
+
+class CeilingExceeded(InvalidSetting):
+    """A user-level change that would raise or pass a clinician's ceiling."""
+
+
+class BadProfileFile(ProfileError):
+    """A TOML profile file that cannot be read or does not describe a profile."""
