@@ -1,0 +1,63 @@
+"""`fingereye voice --wav FILE`: the voice commands heard in a recording."""
+
+from __future__ import annotations
+
+import argparse
+import wave
+from pathlib import Path
+
+import numpy as np
+
+from app.errors import BadInput, ExitCode, MissingDependency
+from app.output import emit_json, say
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("voice", help="decode the voice commands in a recording")
+    p.add_argument(
+        "--wav", metavar="FILE", required=True,
+        help="a WAV file (any rate, mono or stereo) or .raw (16 kHz signed 16-bit mono)",
+    )  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.set_defaults(handler=run)
+
+
+def load_recording(path: str) -> np.ndarray:
+    """A recording as 16 kHz mono int16 (resampled with soxr when needed)."""
+    from drivers.audio_in import resample
+
+    p = Path(path)
+    if not p.is_file():
+        raise BadInput(f"no such file: {path}")
+    if p.suffix.lower() == ".raw":
+        return np.fromfile(p, dtype="<i2")
+    try:
+        with wave.open(str(p), "rb") as w:
+            if w.getsampwidth() != 2:
+                raise BadInput(f"{path}: only 16-bit PCM WAV is supported")
+            rate, channels = w.getframerate(), w.getnchannels()
+            data = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
+    except (wave.Error, EOFError) as exc:
+        raise BadInput(f"{path} is not a WAV file: {exc}") from exc
+    if channels > 1:
+        data = data.reshape(-1, channels).mean(axis=1).astype(np.int16)
+    return resample(data, rate)
+
+
+def run(args: argparse.Namespace) -> ExitCode:
+    samples = load_recording(args.wav)
+    from app.voice.recognizer import CommandRecognizer, VoiceError, decode_audio
+
+    try:
+        recognizer = CommandRecognizer()
+    except VoiceError as exc:
+        raise MissingDependency(str(exc)) from exc
+    heard = decode_audio(samples, recognizer)
+    if args.json:
+        emit_json({"commands": [h.as_json() for h in heard]})
+    elif not heard:
+        say("No commands heard.")
+    else:
+        for h in heard:
+            say(f"{h.start_s:6.2f}-{h.end_s:6.2f} s  {h.text!r} → {h.action.action}")
+    return ExitCode.OK

@@ -1,0 +1,144 @@
+"""Finding utterances in a stream: pocketsphinx's voice activity detector on 10 ms frames.
+
+The end of an utterance is declared after a short run of non-speech frames (the hang-over). It is
+the largest part of a command's latency, so it is kept short (100 ms); it must still be longer
+than the silent closure inside a word ("sto-p", "ba-ck"), or one word becomes two utterances.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+SAMPLE_RATE = 16000
+FRAME_S = 0.01
+FRAME = int(SAMPLE_RATE * FRAME_S)
+
+
+@dataclass
+class Utterance:
+    """One stretch of speech; times in seconds from the start of the stream."""
+
+    start_s: float
+    end_s: float = 0.0
+    samples: list[np.ndarray] = field(default_factory=list)
+
+    def audio(self) -> np.ndarray:
+        return np.concatenate(self.samples) if self.samples else np.zeros(0, np.int16)
+
+
+@dataclass(frozen=True)
+class SpeechStarted:
+    utterance: Utterance
+    audio: np.ndarray  # the pre-roll and the first speech frames
+
+
+@dataclass(frozen=True)
+class SpeechContinues:
+    audio: np.ndarray
+
+
+@dataclass(frozen=True)
+class SpeechEnded:
+    utterance: Utterance
+
+
+Event = SpeechStarted | SpeechContinues | SpeechEnded
+
+
+class Endpointer:
+    """Turns blocks of 16 kHz audio into start/continue/end events of utterances."""
+
+    def __init__(
+        self,
+        hangover_s: float = 0.10,
+        onset_s: float = 0.03,
+        preroll_s: float = 0.25,
+        min_speech_s: float = 0.08,
+        max_utterance_s: float = 4.0,
+        vad_mode: int | None = None,
+    ) -> None:
+        from pocketsphinx import Vad
+
+        # STRICT: measured, it keeps every real command and does not take steady noise for speech
+        self._vad = Vad(Vad.STRICT if vad_mode is None else vad_mode, SAMPLE_RATE, FRAME_S)
+        self.hangover = max(1, round(hangover_s / FRAME_S))
+        self.onset = max(1, round(onset_s / FRAME_S))
+        self.preroll: deque[np.ndarray] = deque(maxlen=max(1, round(preroll_s / FRAME_S)))
+        self.min_speech = round(min_speech_s / FRAME_S)
+        self.max_frames = round(max_utterance_s / FRAME_S)
+        self._pending = np.zeros(0, np.int16)
+        self._frames_seen = 0
+        self._run = 0  # consecutive speech frames before an utterance starts
+        self._silence = 0  # consecutive non-speech frames inside one
+        self._speech_frames = 0
+        self._utterance: Utterance | None = None
+
+    @property
+    def in_speech(self) -> bool:
+        return self._utterance is not None
+
+    @property
+    def now_s(self) -> float:
+        return self._frames_seen * FRAME_S
+
+    def push(self, block: np.ndarray) -> list[Event]:
+        data = np.concatenate([self._pending, np.asarray(block, dtype=np.int16)])
+        n = len(data) // FRAME
+        self._pending = data[n * FRAME :]
+        events: list[Event] = []
+        for i in range(n):
+            events.extend(self._frame(data[i * FRAME : (i + 1) * FRAME]))
+        return events
+
+    def flush(self) -> list[Event]:
+        """End the stream: a pending utterance ends here."""
+        if self._utterance is None:
+            return []
+        return self._end(self.now_s)
+
+    def cut(self) -> list[Event]:
+        """End the current utterance now (push-to-talk released)."""
+        return self.flush()
+
+    def _frame(self, frame: np.ndarray) -> list[Event]:
+        speech = self._vad.is_speech(frame.tobytes())
+        self._frames_seen += 1
+        utt = self._utterance
+        if utt is None:
+            self.preroll.append(frame)
+            self._run = self._run + 1 if speech else 0
+            if self._run < self.onset:
+                return []
+            start_s = self.now_s - self._run * FRAME_S
+            utt = Utterance(start_s)
+            audio = np.concatenate(list(self.preroll))
+            utt.samples.append(audio)
+            self.preroll.clear()
+            self._utterance, self._silence, self._speech_frames = utt, 0, self._run
+            self._run = 0
+            return [SpeechStarted(utt, audio)]
+        utt.samples.append(frame)
+        events: list[Event] = [SpeechContinues(frame)]
+        if speech:
+            self._silence = 0
+            self._speech_frames += 1
+        else:
+            self._silence += 1
+        frames = sum(len(s) for s in utt.samples) // FRAME
+        if self._silence >= self.hangover:
+            events.extend(self._end(self.now_s - self._silence * FRAME_S))
+        elif frames >= self.max_frames:
+            events.extend(self._end(self.now_s))
+        return events
+
+    def _end(self, end_s: float) -> list[Event]:
+        utt, self._utterance = self._utterance, None
+        assert utt is not None
+        utt.end_s = end_s
+        if self._speech_frames < self.min_speech:
+            # a click or a breath: end it so the decoder resets, but nobody will act on it
+            utt.samples.clear()
+        return [SpeechEnded(utt)]

@@ -1,0 +1,161 @@
+"""The voice listener: a thread that hears the microphone and delivers commands.
+
+Modes: push-to-talk (the default: :meth:`VoiceListener.push_to_talk` opens a window for the next
+utterance; terminals send no key-up, so a press means "listen now", and :meth:`release` ends the
+utterance early where a host does see the key go up) and always-listening (every utterance the
+voice activity detector finds is a candidate command).
+
+"stop" is always active: in either mode, with or without the key, and while the app is speaking.
+It is delivered first (``on_command`` before anything else), then the speech output is silenced
+and the confirmation spoken. While the app speaks, every other command is ignored: the microphone
+hears the app's own voice, and its echo must not steer it.
+No Textual here; the TUI passes callbacks that post its messages.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+
+from app.voice.commands import VoiceAction
+from app.voice.endpoint import Endpointer, SpeechContinues, SpeechEnded, SpeechStarted
+from app.voice.recognizer import CommandRecognizer, Heard
+from drivers.audio_in import AudioSource
+from drivers.speech.base import SpeechOutput
+
+log = logging.getLogger(__name__)
+
+CommandCallback = Callable[[Heard], None]
+
+
+class VoiceListener:
+    """Hears an :class:`AudioSource` on its own thread and calls ``on_command`` per command."""
+
+    def __init__(
+        self,
+        source: AudioSource,
+        on_command: CommandCallback,
+        speech: SpeechOutput | None = None,
+        always_listening: bool = False,
+        confirm: bool = True,
+        recognizer: CommandRecognizer | None = None,
+        endpointer: Endpointer | None = None,
+        window_s: float = 5.0,
+    ) -> None:
+        self.source = source
+        self.on_command = on_command
+        self.speech = speech
+        self.always_listening = always_listening
+        self.confirm = confirm
+        self.recognizer = recognizer or CommandRecognizer()
+        self.endpointer = endpointer or Endpointer()
+        self.window_s = window_s
+        self.heard: list[Heard] = []  # every command delivered, for logs and tests
+        self.ignored: list[Heard] = []  # recognised but not acted on (echo, key not pressed)
+        self.delivered_at: list[float] = []  # monotonic time of each on_command call
+        self._window_until = 0.0
+        self._cut = threading.Event()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # control (any thread)
+
+    def start(self) -> None:
+        if self._thread is not None:
+            return
+        self.source.start()
+        self._thread = threading.Thread(target=self._run, name="voice-listener", daemon=True)
+        self._thread.start()
+
+    def close(self, timeout_s: float = 2.0) -> None:
+        self._stop.set()
+        self.source.close()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+            self._thread = None
+
+    def push_to_talk(self) -> None:
+        """Listen for commands from now for ``window_s`` seconds (the next utterance)."""
+        self._window_until = time.monotonic() + self.window_s
+        if self.speech is not None and self.confirm:
+            self.speech.stop()  # the user wants to talk: do not talk over them
+
+    def release(self) -> None:
+        """End the utterance being spoken now (a push-to-talk key released)."""
+        self._cut.set()
+
+    def set_always_listening(self, on: bool) -> None:
+        self.always_listening = on
+
+    @property
+    def window_open(self) -> bool:
+        return self.always_listening or time.monotonic() < self._window_until
+
+    def join(self, timeout_s: float | None = None) -> None:
+        """Wait until a finite source (a recording) has been heard to its end."""
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+    # the thread
+
+    def _run(self) -> None:
+        try:
+            while not self._stop.is_set():
+                block = self.source.read(0.1)
+                if block is None:
+                    if self.source.finished:
+                        self._events(self.endpointer.flush())
+                        return
+                    continue
+                self._events(self.endpointer.push(block))
+                if self._cut.is_set():
+                    self._cut.clear()
+                    self._events(self.endpointer.cut())
+        except Exception:  # the listener must never take the app down; it logs and stops
+            log.exception("voice listener stopped")
+
+    def _events(self, events: list[SpeechStarted | SpeechContinues | SpeechEnded]) -> None:
+        rec = self.recognizer
+        for event in events:
+            if isinstance(event, SpeechStarted):
+                rec.begin()
+                rec.feed(event.audio)
+            elif isinstance(event, SpeechContinues):
+                rec.feed(event.audio)
+            else:
+                utt = event.utterance
+                if not utt.samples:
+                    rec.abandon()
+                    continue
+                decision = rec.end()
+                if decision.action is None or decision.text is None:
+                    continue
+                self._deliver(
+                    Heard(decision.text, decision.action, utt.start_s, utt.end_s, decision.margin)
+                )
+
+    def _speaking(self) -> bool:
+        return self.speech is not None and not self.speech.wait(0)
+
+    def _deliver(self, heard: Heard) -> None:
+        action = heard.action
+        if not action.priority and (self._speaking() or not self.window_open):
+            self.ignored.append(heard)
+            return
+        if not self.always_listening:
+            self._window_until = 0.0  # one utterance per press
+        self.heard.append(heard)
+        self.delivered_at.append(time.monotonic())
+        self.on_command(heard)  # first: an emergency stop reaches the glove before anything
+        if self.speech is not None:
+            if action.priority:
+                self.speech.stop()
+            if self.confirm:
+                self._confirm(action)
+
+    def _confirm(self, action: VoiceAction) -> None:
+        text = action.spoken()
+        if text and self.speech is not None:
+            self.speech.speak(text, interrupt=True)

@@ -1,0 +1,202 @@
+"""pocketsphinx with its bundled en-us model and the command grammar; heard text → action.
+
+Rejection: the grammar lets an utterance be one command phrase *or* one garbage word. The n-best
+list then says how well the best command explains the audio compared with the best garbage word.
+A command is accepted when it scores no worse than the best garbage word by more than
+``rejection_margin`` (natural log of pocketsphinx's path score). Speech outside the vocabulary
+matches a garbage word far better than any command and is dropped; so is noise.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import os
+import re
+import tempfile
+import threading
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.voice import grammar
+from app.voice.commands import VoiceAction, action_for
+from app.voice.endpoint import Endpointer, SpeechContinues, SpeechEnded, SpeechStarted
+
+log = logging.getLogger(__name__)
+
+# Measured on the shared recordings and espeak-ng phrases (docs/voice.md): in-vocabulary
+# utterances scored at most 0.12 below garbage, out-of-vocabulary ones mostly 0.4 and more.
+REJECTION_MARGIN = 0.15
+NBEST = 40
+# Real microphones never deliver exact zeros; digital silence (synthesised speech, a muted
+# channel) drives the log filter-bank to its floor and confuses the acoustic model.
+DITHER_RMS = 8.0
+
+
+class VoiceError(Exception):
+    """The recogniser could not start (pocketsphinx or its model missing)."""
+
+
+@dataclass(frozen=True)
+class Heard:
+    """One recognised command: what was heard, what it means, and when (stream seconds)."""
+
+    text: str
+    action: VoiceAction
+    start_s: float
+    end_s: float
+    margin: float  # best garbage minus command score; lower is surer
+
+    def as_json(self) -> dict[str, object]:
+        return {
+            "text": self.text,
+            "command": self.action.action,
+            "args": self.action.args(),
+            "start_s": round(self.start_s, 3),
+            "end_s": round(self.end_s, 3),
+        }
+
+
+@dataclass(frozen=True)
+class Decision:
+    text: str | None  # the best command phrase, if any
+    action: VoiceAction | None  # set when accepted
+    margin: float
+    best_garbage: str | None
+
+
+class CommandRecognizer:
+    """A pocketsphinx decoder over the command grammar, fed one utterance at a time."""
+
+    def __init__(self, rejection_margin: float = REJECTION_MARGIN, nbest: int = NBEST) -> None:
+        try:
+            from pocketsphinx import Config, Decoder
+        except ImportError as exc:
+            raise VoiceError("pocketsphinx is not installed") from exc
+        self.rejection_margin = rejection_margin
+        self.nbest = nbest
+        self._rng = np.random.default_rng(0)
+        self._lock = threading.Lock()
+        fd, dict_path = tempfile.mkstemp(prefix="fingereye-", suffix=".dict")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(grammar.dictionary())
+            config = Config(
+                hmm=str(grammar.acoustic_model_path()), dict=dict_path, loglevel="FATAL"
+            )
+            self._decoder = Decoder(config)
+        except (RuntimeError, ValueError, OSError) as exc:
+            raise VoiceError(f"pocketsphinx could not start: {exc}") from exc
+        finally:
+            with contextlib.suppress(OSError):
+                os.remove(dict_path)
+        self._decoder.add_jsgf_string("commands", grammar.jsgf())
+        self._decoder.activate_search("commands")
+        self._in_utterance = False
+        self._audio: list[np.ndarray] = []
+
+    def begin(self) -> None:
+        with self._lock:
+            self._audio = []
+            self._in_utterance = True
+
+    def feed(self, samples: np.ndarray) -> None:
+        with self._lock:
+            if self._in_utterance and len(samples):
+                self._audio.append(np.asarray(samples, dtype=np.int16))
+
+    def end(self) -> Decision:
+        """Decode the utterance collected since :meth:`begin`.
+
+        The whole utterance is decoded at once (batch cepstral mean normalisation): measured on
+        the shared recordings, streaming with live normalisation misheard half of them.
+        """
+        with self._lock:
+            if not self._in_utterance:
+                return Decision(None, None, math.inf, None)
+            self._in_utterance = False
+            audio = np.concatenate(self._audio) if self._audio else np.zeros(0, np.int16)
+            self._audio = []
+        return self.decode(audio)
+
+    def decode(self, samples: np.ndarray) -> Decision:
+        """Decide on one utterance of 16 kHz int16 audio."""
+        if not len(samples):
+            return Decision(None, None, math.inf, None)
+        noisy = samples.astype(np.float32) + self._rng.normal(0, DITHER_RMS, len(samples))
+        data = np.clip(noisy, -32768, 32767).astype(np.int16)
+        with self._lock:
+            self._decoder.start_utt()
+            self._decoder.process_raw(data.tobytes(), False, True)
+            self._decoder.end_utt()
+            return self._decide()
+
+    def abandon(self) -> None:
+        with self._lock:
+            self._in_utterance = False
+            self._audio = []
+
+    def _decide(self) -> Decision:
+        best_command: tuple[float, str] | None = None
+        best_garbage: tuple[float, str] | None = None
+        if self._decoder.hyp() is None:
+            return Decision(None, None, math.inf, None)
+        for i, hyp in enumerate(self._decoder.nbest()):
+            if i >= self.nbest or hyp is None:
+                break
+            text = re.sub(r"\(\d+\)", "", hyp.hypstr).strip()
+            if not text or hyp.best_score <= 0:
+                continue
+            score = math.log(hyp.best_score)
+            if action_for(text) is not None:
+                if best_command is None or score > best_command[0]:
+                    best_command = (score, text)
+            elif best_garbage is None or score > best_garbage[0]:
+                best_garbage = (score, text)
+        if best_command is None:
+            return Decision(None, None, math.inf, best_garbage[1] if best_garbage else None)
+        margin = best_garbage[0] - best_command[0] if best_garbage else -math.inf
+        accepted = margin <= self.rejection_margin
+        action = action_for(best_command[1]) if accepted else None
+        log.debug("heard %r margin %.3f vs %r", best_command[1], margin, best_garbage)
+        return Decision(best_command[1], action, margin, best_garbage[1] if best_garbage else None)
+
+
+def decode_audio(
+    samples: np.ndarray,
+    recognizer: CommandRecognizer | None = None,
+    endpointer: Endpointer | None = None,
+    block: int = 320,
+) -> list[Heard]:
+    """Every command in a 16 kHz int16 recording, through the same path as live listening."""
+    rec = recognizer or CommandRecognizer()
+    ep = endpointer or Endpointer()
+    heard: list[Heard] = []
+    blocks: Iterable[np.ndarray] = (samples[i : i + block] for i in range(0, len(samples), block))
+    for chunk in blocks:
+        heard.extend(_handle(ep.push(chunk), rec))
+    heard.extend(_handle(ep.flush(), rec))
+    return heard
+
+
+def _handle(events: list[SpeechStarted | SpeechContinues | SpeechEnded], rec: CommandRecognizer) -> list[Heard]:
+    out = []
+    for event in events:
+        if isinstance(event, SpeechStarted):
+            rec.begin()
+            rec.feed(event.audio)
+        elif isinstance(event, SpeechContinues):
+            rec.feed(event.audio)
+        else:
+            utt = event.utterance
+            if not utt.samples:
+                rec.abandon()
+                continue
+            decision = rec.end()
+            if decision.action is not None and decision.text is not None:
+                out.append(Heard(decision.text, decision.action, utt.start_s, utt.end_s,
+                                 decision.margin))  # fmt: skip
+    return out
