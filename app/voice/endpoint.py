@@ -59,6 +59,7 @@ class Endpointer:
         min_speech_s: float = 0.08,
         max_utterance_s: float = 4.0,
         vad_mode: int | None = None,
+        warmup_s: float = 0.2,
     ) -> None:
         from pocketsphinx import Vad
 
@@ -69,6 +70,9 @@ class Endpointer:
         self.preroll: deque[np.ndarray] = deque(maxlen=max(1, round(preroll_s / FRAME_S)))
         self.min_speech = round(min_speech_s / FRAME_S)
         self.max_frames = round(max_utterance_s / FRAME_S)
+        # the detector adapts to the room's noise over its first frames; an onset there is
+        # the noise itself (measured: a loud rumble from the first sample was heard as "up")
+        self.warmup = round(warmup_s / FRAME_S)
         self._pending = np.zeros(0, np.int16)
         self._frames_seen = 0
         self._run = 0  # consecutive speech frames before an utterance starts
@@ -109,7 +113,7 @@ class Endpointer:
         utt = self._utterance
         if utt is None:
             self.preroll.append(frame)
-            self._run = self._run + 1 if speech else 0
+            self._run = self._run + 1 if speech and self._frames_seen > self.warmup else 0
             if self._run < self.onset:
                 return []
             start_s = self.now_s - self._run * FRAME_S

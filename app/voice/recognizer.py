@@ -33,7 +33,7 @@ REJECTION_MARGIN = 0.15
 NBEST = 40
 # Real microphones never deliver exact zeros; digital silence (synthesised speech, a muted
 # channel) drives the log filter-bank to its floor and confuses the acoustic model.
-DITHER_RMS = 8.0
+DITHER_RMS = 30.0
 
 
 class VoiceError(Exception):
@@ -85,7 +85,9 @@ class CommandRecognizer:
             with os.fdopen(fd, "w", encoding="utf-8") as f:
                 f.write(grammar.dictionary())
             config = Config(
-                hmm=str(grammar.acoustic_model_path()), dict=dict_path, loglevel="FATAL"
+                hmm=str(grammar.acoustic_model_path()),
+                dict=dict_path,
+                loglevel="FATAL",
             )
             self._decoder = Decoder(config)
         except (RuntimeError, ValueError, OSError) as exc:
@@ -126,13 +128,16 @@ class CommandRecognizer:
         """Decide on one utterance of 16 kHz int16 audio."""
         if not len(samples):
             return Decision(None, None, math.inf, None)
-        noisy = samples.astype(np.float32) + self._rng.normal(0, DITHER_RMS, len(samples))
-        data = np.clip(noisy, -32768, 32767).astype(np.int16)
+        data = self._dithered(samples)
         with self._lock:
             self._decoder.start_utt()
             self._decoder.process_raw(data.tobytes(), False, True)
             self._decoder.end_utt()
             return self._decide()
+
+    def _dithered(self, samples: np.ndarray) -> np.ndarray:
+        noisy = samples.astype(np.float32) + self._rng.normal(0, DITHER_RMS, len(samples))
+        return np.clip(noisy, -32768, 32767).astype(np.int16)
 
     def abandon(self) -> None:
         with self._lock:

@@ -1,0 +1,123 @@
+"""The listener: push-to-talk, always listening, stop with priority, confirmations spoken."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from app.voice.commands import EmergencyStop, IntensityLevel, Navigate
+from app.voice.listener import VoiceListener
+from app.voice.recognizer import CommandRecognizer, Heard
+from drivers.audio_in import ArraySource
+from drivers.speech.base import RecordingSpeech, Utterance
+from tests.conftest import DATA
+from tests.unit.voice.conftest import read_wav
+
+COMMANDS = DATA / "speech" / "commands"
+STOP = read_wav(COMMANDS / "stop" / "audio_05-08-23-41-20-3551ofqj54a.wav")
+RIGHT = read_wav(COMMANDS / "right" / "audio_05-09-12-48-27-103xlsg5p_4.wav")
+FIVE = read_wav(COMMANDS / "five" / "audio_05-08-23-27-46-575qw_raep5.wav")
+GAP = np.zeros(8000, np.int16)
+
+
+class SpeakingSpeech(RecordingSpeech):
+    """A speech output that is always busy talking (wait() never finishes)."""
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        return False
+
+
+def run(samples: np.ndarray, recognizer: CommandRecognizer, **kwargs: object) -> tuple:
+    got: list[Heard] = []
+    speech = kwargs.pop("speech", None) or RecordingSpeech()
+    listener = VoiceListener(
+        ArraySource(samples, realtime=False), got.append, speech=speech, recognizer=recognizer,
+        **kwargs,  # type: ignore[arg-type]
+    )  # fmt: skip
+    listener.start()
+    listener.join(30)
+    listener.close()
+    return got, speech, listener
+
+
+def test_always_listening_delivers_each_command_and_confirms_it(
+    recognizer: CommandRecognizer,
+) -> None:
+    got, speech, _ = run(np.concatenate([RIGHT, GAP, FIVE]), recognizer, always_listening=True)
+    assert [h.action for h in got] == [Navigate("right"), IntensityLevel(5)]
+    assert speech.texts == ["Level 5."]  # navigation has no spoken confirmation of its own
+
+
+def test_push_to_talk_ignores_commands_without_the_key_but_never_stop(
+    recognizer: CommandRecognizer,
+) -> None:
+    got, speech, listener = run(np.concatenate([FIVE, GAP, STOP]), recognizer)
+    assert [h.action for h in got] == [EmergencyStop()]
+    assert [h.action for h in listener.ignored] == [IntensityLevel(5)]
+    assert speech.texts == ["Stimulation off."]
+
+
+def test_push_to_talk_window_lets_one_command_through(recognizer: CommandRecognizer) -> None:
+    got: list[Heard] = []
+    listener = VoiceListener(
+        ArraySource(np.concatenate([FIVE, GAP, RIGHT]), realtime=False),
+        got.append, recognizer=recognizer, speech=RecordingSpeech(),
+    )  # fmt: skip
+    listener.push_to_talk()
+    listener.start()
+    listener.join(30)
+    listener.close()
+    assert [h.action for h in got] == [IntensityLevel(5)]  # the window closed after one command
+
+
+def test_stop_is_heard_while_the_app_speaks_and_silences_it(
+    recognizer: CommandRecognizer,
+) -> None:
+    speech = SpeakingSpeech()
+    got, _, listener = run(
+        np.concatenate([FIVE, GAP, STOP]), recognizer, speech=speech, always_listening=True
+    )
+    assert [h.action for h in got] == [EmergencyStop()]
+    assert [h.action for h in listener.ignored] == [IntensityLevel(5)]  # echo guard
+    assert speech.stopped >= 1
+
+
+def test_stop_reaches_the_callback_before_speech_is_touched(
+    recognizer: CommandRecognizer,
+) -> None:
+    order: list[str] = []
+
+    class OrderSpeech(RecordingSpeech):
+        def stop(self) -> None:
+            order.append("speech.stop")
+
+        def speak(self, text: str, interrupt: bool = True) -> Utterance:
+            order.append("speak")
+            return super().speak(text, interrupt)
+
+    listener = VoiceListener(
+        ArraySource(STOP, realtime=False),
+        lambda h: order.append(h.action.action),
+        speech=OrderSpeech(), recognizer=recognizer,
+    )  # fmt: skip
+    listener.start()
+    listener.join(30)
+    listener.close()
+    assert order == ["stop", "speech.stop", "speak"]
+
+
+def test_confirmations_never_contain_the_stop_word() -> None:
+    from app.voice.commands import PHRASES
+
+    for action in set(PHRASES.values()):
+        assert "stop" not in action.spoken().lower(), action
+
+
+def test_close_ends_the_thread_on_an_endless_source(recognizer: CommandRecognizer) -> None:
+    from drivers.audio_in import NullSource
+
+    listener = VoiceListener(NullSource(), lambda h: None, recognizer=recognizer)
+    listener.start()
+    listener.close()
+    assert not any(t.name == "voice-listener" and t.is_alive() for t in threading.enumerate())

@@ -1,0 +1,156 @@
+"""Voice commands from real speech (the shared recordings) and from espeak-ng phrases."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.voice.commands import (
+    PHRASES,
+    EmergencyStop,
+    IntensityLevel,
+    IntensityStep,
+    Navigate,
+    Resume,
+    SetOutputMode,
+)
+from app.voice.recognizer import CommandRecognizer, decode_audio
+from tests.conftest import DATA
+from tests.unit.voice.conftest import read_wav
+
+COMMANDS = DATA / "speech" / "commands"
+RECORDINGS = sorted(COMMANDS.glob("*/*.wav"))
+# Measured misrecognitions of this accented, clipped speaker (docs/voice.md). Strict: if one
+# starts passing, the test says so and the entry must go.
+KNOWN_MISSES = {
+    "left/audio_05-09-12-47-14-469bjhey9vx.wav": "heard as 'yes'",
+    "stop/audio_05-08-23-41-18-710aixkiycb.wav": "heard as 'go'",
+}
+EXPECTED = {
+    "stop": EmergencyStop(),
+    "left": Navigate("left"),
+    "right": Navigate("right"),
+    "back": Navigate("back"),
+    "front": Navigate("front"),
+    "one": IntensityLevel(1),
+    "two": IntensityLevel(2),
+    "three": IntensityLevel(3),
+    "four": IntensityLevel(4),
+    "five": IntensityLevel(5),
+}
+
+
+def _param(path: Path) -> object:
+    key = f"{path.parent.name}/{path.name}"
+    marks = [pytest.mark.xfail(strict=True, reason=KNOWN_MISSES[key])] if key in KNOWN_MISSES else []
+    return pytest.param(path, id=key, marks=marks)
+
+
+def test_the_shared_recordings_are_there() -> None:
+    assert len(RECORDINGS) == 40
+
+
+@pytest.mark.parametrize("path", [_param(p) for p in RECORDINGS])
+def test_each_real_recording_decodes_to_its_word(path: Path, recognizer: CommandRecognizer) -> None:
+    heard = decode_audio(read_wav(path), recognizer)
+    word = path.parent.name
+    assert [h.text for h in heard] == [word]
+    assert heard[0].action == EXPECTED[word]
+    assert 0.0 <= heard[0].start_s < heard[0].end_s <= len(read_wav(path)) / 16000 + 0.01
+
+
+def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
+    samples = np.fromfile(DATA / "speech" / "goforward.raw", dtype="<i2")
+    heard = decode_audio(samples, recognizer)
+    assert [(h.text, h.action) for h in heard] == [("go forward", Navigate("next"))]
+    assert heard[0].start_s > 0.3 and heard[0].end_s < len(samples) / 16000
+
+
+@pytest.mark.parametrize(
+    ("phrase", "action"),
+    [
+        ("stop", EmergencyStop()),
+        pytest.param(
+            "go", Resume(), marks=pytest.mark.xfail(reason="espeak-ng's 'go' is often heard as 'both'")
+        ),
+        ("up", IntensityStep(+1)),
+        ("no", PHRASES["no"]),
+        ("yes", PHRASES["yes"]),
+        ("weaker", IntensityStep(-1)),
+        ("stronger", IntensityStep(+1)),
+        ("braille", SetOutputMode("braille")),
+        ("both", SetOutputMode("both")),
+        ("repeat", PHRASES["repeat"]),
+        ("next", Navigate("next")),
+        ("left", Navigate("left")),
+        ("right", Navigate("right")),
+        ("seven", IntensityLevel(7)),
+        ("ten", IntensityLevel(10)),
+        ("intensity up", IntensityStep(+1)),
+        ("level five", IntensityLevel(5)),
+        ("emergency stop", EmergencyStop()),
+        ("speed up", PHRASES["faster"]),
+    ],
+)
+def test_espeak_phrases_decode_to_their_action(
+    phrase: str, action: object, espeak, tts_recognizer: CommandRecognizer  # type: ignore[no-untyped-def]
+) -> None:
+    heard = decode_audio(espeak(phrase), tts_recognizer)
+    assert [h.action for h in heard] == [action], [h.text for h in heard]
+
+
+def test_most_of_the_vocabulary_is_understood_from_espeak(
+    espeak, tts_recognizer: CommandRecognizer  # type: ignore[no-untyped-def]
+) -> None:
+    right = sum(
+        [h.action for h in decode_audio(espeak(p), tts_recognizer)] == [a] for p, a in PHRASES.items()
+    )
+    # measured 88 of 102 (docs/voice.md); synthetic speech is the acoustic model's weak spot
+    assert right / len(PHRASES) >= 0.8, f"{right} of {len(PHRASES)}"
+
+
+@pytest.mark.parametrize(
+    "sentence",
+    [
+        "hello how are you today",
+        "the weather is nice",
+        "what time is it",
+        "where is the station",
+        "my name is Anna",
+        "computer",
+        "telephone",
+        "tomorrow",
+    ],
+)
+def test_out_of_vocabulary_speech_gives_no_command(
+    sentence: str, espeak, tts_recognizer: CommandRecognizer  # type: ignore[no-untyped-def]
+) -> None:
+    assert decode_audio(espeak(sentence), tts_recognizer) == []
+
+
+def test_silence_and_noise_give_no_command(recognizer: CommandRecognizer) -> None:
+    rng = np.random.default_rng(7)
+    n = 3 * 16000
+    t = np.arange(n) / 16000
+    signals = {
+        "digital silence": np.zeros(n),
+        "quiet room": rng.normal(0, 30, n),
+        "white noise": rng.normal(0, 2000, n),
+        "rumble": np.convolve(rng.normal(0, 3000, n), np.ones(16) / 16, mode="same"),
+        "mains hum": 3000 * np.sin(2 * np.pi * 50 * t),
+    }
+    for name, signal in signals.items():
+        samples = np.clip(signal, -32768, 32767).astype(np.int16)
+        assert decode_audio(samples, recognizer) == [], name
+
+
+def test_commands_in_a_stream_keep_their_times(recognizer: CommandRecognizer) -> None:
+    gap = np.zeros(16000, np.int16)
+    a = read_wav(COMMANDS / "right" / "audio_05-09-12-48-27-103xlsg5p_4.wav")
+    b = read_wav(COMMANDS / "five" / "audio_05-08-23-27-46-575qw_raep5.wav")
+    heard = decode_audio(np.concatenate([a, gap, b]), recognizer)
+    assert [h.text for h in heard] == ["right", "five"]
+    assert heard[0].end_s <= len(a) / 16000 + 0.05
+    assert heard[1].start_s >= (len(a) + len(gap)) / 16000 - 0.3
