@@ -41,11 +41,22 @@ class SpeechContinues:
 
 
 @dataclass(frozen=True)
+class SpeechPaused:
+    """A short silence after speech: the utterance may be over (decoding can start)."""
+
+    utterance: Utterance
+    audio: np.ndarray  # the utterance up to and including this frame
+
+
+@dataclass(frozen=True)
 class SpeechEnded:
     utterance: Utterance
+    # when the end came from a pause: the length of the utterance at that pause, which is what
+    # gets decoded (the hang-over after it is silence); None for a cut or an overlong utterance
+    paused_samples: int | None = None
 
 
-Event = SpeechStarted | SpeechContinues | SpeechEnded
+Event = SpeechStarted | SpeechContinues | SpeechPaused | SpeechEnded
 
 
 class Endpointer:
@@ -60,6 +71,7 @@ class Endpointer:
         max_utterance_s: float = 4.0,
         vad_mode: int | None = None,
         warmup_s: float = 0.2,
+        tail_s: float = 0.04,
     ) -> None:
         from pocketsphinx import Vad
 
@@ -73,6 +85,9 @@ class Endpointer:
         # the detector adapts to the room's noise over its first frames; an onset there is
         # the noise itself (measured: a loud rumble from the first sample was heard as "up")
         self.warmup = round(warmup_s / FRAME_S)
+        # decoding starts this long into a pause: the acoustic model wants a little silence
+        # after the last word, and the rest of the hang-over hides the decoding time
+        self.tail = max(1, min(self.hangover, round(tail_s / FRAME_S)))
         self._pending = np.zeros(0, np.int16)
         self._frames_seen = 0
         self._run = 0  # consecutive speech frames before an utterance starts
@@ -131,18 +146,21 @@ class Endpointer:
             self._speech_frames += 1
         else:
             self._silence += 1
+            if self._silence == self.tail:
+                events.append(SpeechPaused(utt, utt.audio()))
         frames = sum(len(s) for s in utt.samples) // FRAME
         if self._silence >= self.hangover:
-            events.extend(self._end(self.now_s - self._silence * FRAME_S))
+            paused = sum(len(s) for s in utt.samples) - (self._silence - self.tail) * FRAME
+            events.extend(self._end(self.now_s - self._silence * FRAME_S, paused))
         elif frames >= self.max_frames:
             events.extend(self._end(self.now_s))
         return events
 
-    def _end(self, end_s: float) -> list[Event]:
+    def _end(self, end_s: float, paused_samples: int | None = None) -> list[Event]:
         utt, self._utterance = self._utterance, None
         assert utt is not None
         utt.end_s = end_s
         if self._speech_frames < self.min_speech:
             # a click or a breath: end it so the decoder resets, but nobody will act on it
             utt.samples.clear()
-        return [SpeechEnded(utt)]
+        return [SpeechEnded(utt, paused_samples)]

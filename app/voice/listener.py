@@ -18,10 +18,11 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 
 from app.voice.commands import VoiceAction
-from app.voice.endpoint import Endpointer, SpeechContinues, SpeechEnded, SpeechStarted
-from app.voice.recognizer import CommandRecognizer, Heard
+from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechPaused, SpeechStarted
+from app.voice.recognizer import CommandRecognizer, Decision, Heard, utterance_audio
 from drivers.audio_in import AudioSource
 from drivers.speech.base import SpeechOutput
 
@@ -59,6 +60,10 @@ class VoiceListener:
         self._cut = threading.Event()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        # Decoding starts at a pause, on this worker, while the end-of-speech hang-over runs;
+        # when the pause turns out to be the end, the answer is (nearly) ready.
+        self._decoder_pool = ThreadPoolExecutor(1, thread_name_prefix="voice-decode")
+        self._speculation: tuple[int, Future[Decision]] | None = None
 
     # control (any thread)
 
@@ -75,6 +80,7 @@ class VoiceListener:
         if self._thread is not None:
             self._thread.join(timeout_s)
             self._thread = None
+        self._decoder_pool.shutdown(wait=False, cancel_futures=True)
 
     def push_to_talk(self) -> None:
         """Listen for commands from now for ``window_s`` seconds (the next utterance)."""
@@ -116,20 +122,26 @@ class VoiceListener:
         except Exception:  # the listener must never take the app down; it logs and stops
             log.exception("voice listener stopped")
 
-    def _events(self, events: list[SpeechStarted | SpeechContinues | SpeechEnded]) -> None:
+    def _events(self, events: list[Event]) -> None:
         rec = self.recognizer
         for event in events:
             if isinstance(event, SpeechStarted):
-                rec.begin()
-                rec.feed(event.audio)
+                self._speculation = None
             elif isinstance(event, SpeechContinues):
-                rec.feed(event.audio)
+                pass
+            elif isinstance(event, SpeechPaused):
+                audio = event.audio
+                self._speculation = (len(audio), self._decoder_pool.submit(rec.decode, audio))
             else:
                 utt = event.utterance
+                speculation, self._speculation = self._speculation, None
                 if not utt.samples:
-                    rec.abandon()
                     continue
-                decision = rec.end()
+                audio = utterance_audio(event)
+                if speculation is not None and speculation[0] == len(audio):
+                    decision = speculation[1].result()
+                else:  # speech resumed after the pause, or the utterance was cut
+                    decision = rec.decode(audio)
                 if decision.action is None or decision.text is None:
                     continue
                 self._deliver(

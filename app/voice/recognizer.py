@@ -23,7 +23,7 @@ import numpy as np
 
 from app.voice import grammar
 from app.voice.commands import VoiceAction, action_for
-from app.voice.endpoint import Endpointer, SpeechContinues, SpeechEnded, SpeechStarted
+from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechEnded, SpeechPaused, SpeechStarted
 
 log = logging.getLogger(__name__)
 
@@ -187,7 +187,13 @@ def decode_audio(
     return heard
 
 
-def _handle(events: list[SpeechStarted | SpeechContinues | SpeechEnded], rec: CommandRecognizer) -> list[Heard]:
+def utterance_audio(event: SpeechEnded) -> np.ndarray:
+    """The audio of an ended utterance that is decoded: up to its last pause when it has one."""
+    audio = event.utterance.audio()
+    return audio if event.paused_samples is None else audio[: event.paused_samples]
+
+
+def _handle(events: list[Event], rec: CommandRecognizer) -> list[Heard]:
     out = []
     for event in events:
         if isinstance(event, SpeechStarted):
@@ -195,12 +201,15 @@ def _handle(events: list[SpeechStarted | SpeechContinues | SpeechEnded], rec: Co
             rec.feed(event.audio)
         elif isinstance(event, SpeechContinues):
             rec.feed(event.audio)
+        elif isinstance(event, SpeechPaused):
+            pass  # the live listener starts decoding here; a file can wait for the end
         else:
             utt = event.utterance
+            rec.abandon()
             if not utt.samples:
-                rec.abandon()
                 continue
-            decision = rec.end()
+            # the same audio the live listener decodes: up to the last pause (see listener)
+            decision = rec.decode(utterance_audio(event))
             if decision.action is not None and decision.text is not None:
                 out.append(Heard(decision.text, decision.action, utt.start_s, utt.end_s,
                                  decision.margin))  # fmt: skip

@@ -1,0 +1,111 @@
+"""Voice command latency: from the end of speech in the audio to the command callback.
+
+Recordings are played through the microphone's simulated twin in real time (20 ms blocks, as a
+sound card delivers them) into the always-listening :class:`VoiceListener`; the clock starts when
+
+moment the last speech sample itself was captured, and stops when ``on_command`` runs. Target:
+<= 150 ms. Two sets: the shared real recordings (end of speech: the last 10 ms frame within 25 dB
+of the loudest) and espeak-ng phrases (exact: the last non-silent sample).
+
+usage: python -m benchmarks.voice_latency
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import tempfile
+import time
+import wave
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+COMMANDS = ROOT.parent / "shared" / "data" / "speech" / "commands"
+PHRASES = ["stop", "up", "no", "yes", "braille", "intensity up", "level five", "next"]
+TARGET_MS = 150.0
+
+
+def _read(path: Path) -> np.ndarray:
+    from drivers.audio_in import resample
+
+    with wave.open(str(path), "rb") as w:
+        rate = w.getframerate()
+        data = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
+    return resample(data, rate)
+
+
+def _speech_end(samples: np.ndarray, exact: bool) -> int:
+    if exact:
+        loud = np.nonzero(np.abs(samples.astype(np.int32)) > 0.01 * np.abs(samples).max())[0]
+        return int(loud[-1]) + 1
+    frames = samples[: len(samples) // 160 * 160].astype(np.float64).reshape(-1, 160)
+    energy_db = 10 * np.log10((frames**2).mean(axis=1) + 1)
+    speech = np.nonzero(energy_db > energy_db.max() - 25)[0]
+    return int(speech[-1] + 1) * 160
+
+
+def _espeak(text: str, folder: Path) -> np.ndarray:
+    path = folder / (text.replace(" ", "_") + ".wav")
+    subprocess.run(["espeak-ng", "-w", str(path), text], check=True, timeout=30)
+    return _read(path)
+
+
+def _measure(clips: list[np.ndarray], exact: bool) -> dict[str, object]:
+    from app.voice.listener import VoiceListener
+    from drivers.audio_in import ArraySource
+
+    rng = np.random.default_rng(0)
+    gap = 16000  # one second between commands
+    parts, ends = [rng.normal(0, 30, gap)], []
+    position = gap
+    for clip in clips:
+        ends.append(position + _speech_end(clip, exact))
+        parts += [clip.astype(np.float64), rng.normal(0, 30, gap)]
+        position += len(clip) + gap
+    stream = np.clip(np.concatenate(parts), -32768, 32767).astype(np.int16)
+    called: list[tuple[float, str]] = []
+    source = ArraySource(stream, block_s=0.02, realtime=True)
+    listener = VoiceListener(
+        source,
+        lambda heard: called.append((time.monotonic(), heard.text)),
+        always_listening=True,
+    )
+    listener.start()
+    listener.join(len(stream) / 16000 + 10)
+    listener.close()
+    assert source.started_at is not None
+    latencies = []
+    for i, end in enumerate(ends):
+        t_end = source.started_at + end / 16000
+        t_next = source.started_at + (ends[i + 1] if i + 1 < len(ends) else len(stream)) / 16000
+        hits = [t for t, _ in called if t_end - 0.5 <= t < t_next - 0.5]
+        if hits:
+            latencies.append((hits[0] - t_end) * 1000)
+    lat = np.array(latencies) if latencies else np.array([np.nan])
+    return {
+        "commands": len(clips),
+        "acted_on": len(latencies),
+        "median_ms": round(float(np.median(lat)), 1),
+        "p95_ms": round(float(np.percentile(lat, 95)), 1),
+        "max_ms": round(float(lat.max()), 1),
+        "within_target": int((lat <= TARGET_MS).sum()),
+    }
+
+
+def main() -> dict:
+    real = [_read(sorted((COMMANDS / w).glob("*.wav"))[0]) for w in sorted(
+        p.name for p in COMMANDS.iterdir()
+    )]  # fmt: skip
+    result: dict[str, object] = {"target_ms": TARGET_MS, "recordings": _measure(real, False)}
+    if shutil.which("espeak-ng"):
+        with tempfile.TemporaryDirectory() as tmp:
+            clips = [_espeak(p, Path(tmp)) for p in PHRASES]
+        result["espeak"] = _measure(clips, True)
+    return result
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(), indent=2))
