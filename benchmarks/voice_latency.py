@@ -1,9 +1,8 @@
 """Voice command latency: from the end of speech in the audio to the command callback.
 
 Recordings are played through the microphone's simulated twin in real time (20 ms blocks, as a
-sound card delivers them) into the always-listening :class:`VoiceListener`; the clock starts when
-
-moment the last speech sample itself was captured, and stops when ``on_command`` runs. Target:
+sound card delivers them) into the always-listening :class:`VoiceListener`; the clock starts at
+the moment the last speech sample was captured and stops when ``on_command`` runs. Target:
 <= 150 ms. Two sets: the shared real recordings (end of speech: the last 10 ms frame within 25 dB
 of the loudest) and espeak-ng phrases (exact: the last non-silent sample).
 

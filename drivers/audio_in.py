@@ -56,7 +56,7 @@ class AudioSource(ABC):
         """True when a finite source (a recording) has nothing more to give."""
         return False
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (optional hook: most sources have nothing to free)
         """Stop capturing; safe to call twice."""
 
 
@@ -82,7 +82,9 @@ class SounddeviceSource(AudioSource):
             import sounddevice as sd
             import soxr
         except (ImportError, OSError) as exc:
-            raise MissingDriverDependency("sounddevice and soxr are needed for a microphone") from exc
+            raise MissingDriverDependency(
+                "sounddevice and soxr are needed for a microphone"
+            ) from exc
         self._sd = sd
         info = sd.query_devices(device, kind="input")
         self.device_rate = int(info["default_samplerate"])

@@ -238,7 +238,9 @@ def _coerce_gains(setting: Setting, value: Any) -> tuple[float, ...]:
     if isinstance(value, str) or not isinstance(value, tuple | list):
         raise InvalidSetting("electrode_gains must be a list of numbers")
     if len(value) not in ELECTRODE_COUNTS:
-        raise InvalidSetting(f"electrode_gains needs 6 or 8 values (one per electrode), not {len(value)}")
+        raise InvalidSetting(
+            f"electrode_gains needs 6 or 8 values (one per electrode), not {len(value)}"
+        )
     gains = []
     for i, g in enumerate(value, start=1):
         if isinstance(g, bool) or not isinstance(g, int | float) or not math.isfinite(g):

@@ -242,9 +242,7 @@ class ProfileStore:
         now = time.time()
         cols = ", ".join((*_COLUMNS, "created_at", "updated_at"))
         marks = ", ".join("?" for _ in range(len(_COLUMNS) + 2))
-        self.conn.execute(
-            f"INSERT INTO profiles ({cols}) VALUES ({marks})", (*values, now, now)
-        )
+        self.conn.execute(f"INSERT INTO profiles ({cols}) VALUES ({marks})", (*values, now, now))
 
     def _write(self, old: Profile, new: Profile, action: str, role: Role) -> None:
         assignments = ", ".join(f"{c} = ?" for c in _COLUMNS)

@@ -125,8 +125,15 @@ def _phrases() -> dict[str, VoiceAction]:
         for phrase in phrases:
             table[phrase] = action
 
-    add(EmergencyStop(), "stop", "stop stop", "stop now", "stop it", "emergency stop",
-        "stop stimulation")
+    add(
+        EmergencyStop(),
+        "stop",
+        "stop stop",
+        "stop now",
+        "stop it",
+        "emergency stop",
+        "stop stimulation",
+    )
     add(Resume(), "go", "resume", "go on", "go ahead", "start reading", "resume reading")
     add(Pause(), "pause", "pause reading", "wait")
     add(IntensityStep(+1), "up", "stronger", "intensity up", "more intensity", "go up")

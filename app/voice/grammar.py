@@ -44,7 +44,7 @@ few public bad able
 about after against because before between during from into over under with without through
 around also maybe never always often today tomorrow yesterday here there
 music weather window computer telephone banana coffee table chair dinner
-""".split()
+""".split()  # noqa: SIM905 (a word list reads better as text)
 
 
 def cmudict_path() -> Path:

@@ -23,7 +23,14 @@ import numpy as np
 
 from app.voice import grammar
 from app.voice.commands import VoiceAction, action_for
-from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechEnded, SpeechPaused, SpeechStarted
+from app.voice.endpoint import (
+    Endpointer,
+    Event,
+    SpeechContinues,
+    SpeechEnded,
+    SpeechPaused,
+    SpeechStarted,
+)
 
 log = logging.getLogger(__name__)
 

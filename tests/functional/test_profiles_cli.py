@@ -18,9 +18,7 @@ def test_create_set_show_list_as_a_user_would(fe_home: Path) -> None:
     assert shown["intensity_ma"] == 2.5 and shown["output_mode"] == "both"
     # the row is in the database under FINGEREYE_HOME
     conn = sqlite3.connect(fe_home / "data" / "fingereye.sqlite3")
-    assert conn.execute("SELECT intensity_ma FROM profiles WHERE name='alice'").fetchone() == (
-        2.5,
-    )
+    assert conn.execute("SELECT intensity_ma FROM profiles WHERE name='alice'").fetchone() == (2.5,)
 
 
 def test_ceilings_are_refused_with_one_line_and_exit_5(fe_home: Path) -> None:

@@ -9,7 +9,11 @@ def test_voice_wav_json_lists_the_commands() -> None:
     r = fingereye("voice", "--wav", str(wav), "--json")
     assert r.code == 0, r.err
     (cmd,) = r.json()["commands"]
-    assert (cmd["text"], cmd["command"], cmd["args"]) == ("right", "navigate", {"direction": "right"})
+    assert (cmd["text"], cmd["command"], cmd["args"]) == (
+        "right",
+        "navigate",
+        {"direction": "right"},
+    )
     assert 0 <= cmd["start_s"] < cmd["end_s"] <= 1.1
 
 

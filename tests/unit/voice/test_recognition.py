@@ -44,7 +44,9 @@ EXPECTED = {
 
 def _param(path: Path) -> object:
     key = f"{path.parent.name}/{path.name}"
-    marks = [pytest.mark.xfail(strict=True, reason=KNOWN_MISSES[key])] if key in KNOWN_MISSES else []
+    marks = (
+        [pytest.mark.xfail(strict=True, reason=KNOWN_MISSES[key])] if key in KNOWN_MISSES else []
+    )
     return pytest.param(path, id=key, marks=marks)
 
 
@@ -73,7 +75,9 @@ def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
     [
         ("stop", EmergencyStop()),
         pytest.param(
-            "go", Resume(), marks=pytest.mark.xfail(reason="espeak-ng's 'go' is often heard as 'both'")
+            "go",
+            Resume(),
+            marks=pytest.mark.xfail(reason="espeak-ng's 'go' is often heard as 'both'"),
         ),
         ("up", IntensityStep(+1)),
         ("no", PHRASES["no"]),
@@ -95,17 +99,22 @@ def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
     ],
 )
 def test_espeak_phrases_decode_to_their_action(
-    phrase: str, action: object, espeak, tts_recognizer: CommandRecognizer  # type: ignore[no-untyped-def]
+    phrase: str,
+    action: object,
+    espeak,
+    tts_recognizer: CommandRecognizer,  # type: ignore[no-untyped-def]
 ) -> None:
     heard = decode_audio(espeak(phrase), tts_recognizer)
     assert [h.action for h in heard] == [action], [h.text for h in heard]
 
 
 def test_most_of_the_vocabulary_is_understood_from_espeak(
-    espeak, tts_recognizer: CommandRecognizer  # type: ignore[no-untyped-def]
+    espeak,
+    tts_recognizer: CommandRecognizer,  # type: ignore[no-untyped-def]
 ) -> None:
     right = sum(
-        [h.action for h in decode_audio(espeak(p), tts_recognizer)] == [a] for p, a in PHRASES.items()
+        [h.action for h in decode_audio(espeak(p), tts_recognizer)] == [a]
+        for p, a in PHRASES.items()
     )
     # measured 88 of 102 (docs/voice.md); synthetic speech is the acoustic model's weak spot
     assert right / len(PHRASES) >= 0.8, f"{right} of {len(PHRASES)}"
@@ -125,7 +134,9 @@ def test_most_of_the_vocabulary_is_understood_from_espeak(
     ],
 )
 def test_out_of_vocabulary_speech_gives_no_command(
-    sentence: str, espeak, tts_recognizer: CommandRecognizer  # type: ignore[no-untyped-def]
+    sentence: str,
+    espeak,
+    tts_recognizer: CommandRecognizer,  # type: ignore[no-untyped-def]
 ) -> None:
     assert decode_audio(espeak(sentence), tts_recognizer) == []
 
