@@ -26,10 +26,7 @@ from app.voice.commands import VoiceAction, action_for
 from app.voice.endpoint import (
     Endpointer,
     Event,
-    SpeechContinues,
     SpeechEnded,
-    SpeechPaused,
-    SpeechStarted,
 )
 
 log = logging.getLogger(__name__)
@@ -104,35 +101,14 @@ class CommandRecognizer:
                 os.remove(dict_path)
         self._decoder.add_jsgf_string("commands", grammar.jsgf())
         self._decoder.activate_search("commands")
-        self._in_utterance = False
-        self._audio: list[np.ndarray] = []
-
-    def begin(self) -> None:
-        with self._lock:
-            self._audio = []
-            self._in_utterance = True
-
-    def feed(self, samples: np.ndarray) -> None:
-        with self._lock:
-            if self._in_utterance and len(samples):
-                self._audio.append(np.asarray(samples, dtype=np.int16))
-
-    def end(self) -> Decision:
-        """Decode the utterance collected since :meth:`begin`.
-
-        The whole utterance is decoded at once (batch cepstral mean normalisation): measured on
-        the shared recordings, streaming with live normalisation misheard half of them.
-        """
-        with self._lock:
-            if not self._in_utterance:
-                return Decision(None, None, math.inf, None)
-            self._in_utterance = False
-            audio = np.concatenate(self._audio) if self._audio else np.zeros(0, np.int16)
-            self._audio = []
-        return self.decode(audio)
 
     def decode(self, samples: np.ndarray) -> Decision:
-        """Decide on one utterance of 16 kHz int16 audio."""
+        """Decide on one whole utterance of 16 kHz int16 audio.
+
+        The utterance is decoded at once rather than streamed while it is spoken: measured on the
+        shared recordings, streaming misheard half of them. The listener hides the decoding
+        time by starting it at the first pause (see :mod:`app.voice.listener`).
+        """
         if not len(samples):
             return Decision(None, None, math.inf, None)
         data = self._dithered(samples)
@@ -145,11 +121,6 @@ class CommandRecognizer:
     def _dithered(self, samples: np.ndarray) -> np.ndarray:
         noisy = samples.astype(np.float32) + self._rng.normal(0, DITHER_RMS, len(samples))
         return np.clip(noisy, -32768, 32767).astype(np.int16)
-
-    def abandon(self) -> None:
-        with self._lock:
-            self._in_utterance = False
-            self._audio = []
 
     def _decide(self) -> Decision:
         best_command: tuple[float, str] | None = None
@@ -203,21 +174,15 @@ def utterance_audio(event: SpeechEnded) -> np.ndarray:
 def _handle(events: list[Event], rec: CommandRecognizer) -> list[Heard]:
     out = []
     for event in events:
-        if isinstance(event, SpeechStarted):
-            rec.begin()
-            rec.feed(event.audio)
-        elif isinstance(event, SpeechContinues):
-            rec.feed(event.audio)
-        elif isinstance(event, SpeechPaused):
-            pass  # the live listener starts decoding here; a file can wait for the end
-        else:
-            utt = event.utterance
-            rec.abandon()
-            if not utt.samples:
-                continue
-            # the same audio the live listener decodes: up to the last pause (see listener)
-            decision = rec.decode(utterance_audio(event))
-            if decision.action is not None and decision.text is not None:
-                out.append(Heard(decision.text, decision.action, utt.start_s, utt.end_s,
-                                 decision.margin))  # fmt: skip
+        if not isinstance(event, SpeechEnded):
+            continue  # the live listener starts decoding at a pause; a file waits for the end
+        utt = event.utterance
+        if not utt.samples:
+            continue
+        # the same audio the live listener decodes: up to the last pause
+        decision = rec.decode(utterance_audio(event))
+        if decision.action is not None and decision.text is not None:
+            out.append(
+                Heard(decision.text, decision.action, utt.start_s, utt.end_s, decision.margin)
+            )
     return out
