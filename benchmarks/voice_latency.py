@@ -91,6 +91,8 @@ def _measure(clips: list[np.ndarray], exact: bool) -> dict[str, object]:
         "p95_ms": round(float(np.percentile(lat, 95)), 1),
         "max_ms": round(float(lat.max()), 1),
         "within_target": int((lat <= TARGET_MS).sum()),
+        "latencies_ms": [round(v, 1) for v in latencies],
+        "heard": [text for _, text in called],
     }
 
 

@@ -15,6 +15,7 @@ import numpy as np
 SAMPLE_RATE = 16000
 FRAME_S = 0.01
 FRAME = int(SAMPLE_RATE * FRAME_S)
+END_MARGIN_DB = 10.0
 
 
 @dataclass
@@ -94,6 +95,7 @@ class Endpointer:
         self._silence = 0  # consecutive non-speech frames inside one
         self._speech_frames = 0
         self._utterance: Utterance | None = None
+        self._floor_db = 30.0
 
     @property
     def in_speech(self) -> bool:
@@ -125,6 +127,14 @@ class Endpointer:
     def _frame(self, frame: np.ndarray) -> list[Event]:
         speech = self._vad.is_speech(frame.tobytes())
         self._frames_seen += 1
+        energy_db = 10 * float(np.log10(np.mean(frame.astype(np.float64) ** 2) + 1.0))
+        if not speech:
+            # the room's noise level, followed slowly, from what the detector calls non-speech
+            self._floor_db += 0.05 * (energy_db - self._floor_db)
+        elif self._utterance is not None and energy_db < self._floor_db + END_MARGIN_DB:
+            # the detector smooths its decision and calls a fading tail speech for up to
+            # ~100 ms (measured); a frame this close to the noise floor is the end of a word
+            speech = False
         utt = self._utterance
         if utt is None:
             self.preroll.append(frame)

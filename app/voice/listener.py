@@ -125,11 +125,17 @@ class VoiceListener:
     def _events(self, events: list[Event]) -> None:
         rec = self.recognizer
         for event in events:
+            if isinstance(event, SpeechContinues):
+                continue
             if isinstance(event, SpeechStarted):
+                if self._speculation is not None:
+                    self._speculation[1].cancel()
                 self._speculation = None
-            elif isinstance(event, SpeechContinues):
-                pass
             elif isinstance(event, SpeechPaused):
+                # a newer pause makes the older guess useless; drop it if it has not started,
+                # or a phrase with pauses inside queues decodes behind each other
+                if self._speculation is not None:
+                    self._speculation[1].cancel()
                 audio = event.audio
                 self._speculation = (len(audio), self._decoder_pool.submit(rec.decode, audio))
             else:

@@ -116,7 +116,7 @@ def test_most_of_the_vocabulary_is_understood_from_espeak(
         [h.action for h in decode_audio(espeak(p), tts_recognizer)] == [a]
         for p, a in PHRASES.items()
     )
-    # measured 88 of 102 (docs/voice.md); synthetic speech is the acoustic model's weak spot
+    # measured 85 of 102 (docs/voice.md); synthetic speech is the acoustic model's weak spot
     assert right / len(PHRASES) >= 0.8, f"{right} of {len(PHRASES)}"
 
 
@@ -124,7 +124,8 @@ def test_most_of_the_vocabulary_is_understood_from_espeak(
     "sentence",
     [
         "hello how are you today",
-        "the weather is nice",
+        "open the door",
+        "hello",
         "what time is it",
         "where is the station",
         "my name is Anna",
