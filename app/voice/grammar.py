@@ -61,14 +61,15 @@ def acoustic_model_path() -> Path:
 
 @functools.lru_cache(maxsize=1)
 def _cmudict() -> dict[str, tuple[str, ...]]:
+    # only the words this grammar can use: all 135,000 entries would cost tens of megabytes
+    wanted = set(vocabulary()) | set(GARBAGE_CANDIDATES)
     prons: dict[str, list[str]] = {}
     with cmudict_path().open(encoding="utf-8") as f:
         for line in f:
-            parts = line.split()
-            if len(parts) < 2:
-                continue
-            word = re.sub(r"\(\d+\)$", "", parts[0])
-            prons.setdefault(word, []).append(" ".join(parts[1:]))
+            head, _, rest = line.partition(" ")
+            word = re.sub(r"\(\d+\)$", "", head)
+            if word in wanted and rest.strip():
+                prons.setdefault(word, []).append(" ".join(rest.split()))
     return {w: tuple(p) for w, p in prons.items()}
 
 
