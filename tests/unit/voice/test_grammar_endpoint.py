@@ -1,0 +1,58 @@
+from __future__ import annotations
+
+import numpy as np
+
+from app.voice import grammar
+from app.voice.commands import PHRASES, action_for, vocabulary
+from app.voice.endpoint import Endpointer, SpeechEnded, SpeechPaused, SpeechStarted
+from tests.conftest import DATA
+from tests.unit.voice.conftest import read_wav
+
+
+def test_every_word_has_a_pronunciation_and_the_grammar_names_every_phrase() -> None:
+    assert all(grammar.pronunciations(w) for w in vocabulary())
+    text = grammar.jsgf()
+    assert all(phrase in text for phrase in PHRASES)
+    assert "three(2) S AA R IY" in grammar.dictionary()
+
+
+def test_garbage_has_no_command_word_and_no_sound_alike() -> None:
+    garbage = set(grammar.garbage_words())
+    assert len(garbage) > 150
+    assert not garbage & set(vocabulary())
+    for near in ("too", "write", "know", "let", "so"):  # two, right, no, left, stop/go
+        assert near not in garbage
+
+
+def test_action_for_normalises_and_rejects() -> None:
+    assert action_for("  Stop   NOW ") == PHRASES["stop"]
+    assert action_for("hello") is None
+
+
+def _events(samples: np.ndarray, **kwargs: float) -> list[object]:
+    ep = Endpointer(**kwargs)
+    out: list[object] = []
+    for i in range(0, len(samples), 320):
+        out.extend(ep.push(samples[i : i + 320]))
+    return out + ep.flush()
+
+
+def test_an_utterance_is_found_with_its_times() -> None:
+    word = read_wav(DATA / "speech" / "commands" / "two" / "audio_05-08-23-05-01-055em72yk1x.wav")
+    quiet = np.random.default_rng(0).normal(0, 30, 16000).astype(np.int16)
+    events = _events(np.concatenate([quiet, word, quiet]))
+    kinds = [type(e) for e in events if type(e).__name__ != "SpeechContinues"]
+    assert kinds[0] is SpeechStarted and kinds[-1] is SpeechEnded and SpeechPaused in kinds
+    (end,) = [e for e in events if isinstance(e, SpeechEnded)]
+    assert 1.0 <= end.utterance.start_s < end.utterance.end_s <= 1.0 + len(word) / 16000 + 0.05
+    assert end.paused_samples is not None
+    assert end.paused_samples < len(end.utterance.audio())
+
+
+def test_a_click_is_not_an_utterance() -> None:
+    quiet = np.random.default_rng(1).normal(0, 30, 16000)
+    click = quiet.copy()
+    click[8000:8480] += np.random.default_rng(2).normal(0, 8000, 480)  # 30 ms burst
+    events = _events(np.clip(click, -32768, 32767).astype(np.int16))
+    ended = [e for e in events if isinstance(e, SpeechEnded)]
+    assert all(not e.utterance.samples for e in ended)  # emptied: nobody acts on it
