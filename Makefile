@@ -27,7 +27,7 @@ $(STAMP_PY): $(STAMP_DEPS) pyproject.toml packaging/link-debian-modules.sh
 setup: $(STAMP_PY)
 
 demo: setup
-	$(BIN)/fingereye demo --headless --seconds 30
+	$(BIN)/fingereye demo
 
 doctor: setup
 	$(BIN)/fingereye doctor
