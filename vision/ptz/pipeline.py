@@ -17,6 +17,7 @@ from vision.ocr.base import OcrEngine, PageSegMode
 from vision.preprocess import PreprocessSettings, binarize, word_boxes
 from vision.ptz import geometry as g
 from vision.ptz.calibrate import Calibration
+from vision.ptz.pictures import mask_pictures, picture_map
 
 BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
 CUT_PAD_PX = 6  # frame pixels around each cut
@@ -271,7 +272,15 @@ def read_ptz(
     grays = [to_gray(v) for v in views]
     cuts = [cut_word(box, i, grays[i], calib) for box, i in placed]
     lap("cut")
+    pictures = picture_map(
+        grays,
+        [v.h2 for v in calib.views],
+        (calib.board.width_mm, calib.board.height_mm),
+        calib.frame_px_per_mm,
+    )
+    lap("pictures")
     layout, origin = layout_words(cuts)
+    layout = mask_pictures(layout, pictures, origin, calib.frame_px_per_mm)
     layout = drop_non_text(layout, calib.frame_px_per_mm)
     lap("layout")
     dpi = round(calib.frame_px_per_mm * 25.4)
