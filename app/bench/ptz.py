@@ -195,6 +195,15 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
         overall["stitch_time_over_ours"] = round(
             overall["stitching"]["time_ms"] / overall["ours"]["time_ms"], 2
         )
+        # A stitch that fails ends early and makes the stitcher look fast: the same ratio
+        # over the runs where it produced a panorama.
+        ok = [r for r in runs if r["stitching"].get("status", 0) == 0]
+        overall["stitched_runs"] = len(ok)
+        ours_ok = _mean([r["ours"]["time_ms"] for r in ok])
+        if ours_ok:
+            overall["stitch_time_over_ours_when_stitched"] = round(
+                _mean([r["stitching"]["time_ms"] for r in ok]) / ours_ok, 2
+            )
     return {"per_page": per_page, "overall": overall}
 
 

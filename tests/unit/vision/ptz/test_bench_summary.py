@@ -28,3 +28,12 @@ def test_means_per_page_and_overall_and_the_time_ratio() -> None:
     assert s["per_page"]["b"]["ours_not_below_stitching"] is True
     assert s["overall"]["ours"]["accuracy"] == 0.8
     assert s["overall"]["stitch_time_over_ours"] == 3.33
+
+
+def test_the_time_ratio_over_the_runs_the_stitcher_completed() -> None:
+    runs = [_run("a", "even", 1.0, 0.5, 100.0), _run("a", "dim", 1.0, 0.0, 400.0)]
+    runs[1]["stitching"].update({"status": -1, "time_ms": 50.0})  # failed early
+    s = summarise(runs)["overall"]
+    assert s["stitch_time_over_ours"] == round(525.0 / 250.0, 2)
+    assert s["stitched_runs"] == 1
+    assert s["stitch_time_over_ours_when_stitched"] == 10.0
