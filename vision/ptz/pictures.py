@@ -94,7 +94,7 @@ def picture_map(
     band = _kernel(MAP_PX_PER_MM * 8.0)
     # Every boundary, not only the outermost: a photograph lies inside the page's ring.
     contours, _ = cv2.findContours(joined, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
-    out = np.zeros_like(found)
+    out: np.ndarray = np.zeros_like(found)
     for c in contours:
         if min(cv2.minAreaRect(c)[1]) < MIN_PICTURE_MM * MAP_PX_PER_MM:
             continue
