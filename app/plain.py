@@ -182,7 +182,7 @@ class PlainApp:
                 if char:
                     table[char] = handler
         for n in range(1, 11):  # the digit keys of the TUI: intensity levels
-            table[str(n % 10)] = lambda _a, n=n: self.level(n)  # type: ignore[misc]
+            table[str(n % 10)] = lambda _a, n=n: self.digit(n)  # type: ignore[misc]
         table.update(
             {
                 "go": lambda _a: b.start(),
@@ -242,6 +242,14 @@ class PlainApp:
         except ValueError:
             self.line(f"mode {arg!r} is not braille, audio or both")
 
+    def digit(self, n: int) -> None:
+        """A digit key: the answer to a comfort question while one waits, else a level."""
+        st = self.backend.state()
+        answer = getattr(self.backend, "answer_comfort", None)
+        if st.question == "comfort" and n <= 5 and callable(answer) and answer(str(n), "key"):
+            return
+        self.level(n)
+
     def level(self, level: int) -> None:
         if not 1 <= level <= 10:
             self.line(f"level {level} is not between 1 and 10")
@@ -276,6 +284,11 @@ class PlainApp:
 
     def clinician(self) -> None:
         self.screen = "clinician"
+        check = getattr(self.pin_check, "setup_message", None)
+        setup = check() if callable(check) else None
+        if setup:  # no PIN to ask for: say how a clinician sets one instead
+            self.line(setup)
+            return
         self.line("Clinician PIN:")
         pin = self._read_secret()
         result = self.pin_check.verify(pin)

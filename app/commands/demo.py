@@ -19,10 +19,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--no-speech", action="store_true", help="braille only")
     p.add_argument("--page", help="read this page image instead of the sample")
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end (headless)")
-    p.add_argument("--user", default="guest", help="whose session log this reading goes to")
-    p.add_argument(
-        "--bus", type=int, metavar="N", help="the glove on I2C bus N (default: the simulator)"
-    )
     add_interface_options(p, no_speech=False)
     p.set_defaults(handler=run)
 
@@ -34,6 +30,7 @@ def run(args: argparse.Namespace) -> ExitCode:
         raise BadInput("--seconds must be positive")
     if args.headless or args.json or args.seconds is not None:
         return run_headless(args)
+    args.user = args.user or "guest"  # the demo's reading goes to the guest's log by default
     if args.plain:
         return run_interface(args)
     if not is_terminal():
@@ -74,7 +71,8 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     listeners = [] if args.json else [word_printer(sys.stdout)]
     try:
         # Every reading session goes to the session log, the demo's too.
-        with logged_session(paths.database_path(), args.user, profile, mode, speech) as session:
+        user = args.user or "guest"
+        with logged_session(paths.database_path(), user, profile, mode, speech) as session:
             glove.driver.add_listener(glove_listener(session))
             presented = run_demo(
                 words,

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from app.errors import ExitCode, UsageError
+from app.errors import BadInput, ExitCode, UsageError
 
 
 def add_interface_options(p: argparse.ArgumentParser, no_speech: bool = True) -> None:
@@ -23,6 +23,16 @@ def add_interface_options(p: argparse.ArgumentParser, no_speech: bool = True) ->
     )
     if no_speech:
         p.add_argument("--no-speech", action="store_true", help="no speech at all")
+    p.add_argument(
+        "--bus", type=int, metavar="N", help="the glove on I2C bus N (default: the simulator)"
+    )
+    p.add_argument("--user", help="whose session log the reading goes to (default: the profile)")
+    p.add_argument(
+        "--comfort-minutes",
+        type=float,
+        metavar="N",
+        help="ask for a comfort rating every N minutes while reading (default 10; 0: never)",
+    )
     p.add_argument("--speech-log", type=Path, help=argparse.SUPPRESS)  # benchmarks and tests
     p.add_argument("--braille-log", type=Path, help=argparse.SUPPRESS)
 
@@ -48,6 +58,8 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
     # Imported here so `fingereye --help` and the other commands do not pay for Textual.
     from app.tui.assemble import default_seams
 
+    if args.comfort_minutes is not None and args.comfort_minutes < 0:
+        raise BadInput("--comfort-minutes must be 0 (never) or more")
     seams = default_seams(
         speech_enabled=not args.no_speech,
         speech_log=args.speech_log,
@@ -55,6 +67,9 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
         page=getattr(args, "page", None),
         grade=getattr(args, "grade", 2),
         reading_speed_wpm=getattr(args, "wpm", None),
+        bus=args.bus,
+        user=args.user,
+        comfort_minutes=args.comfort_minutes,
     )
     try:
         if args.profile:

@@ -266,7 +266,16 @@ class FingerEyeApp(App[int]):
         self.backend.set_mode(mode)
 
     def action_level(self, level: int) -> None:
+        if self.answer_comfort(str(level)):
+            return  # 1-5 answer the comfort question while it waits
         self.backend.set_intensity(self.backend.state().limit_ma * level / 10)
+
+    def answer_comfort(self, text: str, via: str = "key") -> bool:
+        """Give a comfort rating to the backend when it asked for one (not every backend does)."""
+        if self.backend.state().question != "comfort":
+            return False
+        answer = getattr(self.backend, "answer_comfort", None)
+        return bool(callable(answer) and answer(text, via))
 
     def action_help_quit(self) -> None:
         # Textual only shows a silent pop-up for Control C; say it too.

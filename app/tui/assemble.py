@@ -1,12 +1,14 @@
-"""Putting the default seams together for `fingereye tui`, `fingereye demo` and the plain mode.
+"""Putting the seams together for `fingereye tui`, `fingereye demo` and the plain mode.
 
-This is the one place the lead swaps at merge time: the real presenter, profile store and
-clinician check replace the in-memory defaults here, and nothing in the screens changes.
+This is the one place that chooses implementations: :func:`default_seams` builds the real ones
+(the presenter on the glove, simulated or on an I2C bus, and speech; the session log; the
+clinician PIN of the session log), :func:`in_memory_seams` the in-memory ones tests use.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +19,7 @@ from app.tui.demo_backend import DemoReadingBackend, page_loader
 from app.tui.profiles import InMemoryProfiles, ProfileSource, TuiProfile
 from app.tui.speech_log import LoggedSpeech
 from drivers.braille_out.base import BrailleOutput, NullBraille, RecordingBraille
+from drivers.cells import Cell
 from drivers.errors import MissingDriverDependency
 from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
@@ -50,6 +53,36 @@ def open_speech(enabled: bool = True, log_path: Path | None = None) -> SpeechOut
     return LoggedSpeech(speech, log_path) if log_path else speech
 
 
+class TeeBraille(BrailleOutput):
+    """The glove, and a recording of what it was given (the hidden ``--braille-log``)."""
+
+    name = "tee"
+
+    def __init__(self, first: BrailleOutput, second: BrailleOutput) -> None:
+        self.first, self.second = first, second
+        self.description = first.description
+        self.cells_at_once = first.cells_at_once
+        self.cell_count = first.cell_count
+
+    @classmethod
+    def check(cls) -> bool:
+        return True
+
+    def show(self, cells: Sequence[Cell], text: str | None = None) -> None:
+        self.first.show(cells, text)  # the glove first: a refused cell is not recorded
+        self.second.show(cells, text)
+
+    def clear(self) -> None:
+        self.first.clear()
+        self.second.clear()
+
+    def close(self) -> None:
+        try:
+            self.first.close()
+        finally:
+            self.second.close()
+
+
 def default_seams(
     speech_enabled: bool = True,
     speech_log: Path | None = None,
@@ -57,8 +90,56 @@ def default_seams(
     page: str | Path | None = None,
     grade: int = 2,
     reading_speed_wpm: int | None = None,
+    bus: int | None = None,
+    user: str | None = None,
+    comfort_minutes: float | None = None,
 ) -> Seams:
-    """The embedded default: the sample page, in-memory profiles, the PIN from the environment."""
+    """The real parts: the presenter on the glove (the simulator unless ``bus`` is given) and
+    speech, every reading session in the log, the session log's clinician PIN."""
+    from app import paths
+    from app.tui.clinician import StoredPin
+    from app.tui.live_session import DEFAULT_COMFORT_INTERVAL_S, SessionConfig
+    from app.tui.presenter_backend import PresenterReadingBackend
+    from drivers.braille_out.glove import GloveBraille
+
+    speech = open_speech(speech_enabled, speech_log)
+    glove = GloveBraille.open(bus)
+    braille: BrailleOutput = glove
+    if braille_log:
+        braille = TeeBraille(glove, RecordingBraille(braille_log))
+    default = TuiProfile("default", braille_grade=grade)
+    if reading_speed_wpm is not None:
+        default = default.replace(reading_speed_wpm=reading_speed_wpm)
+    profiles = InMemoryProfiles([default])
+    db_path = paths.database_path()
+    comfort_s = DEFAULT_COMFORT_INTERVAL_S if comfort_minutes is None else comfort_minutes * 60
+    session = SessionConfig(
+        db_path,
+        user=user,
+        comfort_interval_s=comfort_s or None,
+        page=str(page or "sample page"),
+    )
+    backend = PresenterReadingBackend(
+        page_loader(page, grade),
+        braille,
+        speech,
+        driver=glove.driver,
+        settings=default.reading_settings(),
+        session=session,
+        glove_name="simulated" if bus is None else f"i2c-{bus}",
+    )
+    return Seams(backend, profiles, StoredPin(db_path), speech, braille)
+
+
+def in_memory_seams(
+    speech_enabled: bool = True,
+    speech_log: Path | None = None,
+    braille_log: Path | None = None,
+    page: str | Path | None = None,
+    grade: int = 2,
+    reading_speed_wpm: int | None = None,
+) -> Seams:
+    """For tests: the sample page, in-memory profiles, the PIN from the environment."""
     speech = open_speech(speech_enabled, speech_log)
     # The TUI owns the terminal, so braille never goes to it: a recording (to a file, for a
     # sighted helper or a test) or nothing, until the glove driver is merged.

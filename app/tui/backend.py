@@ -76,6 +76,7 @@ class EventKind(enum.StrEnum):
     TRACKING = "tracking"  # the follower's state changed (lost the line, found it again)
     PROFILE = "profile"
     ERROR = "error"
+    STATUS = "status"  # a silent update (the current measured on the glove, a question answered)
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,8 @@ class ReadingState:
     loaded: bool = False
     profile: str = ""
     message: str = ""  # the last error, in one line
+    flowing_ma: float | None = None  # the current the glove measured last second (None: none)
+    question: str = ""  # "comfort" while the app waits for a 1-5 comfort rating
 
     @property
     def position_label(self) -> str:
@@ -126,6 +129,12 @@ class ReadingSettings:
     intensity_ma: float
     limit_ma: float
     profile: str
+    # What the glove and speech take from the profile too (None: keep the current value).
+    ceiling_ma: float | None = None  # the clinician's ceiling (limit_ma is at most this)
+    max_session_minutes: int | None = None
+    phase_width_us: int | None = None
+    pulse_rate_hz: int | None = None
+    speech_rate_wpm: int | None = None
 
 
 @runtime_checkable

@@ -1,16 +1,22 @@
 """The clinician seam: a PIN check, and an in-memory default with a lockout.
 
-The clinician sessions issue supplies the real check (hashed PIN in the database, audit log); it
-plugs in by satisfying :class:`PinCheck`.
+:class:`StoredPin` is the real check (the session log's scrypt PIN, its lockout and audit trail);
+the in-memory ones are for tests.
 """
 
 from __future__ import annotations
 
 import hmac
+import os
+import sqlite3
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
+
+from app.sessions.access import FREE_ATTEMPTS, ClinicianAccess
+from app.sessions.errors import AccessDenied, PinLocked
+from app.sessions.schema import open_database
 
 
 @dataclass(frozen=True)
@@ -67,3 +73,55 @@ class NoClinicianPin:
         return PinResult(
             False, "clinician access is not set up on this device: set FINGEREYE_CLINICIAN_PIN"
         )
+
+
+NO_PIN_MESSAGE = (
+    "no clinician PIN is set on this device. A clinician sets one on the command line with: "
+    "fingereye sessions pin"
+)
+
+
+class StoredPin:
+    """The clinician PIN of the session log (scrypt hash, lockout and audit in the database).
+
+    Each check opens the database briefly, so a PIN set or changed with `fingereye sessions pin`
+    while the app runs counts at once, and the lockout survives a restart.
+    """
+
+    def __init__(self, db_path: str | os.PathLike[str]) -> None:
+        self._db_path = db_path
+
+    def _access(self) -> tuple[sqlite3.Connection, ClinicianAccess]:
+        conn = open_database(self._db_path)
+        return conn, ClinicianAccess(conn)
+
+    def setup_message(self) -> str | None:
+        """What to tell a user before they type anything: how a PIN is set, when none is."""
+        conn, access = self._access()
+        try:
+            return None if access.has_pin() else NO_PIN_MESSAGE
+        finally:
+            conn.close()
+
+    def verify(self, pin: str) -> PinResult:
+        conn, access = self._access()
+        try:
+            if not access.has_pin():
+                return PinResult(False, NO_PIN_MESSAGE)
+            try:
+                access.verify(pin.strip())
+            except PinLocked as exc:
+                return PinResult(False, f"locked, try again in {_seconds(exc)} seconds")
+            except AccessDenied:
+                row = conn.execute(
+                    "SELECT failed_attempts FROM clinician_pin WHERE id = 1"
+                ).fetchone()
+                left = max(0, FREE_ATTEMPTS - int(row[0] if row else 0))
+                return PinResult(False, f"wrong PIN, {left} {'try' if left == 1 else 'tries'} left")
+            return PinResult(True, "clinician access granted")
+        finally:
+            conn.close()
+
+
+def _seconds(exc: PinLocked) -> int:
+    return int(exc.retry_after_s) + 1

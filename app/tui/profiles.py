@@ -68,7 +68,14 @@ class TuiProfile:
 
     def reading_settings(self) -> ReadingSettings:
         return ReadingSettings(
-            self.output_mode, self.reading_speed_wpm, self.intensity_ma, self.limit_ma, self.name
+            self.output_mode,
+            self.reading_speed_wpm,
+            self.intensity_ma,
+            self.limit_ma,
+            self.name,
+            ceiling_ma=self.max_intensity_ma,
+            max_session_minutes=self.max_session_minutes,
+            speech_rate_wpm=self.speech_rate_wpm,
         )
 
     def summary(self) -> str:

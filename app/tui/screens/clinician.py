@@ -26,6 +26,21 @@ class ClinicianPinScreen(FingerEyeScreen):
             yield Static("", id="pin-result")
         yield KeyHint()
 
+    def on_mount(self) -> None:
+        super().on_mount()
+        setup = self._setup_message()
+        if setup:
+            self.query_one("#pin-result", Static).update(setup)
+
+    def _setup_message(self) -> str | None:
+        """How a clinician sets a PIN, when none is set (a check that knows can tell)."""
+        check = getattr(self.fe_app.pin_check, "setup_message", None)
+        return check() if callable(check) else None
+
+    def spoken_title(self) -> str:
+        setup = self._setup_message()
+        return super().spoken_title() + (f". {setup}" if setup else "")
+
     def on_input_submitted(self, event: Input.Submitted) -> None:
         event.stop()
         self._check()
