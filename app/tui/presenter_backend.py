@@ -132,6 +132,7 @@ class PresenterReadingBackend:
         self._run_done = threading.Event()
         self._run_done.set()
         self._refusal_told = False
+        self._given = False  # a word of this page has been presented (the presenter's "started")
         if driver is not None:
             driver.add_listener(self._on_glove)
         self._presenter.start()
@@ -195,6 +196,7 @@ class PresenterReadingBackend:
             fields = {"word_index": event.index, "word": event.text, "line": event.line}
             fields["cells"] = tuple(event.cells)
             if known:
+                self._given = True
                 self._change(EventKind.WORD, event.text, **fields)
         elif isinstance(event, pe.WordSpelled):
             self._change(EventKind.SPELL, ", ".join(event.text))
@@ -262,6 +264,7 @@ class PresenterReadingBackend:
             return
         with self._lock:
             self._words = words
+            self._given = False
             playing = self._state.playing and self._state.stimulation_on
         if not words:
             self._change(EventKind.LOADED, tracking=Tracking.END, loaded=True, word_count=0)
@@ -421,7 +424,17 @@ class PresenterReadingBackend:
         if st.word_index + 1 >= st.word_count:
             self._change(EventKind.LIMIT, "last word")
             return
-        self._navigate(self._presenter.next_word)
+        if self._given:
+            self._navigate(self._presenter.next_word)
+        else:
+            # The screen shows the first word as the current one before any was given; the
+            # presenter's "next" would give that first word, the user means the one after it.
+            self._navigate(lambda: self._present_once(st.word_index + 1))
+
+    def _present_once(self, index: int) -> None:
+        """Present word ``index`` once, then stay paused (the presenter's repeat of it)."""
+        self._presenter.load_page(self._page(), index + 1, play=False)
+        self._presenter.repeat_word()
 
     def previous(self) -> None:
         if self.state().word_index == 0:

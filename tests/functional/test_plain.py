@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pexpect
 
+from app.sessions.access import ClinicianAccess
+from app.sessions.schema import open_database
 from app.tui import keymap
 from tests.cli_helpers import fingereye
 
@@ -17,9 +19,20 @@ ROOT = Path(__file__).resolve().parents[2]
 PIN = "97531"
 
 
-def spawn(tmp_path: Path, *args: str) -> tuple[pexpect.spawn, Path]:
+def set_pin(home: Path, pin: str) -> None:
+    """What `fingereye sessions pin` does: the PIN's scrypt hash in the session log."""
+    conn = open_database(home / "data" / "fingereye.sqlite3")
+    try:
+        ClinicianAccess(conn).set_pin(pin)
+    finally:
+        conn.close()
+
+
+def spawn(tmp_path: Path, *args: str, pin: str | None = PIN) -> tuple[pexpect.spawn, Path]:
     log = tmp_path / "speech.jsonl"
-    env = {**os.environ, "FINGEREYE_HOME": str(tmp_path), "FINGEREYE_CLINICIAN_PIN": PIN}
+    if pin is not None:
+        set_pin(tmp_path, pin)
+    env = {**os.environ, "FINGEREYE_HOME": str(tmp_path)}
     child = pexpect.spawn(
         sys.executable,
         ["-m", "app", "tui", "--plain", "--no-speech", "--speech-log", str(log), *args],
@@ -138,6 +151,37 @@ def test_clinician_pin_then_ceiling(tmp_path: Path) -> None:
     child.expect(pexpect.EOF)
     assert PIN not in "".join(spoken(log))  # the PIN is never spoken
     assert child.before is not None and PIN not in child.before  # nor echoed on a terminal
+
+
+def test_without_a_pin_it_says_how_a_clinician_sets_one(tmp_path: Path) -> None:
+    child, log = spawn(tmp_path, pin=None)
+    send(child, "clinician")
+    child.expect_exact("A clinician sets one on the command line with: fingereye sessions pin")
+    child.sendline("quit")
+    child.expect(pexpect.EOF)
+    assert any("fingereye sessions pin" in s for s in spoken(log))
+
+
+def test_a_plain_reading_session_lands_in_the_log(tmp_path: Path) -> None:
+    child, _log = spawn(tmp_path, "--user", "ana")
+    send(child, "p")
+    child.expect_exact("word: This  ⠠⠹")
+    child.expect_exact("word: is  ⠊⠎")
+    send(child, "x")
+    child.expect_exact("emergency stop, stimulation off")
+    send(child, "quit")
+    child.expect(pexpect.EOF)
+    child.close()
+    conn = open_database(tmp_path / "data" / "fingereye.sqlite3")
+    try:
+        sessions = [tuple(r) for r in conn.execute("SELECT user, end_reason FROM sessions")]
+        words = [r[0] for r in conn.execute("SELECT word FROM words ORDER BY t_unix_s")]
+        kinds = [r[0] for r in conn.execute("SELECT kind FROM session_events")]
+    finally:
+        conn.close()
+    assert sessions == [("ana", "ended")]
+    assert words[:2] == ["This", "is"]
+    assert "emergency_stop" in kinds
 
 
 def test_profiles_and_no_self_voicing(tmp_path: Path) -> None:

@@ -189,7 +189,8 @@ def test_every_event_kind_but_words_has_something_to_say() -> None:
     from app.tui.phrases import event_phrase
 
     st = ReadingState(tracking=Tracking.LOST, word_count=3, intensity_ma=4.5)
-    silent = {EventKind.WORD, EventKind.SPELL}  # the word itself is presented
+    # The word itself is presented; STATUS only redraws (the current measured each second).
+    silent = {EventKind.WORD, EventKind.SPELL, EventKind.STATUS}
     for kind in EventKind:
         phrase = event_phrase(ReadingEvent(kind, st, "detail"))
         assert (phrase is None) == (kind in silent), kind
