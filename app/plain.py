@@ -89,6 +89,10 @@ class PlainApp:
         if event.kind is EventKind.SPELL:
             self.line(f"spelling: {event.detail}", speak=False)
             return
+        if event.kind is EventKind.STATUS:
+            if event.detail == "comfort question":  # spoken by the session's prompter itself
+                self.line("comfort: how comfortable is the stimulation? Type 1 to 5", speak=False)
+            return
         phrase = event_phrase(event)
         if phrase:
             self.line(phrase, interrupt=event.kind not in NEWS)

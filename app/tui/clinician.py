@@ -71,7 +71,7 @@ class NoClinicianPin:
 
     def verify(self, pin: str) -> PinResult:
         return PinResult(
-            False, "clinician access is not set up on this device: set FINGEREYE_CLINICIAN_PIN"
+            False, "clinician access is not set up here: no PIN was given"
         )
 
 

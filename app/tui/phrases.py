@@ -38,6 +38,11 @@ def status_phrase(state: ReadingState) -> str:
     return (
         f"{state.tracking.value}{stim}{word}, {state.position_label}, mode {state.mode.value}, "
         f"{intensity_phrase(state)} of at most {milliamps(state.limit_ma)}, {speed_phrase(state)}"
+        + (
+            f", {milliamps(state.flowing_ma)} measured on the glove"
+            if state.flowing_ma is not None and state.stimulation_on
+            else ""
+        )
     )
 
 

@@ -65,6 +65,10 @@ class ReadingScreen(FingerEyeScreen):
             status = "Reading"
         else:
             status = "Paused" if st.loaded else "Loading"
+        if st.flowing_ma is not None and st.stimulation_on:
+            status += f", {st.flowing_ma:g} mA measured on the glove"
+        if st.question == "comfort":
+            status += ". Comfort question: press 1 to 5 (5 is very comfortable)"
         self.query_one("#status", Static).update(f"Status: {status}")
         tracking = st.tracking.value + (f" ({st.message})" if st.message else "")
         self.query_one("#tracking", Static).update(f"Tracking: {tracking}")
