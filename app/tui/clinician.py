@@ -70,9 +70,7 @@ class NoClinicianPin:
     """Where no PIN has been set up: clinician access is refused, never opened by default."""
 
     def verify(self, pin: str) -> PinResult:
-        return PinResult(
-            False, "clinician access is not set up here: no PIN was given"
-        )
+        return PinResult(False, "clinician access is not set up here: no PIN was given")
 
 
 NO_PIN_MESSAGE = (
