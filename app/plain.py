@@ -265,6 +265,9 @@ class PlainApp:
         name = names[int(arg) - 1] if arg.isdigit() and 0 < int(arg) <= len(names) else arg
         profile = self.profiles.get(name)
         self.profile_name = profile.name
+        select = getattr(self.profiles, "select", None)
+        if callable(select):  # a store that remembers the device's profile starts with it
+            select(profile.name)
         self.threshold_ma, self.comfort_max_ma = profile.threshold_ma, profile.comfort_max_ma
         self.backend.apply(profile.reading_settings())
 
@@ -282,7 +285,11 @@ class PlainApp:
             threshold_ma=self.threshold_ma,
             comfort_max_ma=self.comfort_max_ma,
         )
-        self.profiles.save(profile)
+        try:
+            self.profiles.save(profile)
+        except BadInput as exc:
+            self.line(f"not saved: {exc}")
+            return
         self.backend.apply(profile.reading_settings())
         self.line(f"saved to profile {profile.name}")
 
@@ -326,7 +333,7 @@ class PlainApp:
             if value is not None:
                 changes[field] = min(value, new_max)
         updated = p.replace(**changes)
-        self.profiles.save(updated)
+        self.profiles.save(updated, clinician=True)  # clinician_unlocked: the PIN was given
         self.backend.apply(updated.reading_settings())
         self.line(
             f"saved: maximum intensity {updated.max_intensity_ma:g} milliamps, "

@@ -351,6 +351,9 @@ class FingerEyeApp(App[int]):
     def use_profile(self, name: str) -> None:
         profile = self.profiles.get(name)
         self.profile_name = name
+        select = getattr(self.profiles, "select", None)
+        if callable(select):  # a store that remembers the device's profile starts with it
+            select(name)
         self.draft_threshold_ma = profile.threshold_ma
         self.draft_comfort_max_ma = profile.comfort_max_ma
         self.backend.apply(profile.reading_settings())  # its PROFILE event is announced
@@ -364,10 +367,10 @@ class FingerEyeApp(App[int]):
                 threshold_ma=self.draft_threshold_ma,
                 comfort_max_ma=self.draft_comfort_max_ma,
             )
+            self.profiles.save(updated)
         except BadInput as exc:
             self.announce(f"not saved: {exc}")
             return
-        self.profiles.save(updated)
         self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
         self.announce(f"saved to profile {updated.name}")
@@ -386,7 +389,7 @@ class FingerEyeApp(App[int]):
         updated = profile.replace(
             max_intensity_ma=max_intensity_ma, max_session_minutes=max_session_minutes, **lowered
         )
-        self.profiles.save(updated)
+        self.profiles.save(updated, clinician=True)  # only reachable after the PIN
         self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
         return (

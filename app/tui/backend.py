@@ -133,8 +133,10 @@ class ReadingSettings:
     ceiling_ma: float | None = None  # the clinician's ceiling (limit_ma is at most this)
     max_session_minutes: int | None = None
     phase_width_us: int | None = None
-    pulse_rate_hz: int | None = None
+    pulse_rate_hz: float | None = None
     speech_rate_wpm: int | None = None
+    speech_volume: float | None = None
+    speech_voice: str | None = None
 
 
 @runtime_checkable

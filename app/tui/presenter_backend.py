@@ -38,13 +38,33 @@ from drivers.cells import Cell
 from drivers.glove import events as ge
 from drivers.glove.driver import GloveDriver
 from drivers.glove.errors import GloveError, StimulationStopped
-from drivers.glove.settings import SettingsError
+from drivers.glove.settings import SettingsError, StimulationSettings
 from drivers.speech.base import SpeechOutput
 
 log = logging.getLogger(__name__)
 
 WordLoader = Callable[[], Sequence[DemoWord]]
 TICK_S = 1.0  # limits and comfort questions are checked once a second
+
+
+def glove_settings(base: StimulationSettings, settings: ReadingSettings) -> StimulationSettings:
+    """The glove's limits and timing for a profile (raises ``SettingsError`` out of range).
+
+    The profile's limit (its comfort maximum, never above the ceiling) is the driver's profile
+    intensity, the clinician's ceiling its ceiling. A pulse rate too slow for the driver's
+    bursts gets fewer pulses per burst, so a burst still fits in its period.
+    """
+    limit = min(settings.limit_ma, HARDWARE_MAX_MA)
+    ceiling = min(settings.ceiling_ma or limit, HARDWARE_MAX_MA)
+    stim = dataclasses.replace(base, profile_intensity_ma=limit, clinician_ceiling_ma=ceiling)
+    if settings.phase_width_us is not None:
+        stim = dataclasses.replace(stim, phase_width_us=int(settings.phase_width_us))
+    if settings.pulse_rate_hz is not None:
+        rate_hz = max(1, round(settings.pulse_rate_hz))
+        most = StimulationSettings().burst_pulses  # the default, not a previous profile's
+        pulses = max(1, min(most, rate_hz // base.burst_rate_hz))
+        stim = dataclasses.replace(stim, pulse_rate_hz=rate_hz, burst_pulses=pulses)
+    return stim
 
 
 class GuardedBraille(BrailleOutput):
@@ -497,26 +517,22 @@ class PresenterReadingBackend:
 
     def _apply_quietly(self, settings: ReadingSettings) -> None:
         limit = min(settings.limit_ma, HARDWARE_MAX_MA)
-        ceiling = min(settings.ceiling_ma or limit, HARDWARE_MAX_MA)
         intensity = min(settings.intensity_ma, limit)
         if self._driver is not None:
-            stim = dataclasses.replace(
-                self._driver.settings,
-                profile_intensity_ma=limit,
-                clinician_ceiling_ma=ceiling,
-            )
-            if settings.phase_width_us is not None:
-                stim = dataclasses.replace(stim, phase_width_us=settings.phase_width_us)
-            if settings.pulse_rate_hz is not None:
-                stim = dataclasses.replace(stim, pulse_rate_hz=settings.pulse_rate_hz)
+            stim = glove_settings(self._driver.settings, settings)
             self._driver.update_settings(stim)
             intensity = round(self._driver.set_intensity(intensity, "settings"), 3)
             limit = self._driver.limit_ma
         mode = ReadingMode(settings.mode)
         self._presenter.set_mode(mode.value)
         self._presenter.set_speed(settings.speed_wpm)
-        if settings.speech_rate_wpm is not None:
-            self._presenter.set_speech(rate_wpm=settings.speech_rate_wpm)
+        if any(
+            v is not None
+            for v in (settings.speech_rate_wpm, settings.speech_volume, settings.speech_voice)
+        ):
+            self._presenter.set_speech(
+                settings.speech_rate_wpm, settings.speech_volume, settings.speech_voice
+            )
         self._settings = settings
         self._set(
             mode=mode,

@@ -35,6 +35,11 @@ class TuiProfile:
     comfort_max_ma: float | None = None  # the user's measured comfort maximum
     max_intensity_ma: float = 6.0  # clinician ceiling; the user cannot raise it
     max_session_minutes: int = 30  # clinician ceiling
+    # For the glove and speech; None keeps what they have (the in-memory profiles set none).
+    phase_width_us: int | None = None
+    pulse_rate_hz: float | None = None
+    speech_volume: float | None = None
+    speech_voice: str | None = None
 
     def __post_init__(self) -> None:
         if not self.name.strip():
@@ -75,7 +80,11 @@ class TuiProfile:
             self.name,
             ceiling_ma=self.max_intensity_ma,
             max_session_minutes=self.max_session_minutes,
+            phase_width_us=self.phase_width_us,
+            pulse_rate_hz=self.pulse_rate_hz,
             speech_rate_wpm=self.speech_rate_wpm,
+            speech_volume=self.speech_volume,
+            speech_voice=self.speech_voice,
         )
 
     def summary(self) -> str:
@@ -98,8 +107,9 @@ class ProfileSource(Protocol):
         """The named profile; raises :class:`app.errors.BadInput` if there is none."""
         ...
 
-    def save(self, profile: TuiProfile) -> None:
-        """Store a changed profile atomically."""
+    def save(self, profile: TuiProfile, clinician: bool = False) -> None:
+        """Store a changed profile atomically; ceilings change only with ``clinician`` (the
+        Clinician screen, after the PIN). Raises :class:`app.errors.BadInput` when refused."""
         ...
 
     def default_name(self) -> str: ...
@@ -128,7 +138,7 @@ class InMemoryProfiles:
                 known = ", ".join(self._profiles)
                 raise BadInput(f"no profile named {name!r} (known: {known})") from None
 
-    def save(self, profile: TuiProfile) -> None:
+    def save(self, profile: TuiProfile, clinician: bool = False) -> None:
         with self._lock:
             self._profiles[profile.name] = profile
 

@@ -301,3 +301,33 @@ async def test_tui_keys_on_the_simulated_glove(tmp_path: Path) -> None:
     assert [tuple(s) for s in sessions] == [("Ana", "ended")]
     assert words >= 1
     assert "emergency_stop" in kinds
+
+
+def test_a_profile_sets_the_gloves_ceiling_phase_width_and_pulse_rate(rig: Rig) -> None:
+    rig.backend.start()
+    rig.wait_for(lambda: rig.glove.plateau_ma(0.3) > 0.8)
+    rig.backend.apply(
+        ReadingSettings(
+            ReadingMode.BRAILLE,
+            120,
+            2.0,
+            1.5,
+            "ben",
+            ceiling_ma=2.0,
+            phase_width_us=200,
+            pulse_rate_hz=50.0,
+        )
+    )
+    st = rig.backend.state()
+    assert (st.profile, st.intensity_ma, st.limit_ma) == ("ben", 1.5, 1.5)  # comfort max holds
+    s = rig.glove.driver.settings
+    assert (s.phase_width_us, s.pulse_rate_hz, s.clinician_ceiling_ma) == (200, 50, 2.0)
+    time.sleep(1.0)
+    now = time.monotonic()
+    records = rig.glove.sim.pulse_records(now - 0.6, now)
+    assert records and rig.glove.driver.fault is None
+    # 200 us phases as set: each pulse is 2 x 200 us + gap and tail long
+    assert min(r.wave.duration_us for r in records) >= 400
+    assert 1.2 <= rig.glove.plateau_ma() <= 1.5 + 1e-6
+    rig.backend.set_intensity(9.0)
+    assert rig.backend.state().intensity_ma == 1.5
