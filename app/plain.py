@@ -20,6 +20,7 @@ from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
 from app.tui.clinician import PinCheck
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, status_phrase
 from app.tui.profiles import ProfileSource
+from app.tui.voice_seam import VoiceSeam
 from drivers.cells import to_unicode
 from drivers.speech.base import SpeechOutput
 
@@ -50,7 +51,9 @@ class PlainApp:
         *,
         profile_name: str | None = None,
         self_voicing: bool = True,
+        voice: VoiceSeam | None = None,
     ) -> None:
+        self.voice = voice
         self.backend = backend
         self.profiles = profiles
         self.pin_check = pin_check
@@ -114,6 +117,8 @@ class PlainApp:
             "Finger-Eye, plain mode. Reading. Type a command and Enter: p reads, "
             "help lists every command, quit ends."
         )
+        if self.voice is not None:
+            self.voice.start()
         code = ExitCode.OK
         try:
             while not self._quit:
@@ -125,6 +130,8 @@ class PlainApp:
             self.backend.emergency_stop()
             code = ExitCode.INTERRUPTED
         finally:
+            if self.voice is not None:
+                self.voice.close()
             self._stop.set()
             unsubscribe()
             for w in workers:
@@ -160,6 +167,7 @@ class PlainApp:
             "clinician": lambda _a: self.clinician(),
             "where": lambda _a: self.line(f"{self.screen} screen. {status_phrase(b.state())}"),
             "voice": lambda _a: self.toggle_voice(),
+            "talk": lambda _a: self.talk(),
             "stop": lambda _a: b.emergency_stop(),
             "back": lambda _a: self.go("reading"),
             "quit": lambda _a: self.quit(),
@@ -339,6 +347,19 @@ class PlainApp:
             f"saved: maximum intensity {updated.max_intensity_ma:g} milliamps, "
             f"maximum session {updated.max_session_minutes} minutes"
         )
+
+    def talk(self) -> None:
+        if self.voice is None:
+            self.line("voice control is off in this run")
+            return
+        problem = self.voice.push_to_talk()
+        if problem:
+            self.line(problem)
+        # Listening: nothing is said, so the microphone hears the user rather than the app.
+
+    def notice(self, text: str) -> None:
+        """News from any thread (no microphone), printed and spoken in its turn."""
+        self.line(text, interrupt=False)
 
     def lock(self) -> None:
         self.clinician_unlocked = False

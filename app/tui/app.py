@@ -22,7 +22,7 @@ from app.tui import keymap
 from app.tui.announcer import Announcer
 from app.tui.backend import EventKind, ReadingBackend, ReadingEvent
 from app.tui.clinician import PinCheck
-from app.tui.messages import SettingChanged, StateChanged
+from app.tui.messages import Notice, SettingChanged, StateChanged
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
 from app.tui.profiles import ProfileSource, TuiProfile
 from app.tui.screens.base import FingerEyeScreen
@@ -31,6 +31,7 @@ from app.tui.screens.comfort import ComfortScreen
 from app.tui.screens.help import HelpScreen
 from app.tui.screens.profiles import ProfilesScreen
 from app.tui.screens.reading import ReadingScreen
+from app.tui.voice_seam import VoiceSeam
 from app.tui.widgets.controls import spoken_for
 from drivers.speech.base import SpeechOutput
 
@@ -80,8 +81,10 @@ class FingerEyeApp(App[int]):
         profile_name: str | None = None,
         self_voicing: bool = True,
         show_cursor: bool = True,
+        voice: VoiceSeam | None = None,
     ) -> None:
         super().__init__()
+        self.voice = voice
         if self.no_color:
             # Textual greys colours out under NO_COLOR; the convention is no colour codes at all.
             self._filters = [NoColor() if isinstance(f, Monochrome) else f for f in self._filters]
@@ -120,6 +123,8 @@ class FingerEyeApp(App[int]):
         self.push_screen(ReadingScreen())
         self.load_page()
         self.present_words()
+        if self.voice is not None:
+            self.voice.start()
 
     @work(thread=True, name="load-page", exit_on_error=False)
     def load_page(self) -> None:
@@ -133,6 +138,8 @@ class FingerEyeApp(App[int]):
         self._stop_reading.set()
 
     def on_unmount(self) -> None:
+        if self.voice is not None:
+            self.voice.close()
         self.stop_reading()
         self._unsubscribe()
         self.announcer.close()
@@ -276,6 +283,25 @@ class FingerEyeApp(App[int]):
             return False
         answer = getattr(self.backend, "answer_comfort", None)
         return bool(callable(answer) and answer(text, via))
+
+    def action_push_to_talk(self) -> None:
+        if self.voice is None:
+            self.announce("voice control is off in this run")
+            return
+        problem = self.voice.push_to_talk()
+        if problem:
+            self.announce(problem)
+        # Listening: the app keeps quiet so the microphone hears the user, not the app.
+
+    def notice(self, text: str) -> None:
+        """News from any thread (e.g. no microphone), spoken in its turn."""
+        self.post_message(Notice(text))
+
+    def on_notice(self, message: Notice) -> None:
+        if self._announced_screen is None and not self._spoke_title:
+            self._held_news.append(message.text)
+        else:
+            self.announcer.say(message.text, interrupt=False)
 
     def action_help_quit(self) -> None:
         # Textual only shows a silent pop-up for Control C; say it too.

@@ -55,6 +55,14 @@ GLOBAL_KEYS: tuple[Key, ...] = (
         aliases=("self-voicing",),
     ),
     Key(
+        "talk",
+        "f8",
+        "app.push_to_talk",
+        "Voice: listen for one spoken command (stop is always heard)",
+        "F8",
+        aliases=("listen",),
+    ),
+    Key(
         "stop",
         "ctrl+x,f12",
         "app.emergency_stop",

@@ -22,3 +22,11 @@ class SettingChanged(Message):
         super().__init__()
         self.setting_id = setting_id
         self.step = step
+
+
+class Notice(Message):
+    """News from a helper thread (voice control unavailable), said in its turn."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__()
+        self.text = text

@@ -1,0 +1,22 @@
+"""The voice seam the TUI and the plain mode use: push-to-talk and closing.
+
+:class:`app.tui.voice_control.VoiceControl` is the real one (the voice listener on the
+microphone); the app runs without one (no voice) as well.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+
+@runtime_checkable
+class VoiceSeam(Protocol):
+    def start(self) -> None:
+        """Start listening in the background (loading the recogniser takes a moment)."""
+        ...
+
+    def push_to_talk(self) -> str | None:
+        """Listen for the next command; returns what to tell the user when it cannot."""
+        ...
+
+    def close(self) -> None: ...
