@@ -118,7 +118,7 @@ class PlainApp:
             "help lists every command, quit ends."
         )
         if self.voice is not None:
-            self.voice.start()
+            self.voice.start(self.notice)
         code = ExitCode.OK
         try:
             while not self._quit:

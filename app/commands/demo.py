@@ -14,8 +14,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="read the bundled sample page to the glove and speech")
     p.add_argument("--headless", action="store_true", help="no full-screen interface")
     p.add_argument("--seconds", type=float, help="stop after this many seconds (headless)")
-    p.add_argument("--wpm", type=int, default=60, help="reading speed in words per minute")
-    p.add_argument("--grade", type=int, choices=[1, 2], default=2)
+    p.add_argument(
+        "--wpm", type=int, help="reading speed in words per minute (default: the profile's, or 60)"
+    )
+    p.add_argument(
+        "--grade", type=int, choices=[1, 2], help="braille grade (default: the profile's, or 2)"
+    )
     p.add_argument("--no-speech", action="store_true", help="braille only")
     p.add_argument("--page", help="read this page image instead of the sample")
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end (headless)")
@@ -24,7 +28,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> ExitCode:
-    if not 10 <= args.wpm <= 400:
+    if args.wpm is not None and not 10 <= args.wpm <= 400:
         raise BadInput(f"reading speed {args.wpm} wpm is outside 10-400")
     if args.seconds is not None and args.seconds <= 0:
         raise BadInput("--seconds must be positive")
@@ -42,6 +46,8 @@ def run(args: argparse.Namespace) -> ExitCode:
 def run_headless(args: argparse.Namespace) -> ExitCode:
     """The non-TUI run: the page's words to the (simulated) glove and to speech, each word's
     braille shown on stdout for a sighted helper, and the session in the log."""
+    args.wpm = args.wpm or 60
+    args.grade = args.grade or 2
     from app import paths
     from app.demo import page_words, run_demo, sample_page_path, word_printer
     from app.presenter import PresenterSettings

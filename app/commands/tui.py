@@ -33,6 +33,14 @@ def add_interface_options(p: argparse.ArgumentParser, no_speech: bool = True) ->
         metavar="N",
         help="ask for a comfort rating every N minutes while reading (default 10; 0: never)",
     )
+    p.add_argument(
+        "--no-voice", action="store_true", help="no voice control (the microphone stays off)"
+    )
+    p.add_argument(
+        "--always-listening",
+        action="store_true",
+        help="act on every spoken command, not only after the push-to-talk key F8",
+    )
     p.add_argument("--speech-log", type=Path, help=argparse.SUPPRESS)  # benchmarks and tests
     p.add_argument("--braille-log", type=Path, help=argparse.SUPPRESS)
 
@@ -65,15 +73,16 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
         speech_log=args.speech_log,
         braille_log=args.braille_log,
         page=getattr(args, "page", None),
-        grade=getattr(args, "grade", 2),
+        grade=getattr(args, "grade", None),
         reading_speed_wpm=getattr(args, "wpm", None),
         bus=args.bus,
         user=args.user,
         comfort_minutes=args.comfort_minutes,
+        profile_name=args.profile,  # unknown: a one-line error, before the screen is taken
+        voice=not args.no_voice,
+        always_listening=args.always_listening,
     )
     try:
-        if args.profile:
-            seams.profiles.get(args.profile)  # a one-line error, before the screen is taken
         if args.plain:
             from app.plain import PlainApp
 
@@ -84,6 +93,7 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
                 seams.speech,
                 profile_name=args.profile,
                 self_voicing=not args.no_self_voicing,
+                voice=seams.voice,
             )
             return ExitCode(plain.run(sys.stdin, sys.stdout))
         from app.tui.app import FingerEyeApp
@@ -95,6 +105,7 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
             seams.speech,
             profile_name=args.profile,
             self_voicing=not args.no_self_voicing,
+            voice=seams.voice,
         )
         code = app.run()
         return ExitCode(code or 0)

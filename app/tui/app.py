@@ -124,7 +124,7 @@ class FingerEyeApp(App[int]):
         self.load_page()
         self.present_words()
         if self.voice is not None:
-            self.voice.start()
+            self.voice.start(self.notice)
 
     @work(thread=True, name="load-page", exit_on_error=False)
     def load_page(self) -> None:

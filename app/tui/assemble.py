@@ -11,19 +11,26 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
+from app.errors import BadInput
 from app.output import warn
 from app.tui.backend import ReadingBackend
 from app.tui.clinician import InMemoryPin, NoClinicianPin, PinCheck
 from app.tui.demo_backend import DemoReadingBackend, page_loader
 from app.tui.profiles import InMemoryProfiles, ProfileSource, TuiProfile
 from app.tui.speech_log import LoggedSpeech
+from app.tui.voice_seam import VoiceSeam
 from drivers.braille_out.base import BrailleOutput, NullBraille, RecordingBraille
 from drivers.cells import Cell
 from drivers.errors import MissingDriverDependency
 from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
 PIN_ENV = "FINGEREYE_CLINICIAN_PIN"
+
+
+class Closable(Protocol):
+    def close(self) -> None: ...
 
 
 @dataclass
@@ -33,11 +40,19 @@ class Seams:
     pin_check: PinCheck
     speech: SpeechOutput
     braille: BrailleOutput
+    voice: VoiceSeam | None = None
+    store: Closable | None = None  # the profile store's connection
 
     def close(self) -> None:
-        self.backend.close()
-        self.speech.close()
-        self.braille.close()
+        try:
+            if self.voice is not None:
+                self.voice.close()
+            self.backend.close()
+            self.speech.close()
+        finally:
+            self.braille.close()  # the glove: every electrode at zero, whatever happened
+            if self.store is not None:
+                self.store.close()
 
 
 def open_speech(enabled: bool = True, log_path: Path | None = None) -> SpeechOutput:
@@ -88,30 +103,51 @@ def default_seams(
     speech_log: Path | None = None,
     braille_log: Path | None = None,
     page: str | Path | None = None,
-    grade: int = 2,
+    grade: int | None = None,
     reading_speed_wpm: int | None = None,
     bus: int | None = None,
     user: str | None = None,
     comfort_minutes: float | None = None,
+    profile_name: str | None = None,
+    voice: bool = True,
+    always_listening: bool = False,
 ) -> Seams:
-    """The real parts: the presenter on the glove (the simulator unless ``bus`` is given) and
-    speech, every reading session in the log, the session log's clinician PIN."""
+    """The real parts: the device's profiles, the presenter on the glove (the simulator unless
+    ``bus`` is given) and speech, every reading session in the log, the session log's clinician
+    PIN, and voice control on the microphone.
+
+    An unknown ``profile_name`` or a profile the glove cannot take raises ``BadInput`` before
+    anything is opened.
+    """
     from app import paths
+    from app.presenter import PresenterSettings
     from app.tui.clinician import StoredPin
     from app.tui.live_session import DEFAULT_COMFORT_INTERVAL_S, SessionConfig
-    from app.tui.presenter_backend import PresenterReadingBackend
+    from app.tui.presenter_backend import PresenterReadingBackend, glove_settings
+    from app.tui.store_profiles import StoreProfiles
     from drivers.braille_out.glove import GloveBraille
+    from drivers.glove.settings import SettingsError, StimulationSettings
 
+    db_path = paths.database_path()
+    overrides = {} if reading_speed_wpm is None else {"reading_speed_wpm": reading_speed_wpm}
+    profiles = StoreProfiles(db_path, overrides)
+    try:
+        default = profiles.default_name()  # a device without profiles gets "default" here
+        name = profile_name or default
+        profile = profiles.get(name)  # BadInput: one line, exit 5
+        settings = profile.reading_settings()
+        try:
+            stim = glove_settings(StimulationSettings(), settings)
+        except SettingsError as exc:
+            raise BadInput(f"profile {name}: {exc}") from None
+    except BaseException:
+        profiles.close()
+        raise
     speech = open_speech(speech_enabled, speech_log)
-    glove = GloveBraille.open(bus)
+    glove = GloveBraille.open(bus, stim)
     braille: BrailleOutput = glove
     if braille_log:
         braille = TeeBraille(glove, RecordingBraille(braille_log))
-    default = TuiProfile("default", braille_grade=grade)
-    if reading_speed_wpm is not None:
-        default = default.replace(reading_speed_wpm=reading_speed_wpm)
-    profiles = InMemoryProfiles([default])
-    db_path = paths.database_path()
     comfort_s = DEFAULT_COMFORT_INTERVAL_S if comfort_minutes is None else comfort_minutes * 60
     session = SessionConfig(
         db_path,
@@ -119,16 +155,31 @@ def default_seams(
         comfort_interval_s=comfort_s or None,
         page=str(page or "sample page"),
     )
+    presenter_settings = PresenterSettings(
+        mode=settings.mode.value,
+        reading_speed_wpm=settings.speed_wpm,
+        grade=grade or profile.braille_grade,
+        code=profile.braille_code,
+        speech_rate_wpm=profile.speech_rate_wpm,
+        speech_volume=profile.speech_volume if profile.speech_volume is not None else 1.0,
+        speech_voice=profile.speech_voice,
+    )
     backend = PresenterReadingBackend(
-        page_loader(page, grade),
+        page_loader(page, grade or profile.braille_grade, profile.braille_code),
         braille,
         speech,
         driver=glove.driver,
-        settings=default.reading_settings(),
+        settings=settings,
+        presenter_settings=presenter_settings,
         session=session,
         glove_name="simulated" if bus is None else f"i2c-{bus}",
     )
-    return Seams(backend, profiles, StoredPin(db_path), speech, braille)
+    voice_control: VoiceSeam | None = None
+    if voice:
+        from app.tui.voice_control import VoiceControl
+
+        voice_control = VoiceControl(backend, speech, always_listening=always_listening)
+    return Seams(backend, profiles, StoredPin(db_path), speech, braille, voice_control, profiles)
 
 
 def in_memory_seams(

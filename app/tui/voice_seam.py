@@ -6,13 +6,15 @@ microphone); the app runs without one (no voice) as well.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 
 @runtime_checkable
 class VoiceSeam(Protocol):
-    def start(self) -> None:
-        """Start listening in the background (loading the recogniser takes a moment)."""
+    def start(self, notify: Callable[[str], None]) -> None:
+        """Start listening in the background (loading the recogniser takes a moment);
+        ``notify`` says news to the user (no microphone) from any thread."""
         ...
 
     def push_to_talk(self) -> str | None:

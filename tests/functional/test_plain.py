@@ -13,6 +13,8 @@ import pexpect
 from app.sessions.access import ClinicianAccess
 from app.sessions.schema import open_database
 from app.tui import keymap
+from profiles.model import Profile
+from profiles.store import ProfileStore, Role
 from tests.cli_helpers import fingereye
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -28,10 +30,23 @@ def set_pin(home: Path, pin: str) -> None:
         conn.close()
 
 
-def spawn(tmp_path: Path, *args: str, pin: str | None = PIN) -> tuple[pexpect.spawn, Path]:
+def add_profile(home: Path) -> None:
+    """The device's profile as a clinician set it up: 2 mA, comfortable up to the 6 mA ceiling."""
+    with ProfileStore.open(home / "data" / "fingereye.sqlite3") as store:
+        store.create(
+            Profile("default", intensity_ma=2.0, comfort_max_ma=6.0, max_intensity_ma=6.0),
+            role=Role.CLINICIAN,
+        )
+
+
+def spawn(
+    tmp_path: Path, *args: str, pin: str | None = PIN, profile: bool = True
+) -> tuple[pexpect.spawn, Path]:
     log = tmp_path / "speech.jsonl"
     if pin is not None:
         set_pin(tmp_path, pin)
+    if profile:
+        add_profile(tmp_path)
     env = {**os.environ, "FINGEREYE_HOME": str(tmp_path)}
     child = pexpect.spawn(
         sys.executable,
@@ -192,7 +207,7 @@ def test_profiles_and_no_self_voicing(tmp_path: Path) -> None:
     send(child, "profile 1")
     child.expect_exact("profile default: mode braille, speed 60 words per minute")
     send(child, "profile nobody")
-    child.expect_exact("no profile named 'nobody' (known: default)")
+    child.expect_exact("no profile named 'nobody' (profiles: default)")
     child.sendline("quit")
     child.expect(pexpect.EOF)
     assert not log.exists() or spoken(log) == []
@@ -208,4 +223,4 @@ def test_plain_mode_reads_lines_from_a_pipe_too() -> None:
 def test_plain_mode_unknown_profile_is_exit_5() -> None:
     run = fingereye("tui", "--plain", "--profile", "nobody", timeout=60)
     assert run.code == 5
-    assert run.err.strip() == "fingereye: no profile named 'nobody' (known: default)"
+    assert run.err.strip() == "fingereye: no profile named 'nobody' (profiles: default)"

@@ -1,0 +1,155 @@
+"""Voice control of the reading backend: the voice listener's commands as the keys' actions.
+
+"stop" is always active (the listener delivers it in every mode, even while the app speaks) and
+goes straight to the backend's emergency stop from the listener's thread. Every other command
+does what its key does. Push-to-talk opens a window for the next command (F8, or ``talk`` in the
+plain mode); with no microphone, voice control says so once and the app works by keyboard.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+
+from app.tui.backend import ReadingBackend, ReadingMode
+from app.voice import commands as vc
+from app.voice.listener import VoiceListener
+from app.voice.recognizer import Heard
+from drivers.audio_in import AudioSource, NullSource, open_source
+from drivers.speech.base import SpeechOutput
+
+log = logging.getLogger(__name__)
+
+NO_MICROPHONE = "No microphone found: voice control is off. Every command works from the keyboard."
+SPEED_STEP_WPM = 10
+
+
+def act_on(backend: ReadingBackend, action: vc.VoiceAction, via: str = "voice") -> bool:
+    """Do what a voice command asks, as its key would; False for one with nothing to do here."""
+    st = backend.state()
+    if isinstance(action, vc.EmergencyStop):
+        stop = backend.emergency_stop
+        try:
+            stop(source="voice")  # type: ignore[call-arg]
+        except TypeError:  # a backend whose stop takes no source
+            stop()
+    elif isinstance(action, vc.Resume):
+        backend.start()
+    elif isinstance(action, vc.Pause):
+        backend.pause()
+    elif isinstance(action, vc.IntensityStep):
+        (backend.stronger if action.step > 0 else backend.weaker)()
+    elif isinstance(action, vc.IntensityLevel):
+        answer = getattr(backend, "answer_comfort", None)
+        if (
+            st.question == "comfort"
+            and action.level <= 5
+            and callable(answer)
+            and answer(str(action.level), via)
+        ):
+            return True  # 1-5 answer the comfort question while it waits
+        backend.set_intensity(st.limit_ma * action.level / 10)
+    elif isinstance(action, vc.SpeedStep):
+        backend.set_speed(st.speed_wpm + SPEED_STEP_WPM * action.step)
+    elif isinstance(action, vc.SetOutputMode):
+        backend.set_mode(ReadingMode(action.mode))
+    elif isinstance(action, vc.Repeat):
+        backend.repeat()
+    elif isinstance(action, vc.Spell):
+        backend.spell()
+    elif isinstance(action, vc.Navigate):
+        moves: dict[str, Callable[[], None]] = {
+            "next": backend.next,
+            "right": backend.next,
+            "back": backend.previous,
+            "left": backend.previous,
+            "front": backend.repeat,
+        }
+        move = moves.get(action.direction)
+        if move is None:
+            return False
+        move()
+    else:
+        return False  # yes/no: no question in reading asks for them
+    return True
+
+
+class VoiceControl:
+    """The voice listener hooked to a backend, started in the background.
+
+    Loading the recogniser (pocketsphinx and its model) takes a moment, so it happens on a
+    thread of its own; push-to-talk before it is ready says so.
+    """
+
+    def __init__(
+        self,
+        backend: ReadingBackend,
+        speech: SpeechOutput,
+        source: AudioSource | None = None,
+        always_listening: bool = False,
+        listener_factory: Callable[..., VoiceListener] = VoiceListener,
+    ) -> None:
+        self.backend = backend
+        self.speech = speech
+        self.notify: Callable[[str], None] = lambda _text: None
+        self.source = source
+        self.always_listening = always_listening
+        self.listener: VoiceListener | None = None
+        self.available = True
+        self._factory = listener_factory
+        self._ready = threading.Event()
+        self._closed = False
+        self._lock = threading.Lock()
+
+    def start(self, notify: Callable[[str], None]) -> None:
+        self.notify = notify
+        threading.Thread(target=self._open, name="voice-open", daemon=True).start()
+
+    def _open(self) -> None:
+        try:
+            source = self.source or open_source()
+            if isinstance(source, NullSource):
+                self.available = False
+                self.notify(NO_MICROPHONE)
+                return
+            listener = self._factory(
+                source,
+                self._on_command,
+                speech=self.speech,
+                always_listening=self.always_listening,
+            )
+            with self._lock:
+                if self._closed:
+                    source.close()
+                    return
+                self.listener = listener
+            listener.start()
+        except Exception as exc:  # voice is an extra: the keyboard still does everything
+            log.exception("voice control could not start")
+            self.available = False
+            self.notify(f"Voice control is off: {exc}")
+        finally:
+            self._ready.set()
+
+    def wait_ready(self, timeout_s: float = 10.0) -> bool:
+        return self._ready.wait(timeout_s)
+
+    def _on_command(self, heard: Heard) -> None:
+        act_on(self.backend, heard.action)
+
+    def push_to_talk(self) -> str | None:
+        """Listen for the next command; returns what to tell the user when it cannot."""
+        if not self._ready.is_set():
+            return "voice control is still starting"
+        if not self.available or self.listener is None:
+            return NO_MICROPHONE
+        self.listener.push_to_talk()
+        return None
+
+    def close(self) -> None:
+        with self._lock:
+            self._closed = True
+            listener, self.listener = self.listener, None
+        if listener is not None:
+            listener.close()
