@@ -143,6 +143,11 @@ def default_seams(
     except BaseException:
         profiles.close()
         raise
+    voice_parts = None
+    if voice:
+        from app.tui.voice_control import prepare_voice
+
+        voice_parts = prepare_voice()  # its recogniser loads in a process of its own
     speech = open_speech(speech_enabled, speech_log)
     glove = GloveBraille.open(bus, stim)
     braille: BrailleOutput = glove
@@ -175,10 +180,17 @@ def default_seams(
         glove_name="simulated" if bus is None else f"i2c-{bus}",
     )
     voice_control: VoiceSeam | None = None
-    if voice:
+    if voice_parts is not None:
         from app.tui.voice_control import VoiceControl
 
-        voice_control = VoiceControl(backend, speech, always_listening=always_listening)
+        source, recognizer = voice_parts
+        voice_control = VoiceControl(
+            backend,
+            speech,
+            source=source,
+            always_listening=always_listening,
+            recognizer=recognizer,
+        )
     return Seams(backend, profiles, StoredPin(db_path), speech, braille, voice_control, profiles)
 
 

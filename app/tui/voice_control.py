@@ -11,11 +11,15 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable
+from typing import Protocol, cast
+
+import numpy as np
 
 from app.tui.backend import ReadingBackend, ReadingMode
+from app.tui.voice_process import ProcessRecognizer
 from app.voice import commands as vc
 from app.voice.listener import VoiceListener
-from app.voice.recognizer import Heard
+from app.voice.recognizer import CommandRecognizer, Decision, Heard
 from drivers.audio_in import AudioSource, NullSource, open_source
 from drivers.speech.base import SpeechOutput
 
@@ -75,11 +79,28 @@ def act_on(backend: ReadingBackend, action: vc.VoiceAction, via: str = "voice") 
     return True
 
 
+class Recognizer(Protocol):
+    def decode(self, samples: np.ndarray) -> Decision: ...
+
+
+def prepare_voice(enabled: bool = True) -> tuple[AudioSource, Recognizer | None]:
+    """The microphone, and a recogniser (in its own process) when there is one to hear.
+
+    The recogniser runs in a child process (:mod:`app.tui.voice_process`): pocketsphinx holds
+    Python's interpreter lock while it loads and decodes, longer than the glove board's 100 ms
+    watchdog, whose heartbeat is a Python thread in this process.
+    """
+    source: AudioSource = open_source() if enabled else NullSource()
+    if isinstance(source, NullSource):
+        return source, None
+    return source, ProcessRecognizer()
+
+
 class VoiceControl:
     """The voice listener hooked to a backend, started in the background.
 
-    Loading the recogniser (pocketsphinx and its model) takes a moment, so it happens on a
-    thread of its own; push-to-talk before it is ready says so.
+    Give it the recogniser :func:`prepare_voice` made (in its own process); without one the
+    listener loads pocketsphinx in this process, which is only safe with no glove armed.
     """
 
     def __init__(
@@ -88,6 +109,7 @@ class VoiceControl:
         speech: SpeechOutput,
         source: AudioSource | None = None,
         always_listening: bool = False,
+        recognizer: Recognizer | None = None,
         listener_factory: Callable[..., VoiceListener] = VoiceListener,
     ) -> None:
         self.backend = backend
@@ -95,6 +117,7 @@ class VoiceControl:
         self.notify: Callable[[str], None] = lambda _text: None
         self.source = source
         self.always_listening = always_listening
+        self.recognizer = recognizer
         self.listener: VoiceListener | None = None
         self.available = True
         self._factory = listener_factory
@@ -118,6 +141,8 @@ class VoiceControl:
                 self._on_command,
                 speech=self.speech,
                 always_listening=self.always_listening,
+                # The listener only calls decode(): a ProcessRecognizer stands in for it.
+                recognizer=cast("CommandRecognizer | None", self.recognizer),
             )
             with self._lock:
                 if self._closed:
@@ -153,3 +178,6 @@ class VoiceControl:
             listener, self.listener = self.listener, None
         if listener is not None:
             listener.close()
+        close = getattr(self.recognizer, "close", None)
+        if callable(close):
+            close()
