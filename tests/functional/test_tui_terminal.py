@@ -118,10 +118,8 @@ def test_keys_in_a_real_terminal_change_the_screen_and_are_spoken(
     tmux, log = tmux_tui
     tmux.keys("Tab", "Tab", "Tab", "Tab", "Tab", "Tab", "Tab", "Tab")  # Intensity
     eventually(lambda: "Intensity" in tmux.text_at_cursor(12), "the cursor on Intensity")
-    tmux.keys("Right")
-    eventually(
-        lambda: any("Intensity: 2.5 mA" in line for line in tmux.lines()), "2.5 mA on screen"
-    )
+    tmux.keys("Right")  # the device's default profile starts at 1.5 mA
+    eventually(lambda: any("Intensity: 2 mA" in line for line in tmux.lines()), "2 mA on screen")
     tmux.keys("C-x")
     eventually(
         lambda: any("STOPPED: stimulation off" in line for line in tmux.lines()), "STOPPED shown"
@@ -130,7 +128,7 @@ def test_keys_in_a_real_terminal_change_the_screen_and_are_spoken(
     eventually(lambda: _spoken(log)[-1] == stop, "the stop announced")
     spoken = _spoken(log)
     assert spoken[0].startswith("Reading screen.")
-    assert "intensity 2.5 milliamps" in spoken
+    assert "intensity 2 milliamps" in spoken
     tmux.keys("C-q")
     eventually(lambda: not tmux.run("list-sessions").strip(), "the app quit and its window closed")
 
