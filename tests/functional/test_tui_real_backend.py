@@ -331,3 +331,22 @@ def test_a_profile_sets_the_gloves_ceiling_phase_width_and_pulse_rate(rig: Rig) 
     assert 1.2 <= rig.glove.plateau_ma() <= 1.5 + 1e-6
     rig.backend.set_intensity(9.0)
     assert rig.backend.state().intensity_ma == 1.5
+
+
+def test_a_glove_fault_stops_reading_is_said_and_logged_and_p_tries_again(rig: Rig) -> None:
+    rig.backend.start()
+    rig.wait_for(lambda: len(rig.words_presented()) >= 2)
+    rig.glove.sim.inject("short", time.monotonic())  # every electrode: skin contact lost
+    rig.wait_for(lambda: not rig.backend.state().stimulation_on)
+    faulted = time.monotonic()
+    st = rig.backend.state()
+    assert not st.playing and st.message.startswith("glove fault")
+    error = next(e for e in rig.events if e.kind is EventKind.ERROR)
+    assert "stimulation off. Press P to try again" in error.detail
+    time.sleep(0.3)
+    assert last_activity_s(rig.glove.sim, faulted + PULSE_S, time.monotonic()) is None
+    rig.glove.sim.inject("recover", time.monotonic())
+    rig.backend.start()  # the explicit re-arm
+    rig.wait_for(lambda: rig.glove.plateau_ma(0.2) > 0.5)
+    rig.close()
+    assert "fault" in [r[0] for r in rig.rows("SELECT kind FROM session_events")]
