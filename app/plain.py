@@ -93,8 +93,11 @@ class PlainApp:
             self.line(f"spelling: {event.detail}", speak=False)
             return
         if event.kind is EventKind.STATUS:
-            if event.detail == "comfort question":  # spoken by the session's prompter itself
+            # Spoken by the session's prompter and limit monitor themselves: printed only.
+            if event.detail == "comfort question":
                 self.line("comfort: how comfortable is the stimulation? Type 1 to 5", speak=False)
+            elif event.detail.startswith("reading time:"):
+                self.line(event.detail, speak=False)
             return
         phrase = event_phrase(event)
         if phrase:

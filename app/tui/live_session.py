@@ -172,13 +172,12 @@ class LiveSession:
     def limit_reached(self) -> ev.LimitNotice | None:
         return self.monitor.stopped if self.monitor is not None else None
 
-    def tick(self) -> bool:
-        """Check the limits and whether a comfort rating is due; True when it asked now."""
-        if self.monitor is not None:
-            self.monitor.tick()
+    def tick(self) -> tuple[bool, ev.LimitNotice | None]:
+        """Check the limits and whether a comfort rating is due: (asked now, warning given)."""
+        notice = self.monitor.tick() if self.monitor is not None else None
         if self.prompter is not None and self.limit_reached() is None:
-            return self.prompter.tick()
-        return False
+            return self.prompter.tick(), notice
+        return False, notice
 
     def comfort_waiting(self) -> bool:
         return self.prompter is not None and self.prompter.waiting

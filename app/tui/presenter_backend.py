@@ -359,7 +359,12 @@ class PresenterReadingBackend:
             self._go()
 
     def _tick(self, live: LiveSession) -> None:
-        asked = live.tick()
+        asked, notice = live.tick()
+        if notice is not None and not notice.reached:
+            # Spoken by the monitor already; the plain mode prints it, the TUI only redraws.
+            minutes = max(1, round(notice.remaining_s / 60))
+            which = "this session" if notice.limit == "session" else "today"
+            self._change(EventKind.STATUS, f"reading time: {minutes} min left {which}")
         question = "comfort" if live.comfort_waiting() else ""
         if question != self.state().question:
             self._change(EventKind.STATUS, "comfort question" if asked else "", question=question)

@@ -192,6 +192,10 @@ def test_the_session_limit_ramps_down_stops_and_is_announced(tmp_path: Path) -> 
     try:
         rig.backend.start()
         rig.wait_for(lambda: rig.glove.plateau_ma(0.3) > 1.5)
+        # A 1-minute session is inside the 5- and 1-minute warnings from its start: one warning.
+        rig.wait_for(lambda: any(e.detail.startswith("reading time:") for e in rig.events))
+        said = [u.text for u in rig.speech.utterances]
+        assert "Reading time: 1 minute left this session." in said
         rig.clock.t += 61.0
         rig.wait_for(lambda: not rig.backend.state().stimulation_on, timeout_s=5.0)
         stopped = time.monotonic()
