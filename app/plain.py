@@ -20,6 +20,7 @@ from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
 from app.tui.clinician import PinCheck
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, status_phrase
 from app.tui.profiles import ProfileSource
+from app.tui.voice_seam import VoiceSeam
 from drivers.cells import to_unicode
 from drivers.speech.base import SpeechOutput
 
@@ -50,7 +51,9 @@ class PlainApp:
         *,
         profile_name: str | None = None,
         self_voicing: bool = True,
+        voice: VoiceSeam | None = None,
     ) -> None:
+        self.voice = voice
         self.backend = backend
         self.profiles = profiles
         self.pin_check = pin_check
@@ -89,6 +92,13 @@ class PlainApp:
         if event.kind is EventKind.SPELL:
             self.line(f"spelling: {event.detail}", speak=False)
             return
+        if event.kind is EventKind.STATUS:
+            # Spoken by the session's prompter and limit monitor themselves: printed only.
+            if event.detail == "comfort question":
+                self.line("comfort: how comfortable is the stimulation? Type 1 to 5", speak=False)
+            elif event.detail.startswith("reading time:"):
+                self.line(event.detail, speak=False)
+            return
         phrase = event_phrase(event)
         if phrase:
             self.line(phrase, interrupt=event.kind not in NEWS)
@@ -110,6 +120,8 @@ class PlainApp:
             "Finger-Eye, plain mode. Reading. Type a command and Enter: p reads, "
             "help lists every command, quit ends."
         )
+        if self.voice is not None:
+            self.voice.start(self.notice)
         code = ExitCode.OK
         try:
             while not self._quit:
@@ -121,6 +133,8 @@ class PlainApp:
             self.backend.emergency_stop()
             code = ExitCode.INTERRUPTED
         finally:
+            if self.voice is not None:
+                self.voice.close()
             self._stop.set()
             unsubscribe()
             for w in workers:
@@ -156,6 +170,7 @@ class PlainApp:
             "clinician": lambda _a: self.clinician(),
             "where": lambda _a: self.line(f"{self.screen} screen. {status_phrase(b.state())}"),
             "voice": lambda _a: self.toggle_voice(),
+            "talk": lambda _a: self.talk(),
             "stop": lambda _a: b.emergency_stop(),
             "back": lambda _a: self.go("reading"),
             "quit": lambda _a: self.quit(),
@@ -182,7 +197,7 @@ class PlainApp:
                 if char:
                     table[char] = handler
         for n in range(1, 11):  # the digit keys of the TUI: intensity levels
-            table[str(n % 10)] = lambda _a, n=n: self.level(n)  # type: ignore[misc]
+            table[str(n % 10)] = lambda _a, n=n: self.digit(n)  # type: ignore[misc]
         table.update(
             {
                 "go": lambda _a: b.start(),
@@ -242,6 +257,14 @@ class PlainApp:
         except ValueError:
             self.line(f"mode {arg!r} is not braille, audio or both")
 
+    def digit(self, n: int) -> None:
+        """A digit key: the answer to a comfort question while one waits, else a level."""
+        st = self.backend.state()
+        answer = getattr(self.backend, "answer_comfort", None)
+        if st.question == "comfort" and n <= 5 and callable(answer) and answer(str(n), "key"):
+            return
+        self.level(n)
+
     def level(self, level: int) -> None:
         if not 1 <= level <= 10:
             self.line(f"level {level} is not between 1 and 10")
@@ -253,6 +276,9 @@ class PlainApp:
         name = names[int(arg) - 1] if arg.isdigit() and 0 < int(arg) <= len(names) else arg
         profile = self.profiles.get(name)
         self.profile_name = profile.name
+        select = getattr(self.profiles, "select", None)
+        if callable(select):  # a store that remembers the device's profile starts with it
+            select(profile.name)
         self.threshold_ma, self.comfort_max_ma = profile.threshold_ma, profile.comfort_max_ma
         self.backend.apply(profile.reading_settings())
 
@@ -270,12 +296,21 @@ class PlainApp:
             threshold_ma=self.threshold_ma,
             comfort_max_ma=self.comfort_max_ma,
         )
-        self.profiles.save(profile)
+        try:
+            self.profiles.save(profile)
+        except BadInput as exc:
+            self.line(f"not saved: {exc}")
+            return
         self.backend.apply(profile.reading_settings())
         self.line(f"saved to profile {profile.name}")
 
     def clinician(self) -> None:
         self.screen = "clinician"
+        check = getattr(self.pin_check, "setup_message", None)
+        setup = check() if callable(check) else None
+        if setup:  # no PIN to ask for: say how a clinician sets one instead
+            self.line(setup)
+            return
         self.line("Clinician PIN:")
         pin = self._read_secret()
         result = self.pin_check.verify(pin)
@@ -309,12 +344,25 @@ class PlainApp:
             if value is not None:
                 changes[field] = min(value, new_max)
         updated = p.replace(**changes)
-        self.profiles.save(updated)
+        self.profiles.save(updated, clinician=True)  # clinician_unlocked: the PIN was given
         self.backend.apply(updated.reading_settings())
         self.line(
             f"saved: maximum intensity {updated.max_intensity_ma:g} milliamps, "
             f"maximum session {updated.max_session_minutes} minutes"
         )
+
+    def talk(self) -> None:
+        if self.voice is None:
+            self.line("voice control is off in this run")
+            return
+        problem = self.voice.push_to_talk()
+        if problem:
+            self.line(problem)
+        # Listening: nothing is said, so the microphone hears the user rather than the app.
+
+    def notice(self, text: str) -> None:
+        """News from any thread (no microphone), printed and spoken in its turn."""
+        self.line(text, interrupt=False)
 
     def lock(self) -> None:
         self.clinician_unlocked = False

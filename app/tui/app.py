@@ -22,7 +22,7 @@ from app.tui import keymap
 from app.tui.announcer import Announcer
 from app.tui.backend import EventKind, ReadingBackend, ReadingEvent
 from app.tui.clinician import PinCheck
-from app.tui.messages import SettingChanged, StateChanged
+from app.tui.messages import Notice, SettingChanged, StateChanged
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
 from app.tui.profiles import ProfileSource, TuiProfile
 from app.tui.screens.base import FingerEyeScreen
@@ -31,6 +31,7 @@ from app.tui.screens.comfort import ComfortScreen
 from app.tui.screens.help import HelpScreen
 from app.tui.screens.profiles import ProfilesScreen
 from app.tui.screens.reading import ReadingScreen
+from app.tui.voice_seam import VoiceSeam
 from app.tui.widgets.controls import spoken_for
 from drivers.speech.base import SpeechOutput
 
@@ -80,8 +81,10 @@ class FingerEyeApp(App[int]):
         profile_name: str | None = None,
         self_voicing: bool = True,
         show_cursor: bool = True,
+        voice: VoiceSeam | None = None,
     ) -> None:
         super().__init__()
+        self.voice = voice
         if self.no_color:
             # Textual greys colours out under NO_COLOR; the convention is no colour codes at all.
             self._filters = [NoColor() if isinstance(f, Monochrome) else f for f in self._filters]
@@ -120,6 +123,8 @@ class FingerEyeApp(App[int]):
         self.push_screen(ReadingScreen())
         self.load_page()
         self.present_words()
+        if self.voice is not None:
+            self.voice.start(self.notice)
 
     @work(thread=True, name="load-page", exit_on_error=False)
     def load_page(self) -> None:
@@ -133,6 +138,8 @@ class FingerEyeApp(App[int]):
         self._stop_reading.set()
 
     def on_unmount(self) -> None:
+        if self.voice is not None:
+            self.voice.close()
         self.stop_reading()
         self._unsubscribe()
         self.announcer.close()
@@ -266,7 +273,35 @@ class FingerEyeApp(App[int]):
         self.backend.set_mode(mode)
 
     def action_level(self, level: int) -> None:
+        if self.answer_comfort(str(level)):
+            return  # 1-5 answer the comfort question while it waits
         self.backend.set_intensity(self.backend.state().limit_ma * level / 10)
+
+    def answer_comfort(self, text: str, via: str = "key") -> bool:
+        """Give a comfort rating to the backend when it asked for one (not every backend does)."""
+        if self.backend.state().question != "comfort":
+            return False
+        answer = getattr(self.backend, "answer_comfort", None)
+        return bool(callable(answer) and answer(text, via))
+
+    def action_push_to_talk(self) -> None:
+        if self.voice is None:
+            self.announce("voice control is off in this run")
+            return
+        problem = self.voice.push_to_talk()
+        if problem:
+            self.announce(problem)
+        # Listening: the app keeps quiet so the microphone hears the user, not the app.
+
+    def notice(self, text: str) -> None:
+        """News from any thread (e.g. no microphone), spoken in its turn."""
+        self.post_message(Notice(text))
+
+    def on_notice(self, message: Notice) -> None:
+        if self._announced_screen is None and not self._spoke_title:
+            self._held_news.append(message.text)
+        else:
+            self.announcer.say(message.text, interrupt=False)
 
     def action_help_quit(self) -> None:
         # Textual only shows a silent pop-up for Control C; say it too.
@@ -342,6 +377,9 @@ class FingerEyeApp(App[int]):
     def use_profile(self, name: str) -> None:
         profile = self.profiles.get(name)
         self.profile_name = name
+        select = getattr(self.profiles, "select", None)
+        if callable(select):  # a store that remembers the device's profile starts with it
+            select(name)
         self.draft_threshold_ma = profile.threshold_ma
         self.draft_comfort_max_ma = profile.comfort_max_ma
         self.backend.apply(profile.reading_settings())  # its PROFILE event is announced
@@ -355,10 +393,10 @@ class FingerEyeApp(App[int]):
                 threshold_ma=self.draft_threshold_ma,
                 comfort_max_ma=self.draft_comfort_max_ma,
             )
+            self.profiles.save(updated)
         except BadInput as exc:
             self.announce(f"not saved: {exc}")
             return
-        self.profiles.save(updated)
         self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
         self.announce(f"saved to profile {updated.name}")
@@ -377,7 +415,7 @@ class FingerEyeApp(App[int]):
         updated = profile.replace(
             max_intensity_ma=max_intensity_ma, max_session_minutes=max_session_minutes, **lowered
         )
-        self.profiles.save(updated)
+        self.profiles.save(updated, clinician=True)  # only reachable after the PIN
         self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
         return (

@@ -10,16 +10,44 @@ from pathlib import Path
 
 import pexpect
 
+from app.sessions.access import ClinicianAccess
+from app.sessions.schema import open_database
 from app.tui import keymap
+from profiles.model import Profile
+from profiles.store import ProfileStore, Role
 from tests.cli_helpers import fingereye
 
 ROOT = Path(__file__).resolve().parents[2]
 PIN = "97531"
 
 
-def spawn(tmp_path: Path, *args: str) -> tuple[pexpect.spawn, Path]:
+def set_pin(home: Path, pin: str) -> None:
+    """What `fingereye sessions pin` does: the PIN's scrypt hash in the session log."""
+    conn = open_database(home / "data" / "fingereye.sqlite3")
+    try:
+        ClinicianAccess(conn).set_pin(pin)
+    finally:
+        conn.close()
+
+
+def add_profile(home: Path) -> None:
+    """The device's profile as a clinician set it up: 2 mA, comfortable up to the 6 mA ceiling."""
+    with ProfileStore.open(home / "data" / "fingereye.sqlite3") as store:
+        store.create(
+            Profile("default", intensity_ma=2.0, comfort_max_ma=6.0, max_intensity_ma=6.0),
+            role=Role.CLINICIAN,
+        )
+
+
+def spawn(
+    tmp_path: Path, *args: str, pin: str | None = PIN, profile: bool = True
+) -> tuple[pexpect.spawn, Path]:
     log = tmp_path / "speech.jsonl"
-    env = {**os.environ, "FINGEREYE_HOME": str(tmp_path), "FINGEREYE_CLINICIAN_PIN": PIN}
+    if pin is not None:
+        set_pin(tmp_path, pin)
+    if profile:
+        add_profile(tmp_path)
+    env = {**os.environ, "FINGEREYE_HOME": str(tmp_path)}
     child = pexpect.spawn(
         sys.executable,
         ["-m", "app", "tui", "--plain", "--no-speech", "--speech-log", str(log), *args],
@@ -140,6 +168,37 @@ def test_clinician_pin_then_ceiling(tmp_path: Path) -> None:
     assert child.before is not None and PIN not in child.before  # nor echoed on a terminal
 
 
+def test_without_a_pin_it_says_how_a_clinician_sets_one(tmp_path: Path) -> None:
+    child, log = spawn(tmp_path, pin=None)
+    send(child, "clinician")
+    child.expect_exact("A clinician sets one on the command line with: fingereye sessions pin")
+    child.sendline("quit")
+    child.expect(pexpect.EOF)
+    assert any("fingereye sessions pin" in s for s in spoken(log))
+
+
+def test_a_plain_reading_session_lands_in_the_log(tmp_path: Path) -> None:
+    child, _log = spawn(tmp_path, "--user", "ana")
+    send(child, "p")
+    child.expect_exact("word: This  ⠠⠹")
+    child.expect_exact("word: is  ⠊⠎")
+    send(child, "x")
+    child.expect_exact("emergency stop, stimulation off")
+    send(child, "quit")
+    child.expect(pexpect.EOF)
+    child.close()
+    conn = open_database(tmp_path / "data" / "fingereye.sqlite3")
+    try:
+        sessions = [tuple(r) for r in conn.execute("SELECT user, end_reason FROM sessions")]
+        words = [r[0] for r in conn.execute("SELECT word FROM words ORDER BY t_unix_s")]
+        kinds = [r[0] for r in conn.execute("SELECT kind FROM session_events")]
+    finally:
+        conn.close()
+    assert sessions == [("ana", "ended")]
+    assert words[:2] == ["This", "is"]
+    assert "emergency_stop" in kinds
+
+
 def test_profiles_and_no_self_voicing(tmp_path: Path) -> None:
     child, log = spawn(tmp_path, "--no-self-voicing")
     send(child, "profiles")
@@ -148,7 +207,7 @@ def test_profiles_and_no_self_voicing(tmp_path: Path) -> None:
     send(child, "profile 1")
     child.expect_exact("profile default: mode braille, speed 60 words per minute")
     send(child, "profile nobody")
-    child.expect_exact("no profile named 'nobody' (known: default)")
+    child.expect_exact("no profile named 'nobody' (profiles: default)")
     child.sendline("quit")
     child.expect(pexpect.EOF)
     assert not log.exists() or spoken(log) == []
@@ -164,4 +223,4 @@ def test_plain_mode_reads_lines_from_a_pipe_too() -> None:
 def test_plain_mode_unknown_profile_is_exit_5() -> None:
     run = fingereye("tui", "--plain", "--profile", "nobody", timeout=60)
     assert run.code == 5
-    assert run.err.strip() == "fingereye: no profile named 'nobody' (known: default)"
+    assert run.err.strip() == "fingereye: no profile named 'nobody' (profiles: default)"
