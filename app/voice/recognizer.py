@@ -4,7 +4,22 @@ Rejection: the grammar lets an utterance be one command phrase *or* one garbage 
 list then says how well the best command explains the audio compared with the best garbage word.
 A command is accepted when it scores no worse than the best garbage word by more than
 ``rejection_margin`` (natural log of pocketsphinx's path score). Speech outside the vocabulary
-matches a garbage word far better than any command and is dropped; so is noise.
+matches a garbage word better than any command and is dropped; so is noise.
+
+The costs of mistakes are not symmetric, and the decision says so:
+
+- a command that resumes reading or raises the stimulation must *beat* the best garbage word
+  (``raise_margin``): a miss only means saying it again, a false one can hurt;
+- when an emergency-stop phrase scores nearly as well as the best command (``stop_preference``),
+  the utterance is heard as "stop": a false stop is harmless, a missed one is not. On the shared
+  recordings "stop" and "go" were within 0.01 of each other on the misheard files.
+
+Each utterance is decoded from the same starting point, so a decision never depends on what was
+said before, nor on whether the decoder is new: the cepstral mean (CMN) is reset to the model's
+initial estimate and primed with one feature-only pass over the utterance itself, and the dither
+is the same for every utterance. Without this a fresh decoder's first utterance was weaker (its
+CMN starts from the model's generic estimate, far from this speaker's): 3 of 4 "stop" files were
+heard as "go" one per process, and 1 of 4 in one session.
 """
 
 from __future__ import annotations
@@ -22,7 +37,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.voice import grammar
-from app.voice.commands import VoiceAction, action_for
+from app.voice.commands import (
+    EmergencyStop,
+    IntensityStep,
+    Resume,
+    VoiceAction,
+    action_for,
+)
 from app.voice.endpoint import (
     Endpointer,
     Event,
@@ -34,6 +55,12 @@ log = logging.getLogger(__name__)
 # Measured on the shared recordings and espeak-ng phrases (docs/voice.md): in-vocabulary
 # utterances scored at most 0.12 below garbage, out-of-vocabulary ones mostly 0.4 and more.
 REJECTION_MARGIN = 0.15
+# Resuming and raising need the command to score at least 0.02 better than garbage. Measured
+# (docs/voice.md): out-of-vocabulary phrases taken for resume/stronger went 2 → 0 of 24, and
+# 2 → 1 of 30 held-out ones, for 3 of 102 espeak-ng vocabulary phrases missed (1 with en-us).
+RAISE_MARGIN = -0.02
+# "stop" within this much of the best command wins (the misheard "stop" files: 0.006 and 0.014).
+STOP_PREFERENCE = 0.03
 NBEST = 40
 MAX_HMMS_PER_FRAME = 2000
 # Real microphones never deliver exact zeros; digital silence (synthesised speech, a muted
@@ -76,14 +103,21 @@ class Decision:
 class CommandRecognizer:
     """A pocketsphinx decoder over the command grammar, fed one utterance at a time."""
 
-    def __init__(self, rejection_margin: float = REJECTION_MARGIN, nbest: int = NBEST) -> None:
+    def __init__(
+        self,
+        rejection_margin: float = REJECTION_MARGIN,
+        nbest: int = NBEST,
+        raise_margin: float = RAISE_MARGIN,
+        stop_preference: float = STOP_PREFERENCE,
+    ) -> None:
         try:
             from pocketsphinx import Config, Decoder
         except ImportError as exc:
             raise VoiceError("pocketsphinx is not installed") from exc
         self.rejection_margin = rejection_margin
         self.nbest = nbest
-        self._rng = np.random.default_rng(0)
+        self.raise_margin = raise_margin
+        self.stop_preference = stop_preference
         self._lock = threading.Lock()
         fd, dict_path = tempfile.mkstemp(prefix="fingereye-", suffix=".dict")
         try:
@@ -105,6 +139,7 @@ class CommandRecognizer:
                 os.remove(dict_path)
         self._decoder.add_jsgf_string("commands", grammar.jsgf())
         self._decoder.activate_search("commands")
+        self._cmn_start = self._decoder.get_cmn(False)
 
     def decode(self, samples: np.ndarray) -> Decision:
         """Decide on one whole utterance of 16 kHz int16 audio.
@@ -116,20 +151,41 @@ class CommandRecognizer:
         if not len(samples):
             return Decision(None, None, math.inf, None)
         data = self._dithered(samples)
+        raw = data.tobytes()
         with self._lock:
+            # the same start for every utterance: the model's CMN, then adapted to this one
+            # (a feature-only pass, no search: cheap next to the search itself)
+            self._decoder.set_cmn(self._cmn_start)
             self._decoder.start_utt()
-            self._decoder.process_raw(data.tobytes(), False, True)
+            self._decoder.process_raw(raw, True, True)
+            self._decoder.end_utt()
+            self._decoder.start_utt()
+            self._decoder.process_raw(raw, False, True)
             self._decoder.end_utt()
             return self._decide()
 
-    def _dithered(self, samples: np.ndarray) -> np.ndarray:
-        noisy = samples.astype(np.float32) + self._rng.normal(0, DITHER_RMS, len(samples))
+    @staticmethod
+    def _dithered(samples: np.ndarray) -> np.ndarray:
+        # the same dither every time: with a random one, near-ties flipped between runs
+        rng = np.random.default_rng(0)
+        noisy = samples.astype(np.float32) + rng.normal(0, DITHER_RMS, len(samples))
         return np.clip(noisy, -32768, 32767).astype(np.int16)
+
+    def _scored_a_real_path(self) -> bool:
+        """Whether the best path carries acoustic evidence (a log score below zero).
+
+        When pruning leaves no scored path, pocketsphinx returns a degenerate one: score exactly
+        zero, every segment too, and an n-best list of that one word. Measured: the second half
+        of "go forward" came out that way as a "confident" "ten". No evidence, no command.
+        """
+        hyp = self._decoder.hyp()
+        return hyp is not None and 0.0 < hyp.best_score < 1.0
 
     def _decide(self) -> Decision:
         best_command: tuple[float, str] | None = None
+        best_stop: tuple[float, str] | None = None
         best_garbage: tuple[float, str] | None = None
-        if self._decoder.hyp() is None:
+        if not self._scored_a_real_path():
             return Decision(None, None, math.inf, None)
         for i, hyp in enumerate(self._decoder.nbest()):
             if i >= self.nbest or hyp is None:
@@ -138,18 +194,36 @@ class CommandRecognizer:
             if not text or hyp.best_score <= 0:
                 continue
             score = math.log(hyp.best_score)
-            if action_for(text) is not None:
+            action = action_for(text)
+            if action is not None:
                 if best_command is None or score > best_command[0]:
                     best_command = (score, text)
+                if isinstance(action, EmergencyStop) and (
+                    best_stop is None or score > best_stop[0]
+                ):
+                    best_stop = (score, text)
             elif best_garbage is None or score > best_garbage[0]:
                 best_garbage = (score, text)
         if best_command is None:
             return Decision(None, None, math.inf, best_garbage[1] if best_garbage else None)
+        if best_stop is not None and best_command[0] - best_stop[0] <= self.stop_preference:
+            best_command = best_stop  # a near-tie with "stop" is a stop (see the module doc)
+        heard = action_for(best_command[1])
         margin = best_garbage[0] - best_command[0] if best_garbage else -math.inf
-        accepted = margin <= self.rejection_margin
-        action = action_for(best_command[1]) if accepted else None
+        limit = self.raise_margin if raises_or_resumes(heard) else self.rejection_margin
+        action = heard if margin <= limit else None
         log.debug("heard %r margin %.3f vs %r", best_command[1], margin, best_garbage)
         return Decision(best_command[1], action, margin, best_garbage[1] if best_garbage else None)
+
+
+def raises_or_resumes(action: VoiceAction | None) -> bool:
+    """Actions whose false acceptance could hurt: resuming reading, one step stronger.
+
+    A spoken level ("five") can also raise the intensity, but it is bounded by the profile's
+    ceilings and ramped by the driver, and the stricter margin cost 8 of the 40 real recordings
+    (measured); so levels keep the normal margin.
+    """
+    return isinstance(action, Resume) or (isinstance(action, IntensityStep) and action.step > 0)
 
 
 def decode_audio(

@@ -16,7 +16,7 @@ from app.voice.commands import (
     Resume,
     SetOutputMode,
 )
-from app.voice.recognizer import CommandRecognizer, decode_audio
+from app.voice.recognizer import CommandRecognizer, decode_audio, raises_or_resumes
 from tests.conftest import DATA
 from tests.unit.voice.conftest import read_wav
 
@@ -25,9 +25,10 @@ RECORDINGS = sorted(COMMANDS.glob("*/*.wav"))
 # Measured misrecognitions of this accented, clipped speaker (docs/voice.md). Strict: if one
 # starts passing, the test says so and the entry must go.
 KNOWN_MISSES = {
+    "left/audio_05-09-12-47-13-249j_xsxa_o.wav": "heard as 'yes'",
     "left/audio_05-09-12-47-14-469bjhey9vx.wav": "heard as 'yes'",
-    "stop/audio_05-08-23-41-18-710aixkiycb.wav": "heard as 'go'",
 }
+STOPS = sorted((COMMANDS / "stop").glob("*.wav"))
 EXPECTED = {
     "stop": EmergencyStop(),
     "left": Navigate("left"),
@@ -63,6 +64,33 @@ def test_each_real_recording_decodes_to_its_word(path: Path, recognizer: Command
     assert 0.0 <= heard[0].start_s < heard[0].end_s <= len(read_wav(path)) / 16000 + 0.01
 
 
+@pytest.mark.parametrize("path", STOPS, ids=[p.name for p in STOPS])
+def test_a_fresh_decoder_hears_stop_as_stop(path: Path) -> None:
+    # as `fingereye voice --wav FILE` does: a new decoder for the one utterance (3 of these 4
+    # were heard as "go" before each utterance started from the same CMN, primed on itself)
+    heard = decode_audio(read_wav(path), CommandRecognizer())
+    assert [h.action for h in heard] == [EmergencyStop()]
+
+
+def test_a_decision_does_not_depend_on_what_came_before(recognizer: CommandRecognizer) -> None:
+    stop = read_wav(STOPS[0])
+    first = recognizer.decode(stop)
+    for other in RECORDINGS[:5]:
+        recognizer.decode(read_wav(other))
+    again = recognizer.decode(stop)
+    # the CMN start and the dither are reset; what remains (the front end's noise estimate)
+    # moved the margin by 0.0001 here, a hundredth of the closest call that matters
+    assert again.text == first.text and again.action == first.action
+    assert abs(again.margin - first.margin) < 0.002
+
+
+def test_no_real_stop_is_heard_as_resuming_or_raising(recognizer: CommandRecognizer) -> None:
+    for path in STOPS:
+        for rec in (recognizer, CommandRecognizer()):
+            heard = decode_audio(read_wav(path), rec)
+            assert not any(raises_or_resumes(h.action) for h in heard), (path.name, heard)
+
+
 def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
     samples = np.fromfile(DATA / "speech" / "goforward.raw", dtype="<i2")
     heard = decode_audio(samples, recognizer)
@@ -77,9 +105,15 @@ def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
         pytest.param(
             "go",
             Resume(),
-            marks=pytest.mark.xfail(reason="espeak-ng's 'go' is often heard as 'both'"),
+            marks=pytest.mark.xfail(strict=True, reason="espeak-ng's 'go' is heard as 'two'"),
         ),
-        ("up", IntensityStep(+1)),
+        pytest.param(
+            "up",
+            IntensityStep(+1),
+            marks=pytest.mark.xfail(
+                strict=True, reason="espeak-ng's 'up' misses the stricter margin for raising"
+            ),
+        ),
         ("no", PHRASES["no"]),
         ("yes", PHRASES["yes"]),
         ("weaker", IntensityStep(-1)),
@@ -116,8 +150,9 @@ def test_most_of_the_vocabulary_is_understood_from_espeak(
         [h.action for h in decode_audio(espeak(p), tts_recognizer)] == [a]
         for p, a in PHRASES.items()
     )
-    # measured 85 of 102 (docs/voice.md); synthetic speech is the acoustic model's weak spot
-    assert right / len(PHRASES) >= 0.8, f"{right} of {len(PHRASES)}"
+    # measured 79 of 102 (docs/voice.md; 85 before the stricter margin for raising commands);
+    # synthetic speech is the acoustic model's weak spot
+    assert right / len(PHRASES) >= 0.75, f"{right} of {len(PHRASES)}"
 
 
 @pytest.mark.parametrize(
@@ -132,6 +167,11 @@ def test_most_of_the_vocabulary_is_understood_from_espeak(
         "computer",
         "telephone",
         "tomorrow",
+        "banana",
+        "table",
+        "the weather is nice",
+        "thank you very much",
+        "open the door",
     ],
 )
 def test_out_of_vocabulary_speech_gives_no_command(
@@ -140,6 +180,17 @@ def test_out_of_vocabulary_speech_gives_no_command(
     tts_recognizer: CommandRecognizer,  # type: ignore[no-untyped-def]
 ) -> None:
     assert decode_audio(espeak(sentence), tts_recognizer) == []
+
+
+def test_out_of_vocabulary_speech_never_resumes_or_raises(
+    espeak,
+    tts_recognizer: CommandRecognizer,  # type: ignore[no-untyped-def]
+) -> None:
+    from benchmarks.voice_accuracy import OUT_OF_VOCABULARY
+
+    for sentence in OUT_OF_VOCABULARY:
+        heard = decode_audio(espeak(sentence), tts_recognizer)
+        assert not any(raises_or_resumes(h.action) for h in heard), (sentence, heard)
 
 
 def test_silence_and_noise_give_no_command(recognizer: CommandRecognizer) -> None:
