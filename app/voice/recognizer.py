@@ -14,12 +14,13 @@ The costs of mistakes are not symmetric, and the decision says so:
   the utterance is heard as "stop": a false stop is harmless, a missed one is not. On the shared
   recordings "stop" and "go" were within 0.01 of each other on the misheard files.
 
-Each utterance is decoded from the same starting point, so a decision never depends on what was
-said before, nor on whether the decoder is new: the cepstral mean (CMN) is reset to the model's
-initial estimate and primed with one feature-only pass over the utterance itself, and the dither
-is the same for every utterance. Without this a fresh decoder's first utterance was weaker (its
-CMN starts from the model's generic estimate, far from this speaker's): 3 of 4 "stop" files were
-heard as "go" one per process, and 1 of 4 in one session.
+A fresh decoder's first utterance: pocketsphinx normalises the cepstral mean (CMN) with a
+running estimate that starts from the model's generic one, far from a real microphone's (c0 40
+against ~68 on the shared recordings), so the first utterance used to be weaker: one per process,
+3 of the 4 "stop" files were heard as "go". The first utterance is therefore decoded twice: once
+to adapt the estimate to it, then for real; later ones go on from the running estimate (priming
+every utterance was measured too: no more accurate, and it doubles the decoding time, ~40 ms).
+The dither is the same for every utterance, so a decision does not change from run to run.
 """
 
 from __future__ import annotations
@@ -139,7 +140,7 @@ class CommandRecognizer:
                 os.remove(dict_path)
         self._decoder.add_jsgf_string("commands", grammar.jsgf())
         self._decoder.activate_search("commands")
-        self._cmn_start = self._decoder.get_cmn(False)
+        self._cmn_adapted = False
 
     def decode(self, samples: np.ndarray) -> Decision:
         """Decide on one whole utterance of 16 kHz int16 audio.
@@ -153,12 +154,12 @@ class CommandRecognizer:
         data = self._dithered(samples)
         raw = data.tobytes()
         with self._lock:
-            # the same start for every utterance: the model's CMN, then adapted to this one
-            # (a feature-only pass, no search: cheap next to the search itself)
-            self._decoder.set_cmn(self._cmn_start)
-            self._decoder.start_utt()
-            self._decoder.process_raw(raw, True, True)
-            self._decoder.end_utt()
+            if not self._cmn_adapted:
+                # the first utterance: adapt the CMN estimate to it before deciding on it
+                self._decoder.start_utt()
+                self._decoder.process_raw(raw, False, True)
+                self._decoder.end_utt()
+                self._cmn_adapted = True
             self._decoder.start_utt()
             self._decoder.process_raw(raw, False, True)
             self._decoder.end_utt()
