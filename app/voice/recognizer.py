@@ -56,10 +56,12 @@ log = logging.getLogger(__name__)
 # Measured on the shared recordings and espeak-ng phrases (docs/voice.md): in-vocabulary
 # utterances scored at most 0.12 below garbage, out-of-vocabulary ones mostly 0.4 and more.
 REJECTION_MARGIN = 0.15
-# Resuming and raising need the command to score at least 0.02 better than garbage. Measured
-# (docs/voice.md): out-of-vocabulary phrases taken for resume/stronger went 2 → 0 of 24, and
-# 2 → 1 of 30 held-out ones, for 3 of 102 espeak-ng vocabulary phrases missed (1 with en-us).
-RAISE_MARGIN = -0.02
+# Resuming and raising need the command to score at least 0.05 better than garbage. Measured
+# (docs/voice.md): out-of-vocabulary phrases taken for resume/stronger went 2 → 0 of 24 (and
+# 2 → 1 of 30 held-out ones); in the live listener a real "front" heard as "stronger" (0.041
+# better than garbage) is dropped; cost: 2 of 102 espeak-ng vocabulary phrases ("up", "back"
+# was wrongly "up" before anyway), none of the 40 recordings.
+RAISE_MARGIN = -0.05
 # "stop" within this much of the best command wins (the misheard "stop" files: 0.006 and 0.014).
 STOP_PREFERENCE = 0.03
 NBEST = 40

@@ -58,8 +58,9 @@ def test_resuming_must_beat_garbage_but_others_may_trail_it(
     assert _decide(recognizer, [("banana", -0.20), ("go on", -0.21)]).action is None
     assert _decide(recognizer, [("hello", -0.20), ("stronger", -0.21)]).action is None
     assert _decide(recognizer, [("hello", -0.20), ("weaker", -0.21)]).action == IntensityStep(-1)
-    # and a resume that beats garbage by more than the raise margin is accepted
-    assert _decide(recognizer, [("go on", -0.17), ("hello", -0.20)]).action == Resume()
+    # a resume must beat garbage by more than 0.05 to be accepted
+    assert _decide(recognizer, [("go on", -0.17), ("hello", -0.20)]).action is None
+    assert _decide(recognizer, [("go on", -0.14), ("hello", -0.20)]).action == Resume()
 
 
 def test_a_path_without_acoustic_evidence_is_no_command(recognizer: CommandRecognizer) -> None:

@@ -121,3 +121,22 @@ def test_close_ends_the_thread_on_an_endless_source(recognizer: CommandRecognize
     listener.start()
     listener.close()
     assert not any(t.name == "voice-listener" and t.is_alive() for t in threading.enumerate())
+
+
+def test_a_stream_of_every_real_word_never_resumes_or_raises() -> None:
+    # one recording of each word in a row, with a quiet room between them, into a fresh
+    # listener: measured, a "front" here was once heard as "stronger" (now below the margin
+    # for raising) and every "stop" must come out as a stop
+    from app.voice.recognizer import raises_or_resumes
+
+    rng = np.random.default_rng(0)
+    words = sorted(p.name for p in COMMANDS.iterdir())
+    parts = [rng.normal(0, 30, 16000)]
+    for word in words:
+        parts += [read_wav(sorted((COMMANDS / word).glob("*.wav"))[0]), rng.normal(0, 30, 16000)]
+    stream = np.clip(np.concatenate(parts), -32768, 32767).astype(np.int16)
+    got, _, _ = run(stream, CommandRecognizer(), always_listening=True)
+    assert not any(raises_or_resumes(h.action) for h in got), [h.text for h in got]
+    assert [h.action for h in got].count(EmergencyStop()) == 1
+    # measured 7 of the 10 ("left" heard as "yes"; "one", "two" and "front" dropped)
+    assert len(got) >= 7, [h.text for h in got]
