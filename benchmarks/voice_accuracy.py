@@ -5,7 +5,9 @@ Four figures, each the count of utterances that gave exactly the expected result
 - ``recordings_session``: the 40 shared recordings decoded by one decoder, as the app would;
 - ``recordings_fresh``: each recording decoded by a new decoder (``fingereye voice --wav FILE``);
 - ``espeak_vocabulary``: every phrase of the vocabulary spoken by espeak-ng (one decoder);
-- ``espeak_out_of_vocabulary``: 24 non-command words and sentences, which must give nothing.
+- ``espeak_out_of_vocabulary``: 24 non-command words and sentences, which must give nothing;
+- ``held_out_en_us``: the vocabulary and 30 *other* non-command phrases in espeak-ng's en-us
+  voice, never used to choose a setting (a check that the settings were not fitted to the rest).
 
 Safety is counted apart: ``unsafe`` lists every "stop" heard as an action that resumes or
 raises stimulation.
@@ -52,6 +54,14 @@ OUT_OF_VOCABULARY = [
     "it is raining",
     "what is your name",
 ]
+HELD_OUT = [
+    "can you help me", "I am going home", "the cat sat on the mat", "potato", "elephant",
+    "yesterday was cold", "see you later", "where are my keys", "turn it off", "bring me water",
+    "what a lovely day", "the bus is late", "ok", "nice to meet you", "January", "seventeen",
+    "doctor", "kitchen", "I need a break", "where is the bathroom", "this is a book",
+    "orange juice", "happy birthday", "let me think", "pizza", "the news today",
+    "call my sister", "good night", "lunch", "how does this work",
+]  # fmt: skip
 RAISES = {"resume", "intensity_step+1"}
 
 
@@ -78,9 +88,10 @@ def _recordings(fresh: bool) -> dict[str, object]:
     return {"right": len(files) - len(wrong), "of": len(files), "wrong": wrong, "unsafe": unsafe}
 
 
-def _espeak(text: str, folder: Path) -> np.ndarray:
-    path = folder / (text.replace(" ", "_") + ".wav")
-    subprocess.run(["espeak-ng", "-w", str(path), text], check=True, timeout=30)
+def _espeak(text: str, folder: Path, voice: str | None = None) -> np.ndarray:
+    path = folder / (text.replace(" ", "_") + (voice or "") + ".wav")
+    extra = ["-v", voice] if voice else []
+    subprocess.run(["espeak-ng", *extra, "-w", str(path), text], check=True, timeout=30)
     pad = np.zeros(4800, np.int16)
     return np.concatenate([pad, _read(path), pad])
 
@@ -114,6 +125,26 @@ def _espeak_sets() -> dict[str, object]:
             "rejected": len(OUT_OF_VOCABULARY) - len(accepted),
             "of": len(OUT_OF_VOCABULARY),
             "accepted": accepted,
+        }
+        rec = CommandRecognizer()
+        accepted, raised = [], []
+        for sentence in HELD_OUT:
+            heard = decode_audio(_espeak(sentence, Path(tmp), "en-us"), rec)
+            if heard:
+                accepted.append(f"{sentence}: {[h.text for h in heard]}")
+            if any(_key(h) in RAISES for h in heard):
+                raised.append(sentence)
+        right = sum(
+            [h.action for h in decode_audio(_espeak(p, Path(tmp), "en-us"), rec)] == [a]
+            for p, a in PHRASES.items()
+        )
+        out["held_out_en_us"] = {
+            "vocabulary_right": right,
+            "of": len(PHRASES),
+            "out_of_vocabulary_rejected": len(HELD_OUT) - len(accepted),
+            "out_of_vocabulary_of": len(HELD_OUT),
+            "accepted": accepted,
+            "resumes_or_raises": raised,
         }
     return out
 
