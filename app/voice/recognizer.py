@@ -57,10 +57,10 @@ log = logging.getLogger(__name__)
 # utterances scored at most 0.12 below garbage, out-of-vocabulary ones mostly 0.4 and more.
 REJECTION_MARGIN = 0.15
 # Resuming and raising need the command to score at least 0.05 better than garbage. Measured
-# (docs/voice.md): out-of-vocabulary phrases taken for resume/stronger went 2 → 0 of 24 (and
-# 2 → 1 of 30 held-out ones); in the live listener a real "front" heard as "stronger" (0.041
-# better than garbage) is dropped; cost: 2 of 102 espeak-ng vocabulary phrases ("up", "back"
-# was wrongly "up" before anyway), none of the 40 recordings.
+# (docs/voice.md): of 24 out-of-vocabulary espeak-ng phrases, those taken for resume/stronger
+# went 3 → 0 (30 held-out ones: 1 → 1); a real "front" the live listener heard as "stronger"
+# (0.041 better than garbage) is dropped. Cost: "up", "go on" and "go ahead" from espeak-ng's
+# default voice are now missed; none of the 40 real recordings.
 RAISE_MARGIN = -0.05
 # "stop" within this much of the best command wins (the misheard "stop" files: 0.006 and 0.014).
 STOP_PREFERENCE = 0.03
@@ -223,8 +223,8 @@ def raises_or_resumes(action: VoiceAction | None) -> bool:
     """Actions whose false acceptance could hurt: resuming reading, one step stronger.
 
     A spoken level ("five") can also raise the intensity, but it is bounded by the profile's
-    ceilings and ramped by the driver, and the stricter margin cost 8 of the 40 real recordings
-    (measured); so levels keep the normal margin.
+    ceilings and ramped by the driver, and a stricter margin (0.02, measured) cost 8 of the 40
+    real recordings; so levels keep the normal margin.
     """
     return isinstance(action, Resume) or (isinstance(action, IntensityStep) and action.step > 0)
 
