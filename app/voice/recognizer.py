@@ -19,7 +19,8 @@ running estimate that starts from the model's generic one, far from a real micro
 against ~68 on the shared recordings), so the first utterance used to be weaker: one per process,
 3 of the 4 "stop" files were heard as "go". The first utterance is therefore decoded twice: once
 to adapt the estimate to it, then for real; later ones go on from the running estimate (priming
-every utterance was measured too: no more accurate, and it doubles the decoding time, ~40 ms).
+every utterance was measured too: no more accurate, and it doubled the decoding time). The
+adaptation pass searches a one-word grammar: the same CMN afterwards, ~9 ms instead of ~32.
 The dither is the same for every utterance, so a decision does not change from run to run.
 """
 
@@ -65,6 +66,7 @@ RAISE_MARGIN = -0.05
 # "stop" within this much of the best command wins (the misheard "stop" files: 0.006 and 0.014).
 STOP_PREFERENCE = 0.03
 NBEST = 40
+PRIMING_GRAMMAR = "#JSGF V1.0;\ngrammar prime;\npublic <word> = stop;\n"
 MAX_HMMS_PER_FRAME = 2000
 # Real microphones never deliver exact zeros; digital silence (synthesised speech, a muted
 # channel) drives the log filter-bank to its floor and confuses the acoustic model.
@@ -141,6 +143,9 @@ class CommandRecognizer:
             with contextlib.suppress(OSError):
                 os.remove(dict_path)
         self._decoder.add_jsgf_string("commands", grammar.jsgf())
+        # a one-word grammar for the CMN adaptation pass: the same features, so the same CMN
+        # estimate afterwards (checked), at a quarter of the search time (9 against 32 ms here)
+        self._decoder.add_jsgf_string("prime", PRIMING_GRAMMAR)
         self._decoder.activate_search("commands")
         self._cmn_adapted = False
 
@@ -158,9 +163,11 @@ class CommandRecognizer:
         with self._lock:
             if not self._cmn_adapted:
                 # the first utterance: adapt the CMN estimate to it before deciding on it
+                self._decoder.activate_search("prime")
                 self._decoder.start_utt()
                 self._decoder.process_raw(raw, False, True)
                 self._decoder.end_utt()
+                self._decoder.activate_search("commands")
                 self._cmn_adapted = True
             self._decoder.start_utt()
             self._decoder.process_raw(raw, False, True)
