@@ -118,6 +118,7 @@ def reread_unsure_words(
 
 
 LINE_HEIGHT_FOR_OCR_PX = 32.0
+MIN_LINE_CONF = 60.0
 
 
 def read_straightened_lines(
@@ -131,8 +132,10 @@ def read_straightened_lines(
         factor = LINE_HEIGHT_FOR_OCR_PX / max(line.height_px, 1.0)
         strip = cv2.resize(strip, None, fx=factor, fy=factor, interpolation=cv2.INTER_CUBIC)
         result = engine.recognize(strip, PageSegMode.SINGLE_LINE)
-        found = [w for w in result.words if _is_text(w)]
-        if not found:
+        found = [w for w in result.words if any(ch.isalnum() for ch in w.text)]
+        # A "line" chained through a picture reads as a string of unsure fragments: a whole
+        # line that Tesseract is unsure of is left out rather than read to the user as noise.
+        if not found or float(np.mean([w.conf for w in found])) < MIN_LINE_CONF:
             continue
         x_origin = max(0, line.x0 - round(line.height_px * 0.5))
         for w in found:
