@@ -233,7 +233,15 @@ def test_simulated_calibration_and_recognition_runs_store_nothing(home: Path) ->
               stdin=PIN + "\n", home=home).returncode == 5  # fmt: skip
 
 
-def test_a_run_on_the_glove_needs_the_glove_driver(home: Path) -> None:
+def test_a_run_on_the_glove_asks_on_stderr_and_stops_at_the_end_of_input(home: Path) -> None:
+    # No --simulated: the board simulator stands in for the glove; no answer after the PIN.
     r = fe("calibrate", "--user", "ana", "--ceiling-ma", "6", "--pin-stdin", stdin=PIN + "\n",
            home=home)  # fmt: skip
-    assert r.returncode == 3 and "no glove driver" in r.stderr
+    assert r.returncode == 1 and r.stdout == ""
+    assert r.stderr.splitlines() == [
+        "Did you feel it? Yes or no.",
+        "fingereye: calibration stopped",
+    ]
+    r = fe("calibrate", "--user", "ana", "--ceiling-ma", "6", "--bus", "97", "--pin-stdin",
+           stdin=PIN + "\n", home=home)  # fmt: skip
+    assert r.returncode != 0 and len(r.stderr.splitlines()) == 1, r.stderr

@@ -1,0 +1,63 @@
+"""The glove as calibration's and the recognition test's :class:`Stimulator`.
+
+Everything goes through the glove driver, so every one of its safety limits applies: the current
+asked for is clamped to the driver's ceilings (the clinician's ceiling for the run among them),
+changes are ramped, faults latch the output off. At the end the glove is left at zero.
+"""
+
+from __future__ import annotations
+
+from drivers.braille_out.glove import GloveBraille
+from drivers.glove.errors import StimulationStopped
+from drivers.glove.settings import StimulationSettings
+
+
+def calibration_settings(ceiling_ma: float) -> StimulationSettings:
+    """Driver settings whose every intensity limit is the run's ceiling (and no higher)."""
+    return StimulationSettings(profile_intensity_ma=ceiling_ma, clinician_ceiling_ma=ceiling_ma)
+
+
+class GloveStimulator:
+    """Set the current and present cells on the glove; satisfies ``Stimulator``."""
+
+    def __init__(self, output: GloveBraille) -> None:
+        self.output = output
+        self.driver = output.driver
+        self._closed = False
+
+    @classmethod
+    def open(cls, ceiling_ma: float, bus_number: int | None = None) -> GloveStimulator:
+        """The glove on I2C bus ``bus_number``, or the board simulator when None."""
+        return cls(GloveBraille.open(bus_number, calibration_settings(ceiling_ma)))
+
+    def set_intensity_ma(self, intensity_ma: float, electrode: int | None = None) -> None:
+        # The driver's current is one for all electrodes; a per-electrode run presents only that
+        # electrode's dot, so the current set here is the one it gets.
+        self.driver.set_intensity(intensity_ma, "calibration")
+
+    def present_cell(self, cell: int, duration_s: float) -> None:
+        if cell:
+            self.driver.present_cell(cell, duration_s)
+        else:
+            self.driver.blank()
+        stopped = self.driver.wait(duration_s)
+        self.driver.blank()
+        if stopped:
+            raise StimulationStopped(f"stimulation stopped: {self.driver.fault}")
+
+    def stop(self) -> None:
+        """Zero the current and the dots now; the glove stays open for another run."""
+        self.driver.set_intensity(0.0, "stop")
+        self.driver.blank()
+
+    def close(self) -> None:
+        """Leave every output at zero and release the glove (and its bus)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self.stop()
+        except StimulationStopped:
+            pass  # latched off already: nothing flows
+        finally:
+            self.output.close()
