@@ -1,7 +1,8 @@
 """The clinician seam: a PIN check, and an in-memory default with a lockout.
 
-:class:`StoredPin` is the real check (the session log's scrypt PIN, its lockout and audit trail);
-the in-memory ones are for tests.
+:class:`StoredPin` is the real check (the session log's scrypt PIN, its lockout and audit trail)
+and, behind it, the session log's per-session series for the Clinician screen's charts; the
+in-memory ones are for tests.
 """
 
 from __future__ import annotations
@@ -12,11 +13,12 @@ import sqlite3
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from app.sessions.access import FREE_ATTEMPTS, ClinicianAccess
 from app.sessions.errors import AccessDenied, PinLocked
 from app.sessions.schema import open_database
+from app.sessions.store import SessionStore, Viewer
 
 
 @dataclass(frozen=True)
@@ -98,6 +100,17 @@ class StoredPin:
         conn, access = self._access()
         try:
             return None if access.has_pin() else NO_PIN_MESSAGE
+        finally:
+            conn.close()
+
+    def session_series(self, user: str) -> dict[str, list[Any]]:
+        """One user's per-session series (``SessionStore.user_series``), for the charts.
+
+        Only the Clinician screen calls this, and only after the PIN was accepted.
+        """
+        conn = open_database(self._db_path)
+        try:
+            return SessionStore(conn, Viewer.clinician()).user_series(user)
         finally:
             conn.close()
 

@@ -1,4 +1,5 @@
-"""The Clinician screens: a PIN, then the ceilings a user cannot raise."""
+"""The Clinician screens: a PIN, then the ceilings a user cannot raise and the user's sessions
+in terminal charts, each with a one-line summary that Tab reaches and self-voicing says."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ from app.errors import BadInput
 from app.tui.backend import HARDWARE_MAX_MA, INTENSITY_STEP_MA
 from app.tui.messages import SettingChanged
 from app.tui.screens.base import FingerEyeScreen
+from app.tui.session_charts import Chart, charts_for
+from app.tui.widgets.charts import SessionChart
 from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 
 
@@ -65,8 +68,25 @@ class ClinicianScreen(FingerEyeScreen):
     TITLE_TEXT = "Clinician"
     HINT = "ceilings for the profile in use; Save keeps them"
 
+    def _charts(self, user: str) -> list[Chart]:
+        """The user's session charts, where the PIN check can read the session log."""
+        series = getattr(self.fe_app.pin_check, "session_series", None)
+        return charts_for(series(user)) if callable(series) else []
+
+    def spoken_title(self) -> str:
+        title = super().spoken_title()
+        charts: list[Chart] = getattr(self, "charts", [])
+        if not charts:
+            return title
+        n = charts[0].total_sessions
+        if n == 0:
+            return f"{title}. {self.user}: no sessions logged yet"
+        return f"{title}. {self.user}: {n} {'session' if n == 1 else 'sessions'} charted below"
+
     def compose(self) -> ComposeResult:
         profile = self.fe_app.current_profile()
+        self.user = profile.name
+        self.charts = self._charts(profile.name)
         self.max_intensity_ma = profile.max_intensity_ma
         self.max_session_minutes = profile.max_session_minutes
         yield Header(show_clock=False, icon="")
@@ -77,6 +97,12 @@ class ClinicianScreen(FingerEyeScreen):
             yield ActionButton("Save ceilings", id="save-ceilings")
             yield ActionButton("Lock", id="lock", hint="leave clinician access")
             yield Static("", id="clinician-result")
+            if self.charts:
+                n = self.charts[0].total_sessions
+                yield Static(f"Sessions of {profile.name}: {n}", id="clinician-sessions")
+                if n:
+                    for chart in self.charts:
+                        yield SessionChart(chart)
         yield KeyHint()
 
     def _intensity_text(self) -> str:
