@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
+from app import paths
 from app.errors import BadInput, ExitCode
 from app.output import emit_json, say
 from app.sessions.calibration import (
@@ -29,6 +30,7 @@ from app.sessions.calibration import (
 from app.sessions.recognition import run_recognition_test, store_recognition
 from app.sessions.simulated import SimulatedParticipant
 from app.sessions.stimulator import AnswerSource, KeyboardAnswers, Stimulator
+from profiles.model import Profile
 from profiles.store import ProfileStore, Role
 
 if TYPE_CHECKING:
@@ -90,11 +92,23 @@ def _sources(
         return
     from app.sessions.glove_stimulator import GloveStimulator
 
-    glove = GloveStimulator.open(ceiling_ma, args.bus)
+    profile = _profile(args.user)
+    glove = GloveStimulator.open(
+        ceiling_ma,
+        args.bus,
+        None if profile is None else profile.phase_width_us,
+        None if profile is None else profile.pulse_rate_hz,
+    )
     try:
         yield glove, KeyboardAnswers(_read_answer, prompt)
     finally:
         glove.close()  # every output at zero, whatever happened
+
+
+def _profile(user: str) -> Profile | None:
+    """The user's profile, for the waveform they read with (None: the driver's default)."""
+    with ProfileStore.open(paths.database_path()) as store:
+        return store.get(user) if store.exists(user) else None
 
 
 def _profile_store(conn: sqlite3.Connection, user: str) -> ProfileStore | None:

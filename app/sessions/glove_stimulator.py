@@ -7,14 +7,31 @@ changes are ramped, faults latch the output off. At the end the glove is left at
 
 from __future__ import annotations
 
+import dataclasses
+
 from drivers.braille_out.glove import GloveBraille
 from drivers.glove.errors import StimulationStopped
 from drivers.glove.settings import StimulationSettings
 
 
-def calibration_settings(ceiling_ma: float) -> StimulationSettings:
-    """Driver settings whose every intensity limit is the run's ceiling (and no higher)."""
-    return StimulationSettings(profile_intensity_ma=ceiling_ma, clinician_ceiling_ma=ceiling_ma)
+def calibration_settings(
+    ceiling_ma: float, phase_width_us: int | None = None, pulse_rate_hz: float | None = None
+) -> StimulationSettings:
+    """Driver settings whose every intensity limit is the run's ceiling (and no higher).
+
+    A threshold depends on the waveform, so a user's own phase width and pulse rate (from their
+    profile) are used where known: the limits found are then the ones they read with.
+    """
+    stim = StimulationSettings(profile_intensity_ma=ceiling_ma, clinician_ceiling_ma=ceiling_ma)
+    if phase_width_us is not None:
+        stim = dataclasses.replace(stim, phase_width_us=int(phase_width_us))
+    if pulse_rate_hz is not None:
+        # As for reading (app/tui/presenter_backend.py): a slow rate gets fewer pulses per burst
+        # so that a burst still fits in its period.
+        rate_hz = max(1, round(pulse_rate_hz))
+        pulses = max(1, min(stim.burst_pulses, rate_hz // stim.burst_rate_hz))
+        stim = dataclasses.replace(stim, pulse_rate_hz=rate_hz, burst_pulses=pulses)
+    return stim
 
 
 class GloveStimulator:
@@ -26,9 +43,16 @@ class GloveStimulator:
         self._closed = False
 
     @classmethod
-    def open(cls, ceiling_ma: float, bus_number: int | None = None) -> GloveStimulator:
+    def open(
+        cls,
+        ceiling_ma: float,
+        bus_number: int | None = None,
+        phase_width_us: int | None = None,
+        pulse_rate_hz: float | None = None,
+    ) -> GloveStimulator:
         """The glove on I2C bus ``bus_number``, or the board simulator when None."""
-        return cls(GloveBraille.open(bus_number, calibration_settings(ceiling_ma)))
+        settings = calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz)
+        return cls(GloveBraille.open(bus_number, settings))
 
     def set_intensity_ma(self, intensity_ma: float, electrode: int | None = None) -> None:
         # The driver's current is one for all electrodes; a per-electrode run presents only that

@@ -75,12 +75,22 @@ def home(tmp_path: Path) -> Path:
 def participant(monkeypatch: pytest.MonkeyPatch) -> Iterator[Participant]:
     p = Participant()
 
-    def open_glove(ceiling_ma: float, bus_number: int | None = None) -> GloveStimulator:
+    def open_glove(
+        ceiling_ma: float,
+        bus_number: int | None = None,
+        phase_width_us: int | None = None,
+        pulse_rate_hz: float | None = None,
+    ) -> GloveStimulator:
         assert bus_number is None
         clock = ManualClock()
         p.cells = []
         p.sim = GloveSimulator(clock, sweat_drop=0.0)
-        driver = GloveDriver(p.sim, calibration_settings(ceiling_ma), clock=clock, background=False)
+        driver = GloveDriver(
+            p.sim,
+            calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz),
+            clock=clock,
+            background=False,
+        )
         driver.add_listener(
             lambda e: p.cells.append(e.cell) if isinstance(e, CellPresented) else None
         )
@@ -106,7 +116,9 @@ def test_calibration_on_the_glove_converges_stores_and_stays_under_the_ceiling(
     home: Path, participant: Participant, capsys: pytest.CaptureFixture[str]
 ) -> None:
     with ProfileStore.open(paths.database_path()) as profiles:
-        profiles.create(Profile(name="ana", intensity_ma=3.6, comfort_max_ma=3.8))
+        profiles.create(
+            Profile(name="ana", intensity_ma=3.6, comfort_max_ma=3.8, phase_width_us=300)
+        )
     ceiling_ma = 3.8  # the profile's maximum intensity is 4 mA: the flag's ceiling is lower
     code, doc = run(capsys, "calibrate", "--user", "ana", "--ceiling-ma", str(ceiling_ma))
     assert code == 0
@@ -116,6 +128,7 @@ def test_calibration_on_the_glove_converges_stores_and_stays_under_the_ceiling(
 
     sim = participant.sim
     assert sim is not None
+    assert sim.phase_width_us == 300  # calibrated with the waveform ana reads with
     end_s = sim.now_s()
     peak_ma, _ = max_abs(sim, 0.0, end_s)
     assert 0.5 * COMFORT_MA < peak_ma <= ceiling_ma + 0.05  # it stimulated, never above the ceiling
