@@ -171,14 +171,15 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
     else:
         where = "whole cell" if result.electrode is None else f"dot {result.electrode}"
         say(
-            f"{args.user}, {where}: threshold {result.threshold_ma:.2f} mA, comfort max "
-            f"{result.comfort_max_ma:.2f} mA ({len(result.trials)} trials, {result.method})"
+            # The values as stored (rounded to 0.001 mA), so the lines below agree with them.
+            f"{args.user}, {where}: threshold {doc['perception_threshold_ma']:g} mA, comfort max "
+            f"{doc['comfort_max_ma']:g} mA ({len(result.trials)} trials, {result.method})"
             + (" — simulated, not stored" if args.simulated else "")
         )
         if profile is not None:
             say(
                 f"Profile {profile['name']} updated; its intensity is now"
-                f" {profile['intensity_ma']:.2f} mA (was {profile['previous_intensity_ma']:.2f})."
+                f" {profile['intensity_ma']:g} mA (was {profile['previous_intensity_ma']:g})."
             )
     return ExitCode.OK
 

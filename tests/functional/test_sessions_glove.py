@@ -8,6 +8,7 @@ checked on the simulator's electrode trace.
 from __future__ import annotations
 
 import json
+import re
 import sqlite3
 from collections.abc import Iterator
 from pathlib import Path
@@ -201,3 +202,22 @@ def test_recognition_on_the_glove_at_the_calibrated_current(
     assert 0.8 * mid_ma < peak_ma <= mid_ma + 0.05  # the test's current is also its ceiling
     conn = sqlite3.connect(paths.database_path())
     assert conn.execute("SELECT COUNT(*) FROM recognition_tests").fetchone() == (1,)
+
+
+def test_the_plain_output_says_the_limits_and_the_profile_change(
+    home: Path, participant: Participant, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with ProfileStore.open(paths.database_path()) as profiles:
+        profiles.create(Profile(name="eve", intensity_ma=1.2, perception_threshold_ma=0.5))
+    code = cli.main(["sessions", "calibrate", "--user", "eve", "--ceiling-ma", "5", "--pin-stdin"])
+    out = capsys.readouterr().out.splitlines()
+    assert code == 0 and len(out) == 2
+    said = re.fullmatch(
+        r"eve, whole cell: threshold ([\d.]+) mA, comfort max ([\d.]+) mA"
+        r" \((\d+) trials, staircase\)",
+        out[0],
+    )
+    assert said is not None, out[0]
+    assert abs(float(said[1]) - THRESHOLD_MA) <= 0.15 and abs(float(said[2]) - COMFORT_MA) <= 0.15
+    # Eve's 1.2 mA was below her new threshold: her intensity is raised to it.
+    assert out[1] == f"Profile eve updated; its intensity is now {said[1]} mA (was 1.2)."
