@@ -34,8 +34,12 @@ def _isolated_home(
     tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
 ) -> Path:
     """Every test gets its own FINGEREYE_HOME so no test touches a user's real data."""
+    from app import paths
+
     home = tmp_path_factory.mktemp("fingereye-home")
     monkeypatch.setenv("FINGEREYE_HOME", str(home))
+    # A CLI run in-process with --home sets a process-wide override; no test may inherit it.
+    monkeypatch.setattr(paths, "_override", None)
     monkeypatch.setenv("OMP_THREAD_LIMIT", "1")
     return home
 
