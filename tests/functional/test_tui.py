@@ -427,7 +427,15 @@ async def test_on_an_80_by_24_terminal_focus_scrolls_every_control_into_view() -
         for expected in READING_FOCUS_ORDER:
             focused = rig.app.focused
             assert focused is not None and focused.id == expected
-            await pilot.pause()
+            # Scrolling the control into view and moving the cursor after it take a few
+            # refreshes on a loaded machine: wait for both to settle, then judge them.
+            await until(
+                lambda f=focused: (
+                    0 < f.content_region.y < 23
+                    and rig.app.cursor_position == (f.content_region.x, f.content_region.y)
+                ),
+                pilot,
+            )
             region = focused.content_region
             assert 0 < region.y < 23, f"{expected} is off the screen"
             assert rig.app.cursor_position == (region.x, region.y)
