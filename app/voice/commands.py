@@ -165,6 +165,22 @@ def action_for(text: str) -> VoiceAction | None:
     return PHRASES.get(" ".join(text.lower().split()))
 
 
+def is_complete(text: str) -> bool:
+    """Whether a heard phrase cannot be the start of a longer phrase that means something else.
+
+    "go" is not complete ("go up", "go back"), nor "braille" ("braille and audio"); "stop",
+    "next" and "five" are ("stop now", "next word" mean the same). The listener ends a complete
+    command's utterance after a shorter pause.
+    """
+    phrase = " ".join(text.lower().split())
+    action = PHRASES.get(phrase)
+    if action is None:
+        return False
+    return all(
+        other == action for longer, other in PHRASES.items() if longer.startswith(phrase + " ")
+    )
+
+
 def vocabulary() -> list[str]:
     """Every distinct word of every phrase, sorted."""
     return sorted({w for phrase in PHRASES for w in phrase.split()})

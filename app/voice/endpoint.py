@@ -124,6 +124,23 @@ class Endpointer:
         """End the current utterance now (push-to-talk released)."""
         return self.flush()
 
+    @property
+    def silence_s(self) -> float:
+        """How long the current utterance has been silent (0 outside an utterance)."""
+        return self._silence * FRAME_S if self._utterance is not None else 0.0
+
+    def end_pause(self) -> list[Event]:
+        """End the current utterance at its pause, before the full hang-over has run.
+
+        For a caller that already knows what was said (the listener's decode at the pause is a
+        complete command): the utterance ends where the pause began, exactly as it would after
+        the hang-over, so the same audio is decoded. Nothing happens outside a pause.
+        """
+        if self._utterance is None or self._silence < self.tail:
+            return []
+        paused = sum(len(s) for s in self._utterance.samples) - (self._silence - self.tail) * FRAME
+        return self._end(self.now_s - self._silence * FRAME_S, paused)
+
     def _frame(self, frame: np.ndarray) -> list[Event]:
         speech = self._vad.is_speech(frame.tobytes())
         self._frames_seen += 1

@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 
-from app.voice.commands import VoiceAction
+from app.voice.commands import VoiceAction, is_complete
 from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechPaused, SpeechStarted
 from app.voice.recognizer import CommandRecognizer, Decision, Heard, utterance_audio
 from drivers.audio_in import AudioSource
@@ -44,6 +44,7 @@ class VoiceListener:
         recognizer: CommandRecognizer | None = None,
         endpointer: Endpointer | None = None,
         window_s: float = 5.0,
+        complete_hangover_s: float = 0.07,
     ) -> None:
         self.source = source
         self.on_command = on_command
@@ -64,6 +65,11 @@ class VoiceListener:
         # when the pause turns out to be the end, the answer is (nearly) ready.
         self._decoder_pool = ThreadPoolExecutor(1, thread_name_prefix="voice-decode")
         self._speculation: tuple[int, Future[Decision]] | None = None
+        # a pause this long ends the utterance when the decode at the pause is a complete
+        # command ("stop", "next", "five"); anything else waits for the endpointer's hang-over,
+        # so "go ... up" and "braille ... and audio" are not cut after their first word
+        self.complete_hangover_s = complete_hangover_s
+        self._judged = False  # the current speculation was already checked for an early end
 
     # control (any thread)
 
@@ -116,11 +122,29 @@ class VoiceListener:
                         return
                     continue
                 self._events(self.endpointer.push(block))
+                self._end_early()
                 if self._cut.is_set():
                     self._cut.clear()
                     self._events(self.endpointer.cut())
         except Exception:  # the listener must never take the app down; it logs and stops
             log.exception("voice listener stopped")
+
+    def _end_early(self) -> None:
+        """End the utterance at its pause now if the decode there is a complete command.
+
+        Waits for the speculative decode (started 40 ms into the pause, so it is nearly done):
+        the choice depends only on what was decoded and how long the pause is, not on timing.
+        """
+        ep = self.endpointer
+        if self._speculation is None or self._judged or ep.silence_s < self.complete_hangover_s:
+            return
+        self._judged = True
+        future = self._speculation[1]
+        if future.cancelled():  # closing
+            return
+        decision = future.result()
+        if decision.action is not None and decision.text and is_complete(decision.text):
+            self._events(ep.end_pause())
 
     def _events(self, events: list[Event]) -> None:
         rec = self.recognizer
@@ -138,6 +162,7 @@ class VoiceListener:
                     self._speculation[1].cancel()
                 audio = event.audio
                 self._speculation = (len(audio), self._decoder_pool.submit(rec.decode, audio))
+                self._judged = False
             else:
                 utt = event.utterance
                 speculation, self._speculation = self._speculation, None
