@@ -1,9 +1,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from app.voice import grammar
-from app.voice.commands import PHRASES, action_for, vocabulary
+from app.voice.commands import PHRASES, action_for, is_complete, vocabulary
 from app.voice.endpoint import Endpointer, SpeechEnded, SpeechPaused, SpeechStarted
 from tests.conftest import DATA
 from tests.unit.voice.conftest import read_wav
@@ -56,3 +57,32 @@ def test_a_click_is_not_an_utterance() -> None:
     events = _events(np.clip(click, -32768, 32767).astype(np.int16))
     ended = [e for e in events if isinstance(e, SpeechEnded)]
     assert all(not e.utterance.samples for e in ended)  # emptied: nobody acts on it
+
+
+def test_only_commands_no_longer_phrase_changes_are_complete() -> None:
+    assert is_complete("stop") and is_complete("next") and is_complete("five")
+    assert is_complete("Yes ") and is_complete("go up")
+    assert not is_complete("go")  # "go up", "go back": a short pause must not cut them
+    assert not is_complete("braille")  # "braille and audio"
+    assert not is_complete("hello")  # not a command at all
+
+
+def test_ending_at_the_pause_gives_the_utterance_the_hang_over_would() -> None:
+    word = read_wav(DATA / "speech" / "commands" / "two" / "audio_05-08-23-05-01-055em72yk1x.wav")
+    quiet = np.random.default_rng(0).normal(0, 30, 16000).astype(np.int16)
+    samples = np.concatenate([quiet, word, quiet])
+    (full,) = [e for e in _events(samples) if isinstance(e, SpeechEnded)]
+    ep = Endpointer()
+    early: list[SpeechEnded] = []
+    for i in range(0, len(samples), 160):
+        for e in ep.push(samples[i : i + 160]):
+            assert not isinstance(e, SpeechEnded)  # ended early, before the hang-over
+        if ep.silence_s >= 0.07:
+            early = [e for e in ep.end_pause() if isinstance(e, SpeechEnded)]
+            break
+    (cut,) = early
+    assert cut.utterance.start_s == full.utterance.start_s
+    assert cut.utterance.end_s == pytest.approx(full.utterance.end_s)
+    assert cut.paused_samples == full.paused_samples
+    assert not ep.in_speech and ep.silence_s == 0.0
+    assert ep.end_pause() == []  # nothing to end outside an utterance

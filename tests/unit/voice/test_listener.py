@@ -6,9 +6,9 @@ import threading
 
 import numpy as np
 
-from app.voice.commands import EmergencyStop, IntensityLevel, Navigate
+from app.voice.commands import EmergencyStop, IntensityLevel, Navigate, action_for
 from app.voice.listener import VoiceListener
-from app.voice.recognizer import CommandRecognizer, Heard
+from app.voice.recognizer import CommandRecognizer, Decision, Heard
 from drivers.audio_in import ArraySource
 from drivers.speech.base import RecordingSpeech, Utterance
 from tests.conftest import DATA
@@ -140,3 +140,31 @@ def test_a_stream_of_every_real_word_never_resumes_or_raises() -> None:
     assert [h.action for h in got].count(EmergencyStop()) == 1
     # measured 7 of the 10 ("left" heard as "yes"; "one", "two" and "front" dropped)
     assert len(got) >= 7, [h.text for h in got]
+
+
+class FixedRecognizer(CommandRecognizer):
+    """Hears one fixed phrase in every utterance (no decoder): the early end depends on it."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.decoded: list[int] = []
+
+    def decode(self, samples: np.ndarray) -> Decision:
+        self.decoded.append(len(samples))
+        return Decision(self.text, action_for(self.text), -1.0, None)
+
+
+def _two_words_90_ms_apart() -> np.ndarray:
+    quiet = np.random.default_rng(0).normal(0, 30, 16000).astype(np.int16)
+    return np.concatenate([quiet, RIGHT, quiet[:1440], FIVE, quiet])
+
+
+def test_a_complete_command_ends_after_a_short_pause() -> None:
+    got, _, _ = run(_two_words_90_ms_apart(), FixedRecognizer("next"), always_listening=True)
+    assert [h.text for h in got] == ["next", "next"]  # two utterances: the pause ended the first
+
+
+def test_a_command_that_starts_a_longer_phrase_waits_for_the_whole_hang_over() -> None:
+    # "go" may be the start of "go up" or "go back": the same 90 ms pause does not end it
+    got, _, _ = run(_two_words_90_ms_apart(), FixedRecognizer("go"), always_listening=True)
+    assert [h.text for h in got] == ["go"]
