@@ -66,23 +66,26 @@ def _measure(clips: list[np.ndarray], exact: bool) -> dict[str, object]:
         position += len(clip) + gap
     stream = np.clip(np.concatenate(parts), -32768, 32767).astype(np.int16)
     called: list[tuple[float, str]] = []
+    heard_at_sample: list[int] = []  # how much audio had been captured when the command came
     source = ArraySource(stream, block_s=0.02, realtime=True)
-    listener = VoiceListener(
-        source,
-        lambda heard: called.append((time.monotonic(), heard.text)),
-        always_listening=True,
-    )
+
+    def on_command(heard: object) -> None:
+        called.append((time.monotonic(), heard.text))  # type: ignore[attr-defined]
+        heard_at_sample.append(source.position)
+
+    listener = VoiceListener(source, on_command, always_listening=True)
     listener.start()
     listener.join(len(stream) / 16000 + 10)
     listener.close()
     assert source.started_at is not None
-    latencies = []
+    latencies, waits = [], []
     for i, end in enumerate(ends):
         t_end = source.started_at + end / 16000
         t_next = source.started_at + (ends[i + 1] if i + 1 < len(ends) else len(stream)) / 16000
-        hits = [t for t, _ in called if t_end - 0.5 <= t < t_next - 0.5]
+        hits = [k for k, (t, _) in enumerate(called) if t_end - 0.5 <= t < t_next - 0.5]
         if hits:
-            latencies.append((hits[0] - t_end) * 1000)
+            latencies.append((called[hits[0]][0] - t_end) * 1000)
+            waits.append((heard_at_sample[hits[0]] - end) / 16)
     lat = np.array(latencies) if latencies else np.array([np.nan])
     return {
         "commands": len(clips),
@@ -92,6 +95,10 @@ def _measure(clips: list[np.ndarray], exact: bool) -> dict[str, object]:
         "max_ms": round(float(lat.max()), 1),
         "within_target": int((lat <= TARGET_MS).sum()),
         "latencies_ms": [round(v, 1) for v in latencies],
+        # the audio captured after the end of speech before the command came (the hang-over
+        # and block granularity, 20 ms): the part of the latency that does not depend on load
+        "audio_waited_median_ms": round(float(np.median(waits)), 1) if waits else None,
+        "audio_waited_ms": [round(v, 1) for v in waits],
         "heard": [text for _, text in called],
     }
 
