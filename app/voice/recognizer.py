@@ -67,7 +67,7 @@ RAISE_MARGIN = -0.05
 STOP_PREFERENCE = 0.03
 NBEST = 40
 PRIMING_GRAMMAR = "#JSGF V1.0;\ngrammar prime;\npublic <word> = stop;\n"
-MAX_HMMS_PER_FRAME = 2000
+MAX_HMMS_PER_FRAME = 1000
 # Real microphones never deliver exact zeros; digital silence (synthesised speech, a muted
 # channel) drives the log filter-bank to its floor and confuses the acoustic model.
 DITHER_RMS = 30.0
@@ -133,7 +133,8 @@ class CommandRecognizer:
                 dict=dict_path,
                 loglevel="FATAL",
                 # a cap on active HMMs per frame bounds the decoding time (a Raspberry Pi has
-                # little to spare); measured: same 38/40 on the recordings, 74 → 48 ms each
+                # little to spare); measured: 2,000 kept the accuracy, 74 → 48 ms each; 1,000
+                # keeps every figure of benchmarks.voice_accuracy, 62 → 45 ms CPU here
                 maxhmmpf=MAX_HMMS_PER_FRAME,
             )
             self._decoder = Decoder(config)
