@@ -165,6 +165,12 @@ def action_for(text: str) -> VoiceAction | None:
     return PHRASES.get(" ".join(text.lower().split()))
 
 
+# A heard command that the decoder also hears for the first word of another phrase: "read
+# faster" and "read slower" start with what is often decoded as "repeat" (measured), so "repeat"
+# must wait the full pause to see whether "faster" follows.
+_HEARD_FOR_PREFIX = {"repeat": "read"}
+
+
 def is_complete(text: str) -> bool:
     """Whether a heard phrase cannot be the start of a longer phrase that means something else.
 
@@ -175,6 +181,9 @@ def is_complete(text: str) -> bool:
     phrase = " ".join(text.lower().split())
     action = PHRASES.get(phrase)
     if action is None:
+        return False
+    prefix = _HEARD_FOR_PREFIX.get(phrase)
+    if prefix and any(longer.startswith(prefix + " ") for longer in PHRASES):
         return False
     return all(
         other == action for longer, other in PHRASES.items() if longer.startswith(phrase + " ")

@@ -65,6 +65,8 @@ def test_only_commands_no_longer_phrase_changes_are_complete() -> None:
     assert not is_complete("go")  # "go up", "go back": a short pause must not cut them
     assert not is_complete("braille")  # "braille and audio"
     assert not is_complete("hello")  # not a command at all
+    # "read faster" is often decoded as "repeat" + "faster": "repeat" waits the full pause
+    assert not is_complete("repeat")
 
 
 def test_ending_at_the_pause_gives_the_utterance_the_hang_over_would() -> None:
