@@ -119,6 +119,7 @@ def reread_unsure_words(
 
 LINE_HEIGHT_FOR_OCR_PX = 32.0
 MIN_LINE_CONF = 60.0
+STRAIGHTEN_PAD = 0.5  # strip height above and below the line, in line heights
 
 
 def read_straightened_lines(
@@ -128,7 +129,7 @@ def read_straightened_lines(
     words: list[Word] = []
     line_no = 0
     for line in line_order(lines):
-        strip = straighten(gray, line)
+        strip = straighten(gray, line, STRAIGHTEN_PAD)
         factor = LINE_HEIGHT_FOR_OCR_PX / max(line.height_px, 1.0)
         strip = cv2.resize(strip, None, fx=factor, fy=factor, interpolation=cv2.INTER_CUBIC)
         result = engine.recognize(strip, PageSegMode.SINGLE_LINE)
@@ -137,15 +138,38 @@ def read_straightened_lines(
         # line that Tesseract is unsure of is left out rather than read to the user as noise.
         if not found or float(np.mean([w.conf for w in found])) < MIN_LINE_CONF:
             continue
-        x_origin = max(0, line.x0 - round(line.height_px * 0.5))
+        # Single-line mode always reads *something*: a lone box (wood grain, a paper edge, a
+        # fold) read as one or two characters is texture, not print. Page layout analysis used
+        # to reject these; here a lone box must read as a real word to count as a line.
+        if len(line.boxes) == 1 and sum(ch.isalnum() for w in found for ch in w.text) < 3:
+            continue
         for w in found:
-            x = x_origin + w.box.x / factor
-            width = w.box.w / factor
-            cy = float(line.y_at(x + width / 2))
-            box = Box(round(x), round(cy - line.height_px / 2), round(width), round(line.height_px))
-            words.append(Word(w.text, box, w.conf, line_no))
+            words.append(Word(w.text, strip_box_to_page(w.box, line, factor), w.conf, line_no))
         line_no += 1
     return words
+
+
+def strip_box_to_page(box: Box, line: TextLine, factor: float) -> Box:
+    """A word's box in the (enlarged) straightened strip, mapped back to the page.
+
+    The strip is the page shifted column by column so that the line's centre curve runs
+    level (``straighten``), so its box's top and bottom edges are followed back along the
+    curve across the word's width; the page box is their bounding box. A tilted word's box is
+    therefore as tall as the print it covers, and it sits where the word does, not where the
+    line's centre is.
+    """
+    margin = round(line.height_px * 0.5)  # as straighten() widens the strip
+    x_origin = max(0, line.x0 - margin)
+    strip_half_h = round(line.height_px * (1 + 2 * STRAIGHTEN_PAD)) / 2
+    x_left = x_origin + box.x / factor
+    x_right = x_origin + box.x2 / factor
+    xs = np.linspace(x_left, x_right, 5)
+    centre = line.y_at(np.clip(xs, line.x0, line.x1))
+    top = float(np.min(centre)) + box.y / factor - strip_half_h
+    bottom = float(np.max(centre)) + box.y2 / factor - strip_half_h
+    x = round(x_left)
+    y = round(top)
+    return Box(x, y, max(1, round(x_right) - x), max(1, round(bottom) - y))
 
 
 def _is_text(word: Word) -> bool:
