@@ -69,7 +69,7 @@ def read_page(
         return PageReading([], [], text_h, timings)
     if warped:
         # A photographed page whose lines tilt or curl: straighten and read line by line.
-        words = read_straightened_lines(gray, lines, engine)
+        words = read_straightened_lines(gray, lines, engine, text_h)
     else:
         result = engine.recognize(255 - ink_for_ocr, PageSegMode.AUTO)
         words = [w for w in result.words if _is_text(w)]
@@ -119,11 +119,13 @@ def reread_unsure_words(
 
 LINE_HEIGHT_FOR_OCR_PX = 32.0
 MIN_LINE_CONF = 60.0
+MIN_LINE_CHARS = 3
+LONE_NUMBER_CONF = 80.0
 STRAIGHTEN_PAD = 0.5  # strip height above and below the line, in line heights
 
 
 def read_straightened_lines(
-    gray: np.ndarray, lines: list[TextLine], engine: OcrEngine
+    gray: np.ndarray, lines: list[TextLine], engine: OcrEngine, text_height_px: float = 0.0
 ) -> list[Word]:
     """OCR each text line straightened along its fitted curve; boxes mapped back to the page."""
     words: list[Word] = []
@@ -138,10 +140,14 @@ def read_straightened_lines(
         # line that Tesseract is unsure of is left out rather than read to the user as noise.
         if not found or float(np.mean([w.conf for w in found])) < MIN_LINE_CONF:
             continue
-        # Single-line mode always reads *something*: a lone box (wood grain, a paper edge, a
-        # fold) read as one or two characters is texture, not print. Page layout analysis used
-        # to reject these; here a lone box must read as a real word to count as a line.
-        if len(line.boxes) == 1 and sum(ch.isalnum() for w in found for ch in w.text) < 3:
+        # Single-line mode always reads *something*: a "line" chained over wood grain, a paper
+        # edge or a fold reads as one or two characters. Page layout analysis used to reject
+        # these; here a line must read as at least three letters or digits to count.
+        # A number standing alone (a page or section number) is kept when it is read surely
+        # and printed at least as large as the page's text.
+        if sum(ch.isalnum() for w in found for ch in w.text) < MIN_LINE_CHARS and not (
+            _is_lone_number(found, text_height_px * factor)
+        ):
             continue
         for w in found:
             words.append(Word(w.text, strip_box_to_page(w.box, line, factor), w.conf, line_no))
@@ -170,6 +176,16 @@ def strip_box_to_page(box: Box, line: TextLine, factor: float) -> Box:
     x = round(x_left)
     y = round(top)
     return Box(x, y, max(1, round(x_right) - x), max(1, round(bottom) - y))
+
+
+def _is_lone_number(found: list[Word], min_height_px: float) -> bool:
+    """One surely read number, as tall as the text (heights in the enlarged strip)."""
+    return (
+        len(found) == 1
+        and found[0].text.strip(".,:;()").isdigit()
+        and found[0].conf >= LONE_NUMBER_CONF
+        and found[0].box.h >= 0.8 * min_height_px
+    )
 
 
 def _is_text(word: Word) -> bool:

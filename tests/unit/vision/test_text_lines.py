@@ -3,6 +3,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from vision.boxes import Box
 from vision.preprocess import binarize, clean_binary, estimate_text_height, word_boxes
 from vision.text_lines import chain_lines, page_is_warped, straighten
 
@@ -51,3 +52,46 @@ def test_straightened_strip_holds_the_line_level() -> None:
     ink_rows = np.where((strip < 128).sum(axis=1) > 0)[0]
     # the whole line's ink sits in a band little taller than the letters themselves
     assert ink_rows.max() - ink_rows.min() < line.height_px * 1.6
+
+
+def _ink_spans(ink: np.ndarray, min_gap_px: int) -> list[Box]:
+    """Boxes of the runs of inked columns in a straightened strip (words, roughly)."""
+    mid = ink[ink.shape[0] // 3 : 2 * ink.shape[0] // 3]  # the letters' bodies, not neighbours
+    cols = np.where(mid.any(axis=0))[0]
+    spans, start = [], cols[0]
+    for a, b in zip(cols, cols[1:], strict=False):
+        if b - a > min_gap_px:
+            spans.append((start, a))
+            start = b
+    spans.append((start, cols[-1]))
+    out = []
+    for x0, x1 in spans:
+        rows = np.where(ink[:, x0 : x1 + 1].any(axis=1))[0]
+        out.append(Box(int(x0), int(rows[0]), int(x1 - x0 + 1), int(rows[-1] - rows[0] + 1)))
+    return out
+
+
+def test_word_boxes_read_in_the_straightened_strip_cover_the_printed_words_on_the_page() -> None:
+    from vision.read_page import STRAIGHTEN_PAD, strip_box_to_page
+
+    gray = _page(6)
+    line = max(_lines(gray), key=lambda ln: ln.x1 - ln.x0)
+    factor = 2.0  # read_page enlarges the strip before Tesseract reads it
+    strip = straighten(gray, line, STRAIGHTEN_PAD)
+    strip = cv2.resize(strip, None, fx=factor, fy=factor, interpolation=cv2.INTER_CUBIC)
+    in_strip = _ink_spans(strip < 128, min_gap_px=round(line.height_px * 0.2 * factor))
+    assert len(in_strip) >= 3  # the line's words (close ones run together), as boxes
+    mapped = np.zeros(gray.shape, bool)
+    boxed_px = 0
+    for b in in_strip:
+        m = strip_box_to_page(b, line, factor)
+        mapped[m.y : m.y2, m.x : m.x2] = True
+        boxed_px += m.area
+    region = np.zeros(gray.shape, bool)
+    for b in line.boxes:
+        region[b.y : b.y2, b.x : b.x2] = True
+    printed = (gray < 128) & region  # the line's ink on the tilted page
+    # every printed pixel of the line lies in some mapped word box ...
+    assert (printed & mapped).sum() >= 0.99 * printed.sum()
+    # ... and the boxes are about as tight as the words' own boxes found on the page
+    assert boxed_px <= 1.3 * sum(b.area for b in line.boxes)
