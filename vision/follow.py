@@ -261,6 +261,11 @@ class Follower:
             return  # a return sweep
         if abs(self._vy) > s.crossing_speed_text_h_per_s * self._th:
             return  # crossing lines on the way to another line, not reading this one
+        if self._word is None and self._vx < 0 and wid != line.word_ids[0]:
+            # Just arrived on this line and still moving left: the end of the return sweep,
+            # slowing down over the line's first words on the way to its start. Reading
+            # starts where the finger turns (or at the first word), not on the way there.
+            return
         if self._is_behind(wid, line):
             # Going back over a word: the start of a return sweep, or a deliberate re-read.
             # Only a short stay on it says which.
