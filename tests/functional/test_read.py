@@ -40,7 +40,16 @@ def test_phototest_reads_in_order(wordscore) -> None:  # type: ignore[no-untyped
 def test_real_photos_return_text(photo: str) -> None:
     run = fingereye("read", str(PHOTOS / photo), "--json")
     assert run.code == 0, run.err
-    assert len(run.json()["words"]) >= 20
+    words = run.json()["words"]
+    if photo == "docunet_14_2.png":
+        # a flyer that is mostly pictures on a wooden table: about 15 words of print, and
+        # the grain and paper edges must not be read out as "words" such as "4", "x", "A,"
+        text = " ".join(w["text"] for w in words)
+        assert "BUY ONE" in text and "GET ONE" in text and "Cleansers" in text
+        assert len(words) >= 12
+        assert all(any(ch.isalnum() for ch in w["text"]) for w in words)
+    else:
+        assert len(words) >= 20
 
 
 def test_grade_1_spells_out_contractions() -> None:

@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import itertools
+
 import cv2
 import numpy as np
 
@@ -59,7 +61,7 @@ def _ink_spans(ink: np.ndarray, min_gap_px: int) -> list[Box]:
     mid = ink[ink.shape[0] // 3 : 2 * ink.shape[0] // 3]  # the letters' bodies, not neighbours
     cols = np.where(mid.any(axis=0))[0]
     spans, start = [], cols[0]
-    for a, b in zip(cols, cols[1:], strict=False):
+    for a, b in itertools.pairwise(cols):
         if b - a > min_gap_px:
             spans.append((start, a))
             start = b
