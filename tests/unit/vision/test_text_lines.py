@@ -5,8 +5,10 @@ import itertools
 import cv2
 import numpy as np
 
-from vision.boxes import Box
+from vision.boxes import Box, Word
+from vision.ocr.base import OcrEngine, OcrResult, PageSegMode
 from vision.preprocess import binarize, clean_binary, estimate_text_height, word_boxes
+from vision.read_page import read_straightened_lines
 from vision.text_lines import chain_lines, page_is_warped, straighten
 
 LINES = [
@@ -97,3 +99,40 @@ def test_word_boxes_read_in_the_straightened_strip_cover_the_printed_words_on_th
     assert (printed & mapped).sum() >= 0.99 * printed.sum()
     # ... and the boxes are about as tight as the words' own boxes found on the page
     assert boxed_px <= 1.3 * sum(b.area for b in line.boxes)
+
+
+class _ScriptedEngine(OcrEngine):
+    """Reads each straightened line as the next scripted reading (strip px boxes)."""
+
+    name = "scripted"
+
+    def __init__(self, readings: list[list[tuple[str, float, int]]]) -> None:
+        self.readings = list(readings)
+
+    @classmethod
+    def check(cls) -> bool:
+        return True
+
+    def recognize(
+        self, image: np.ndarray, psm: PageSegMode = PageSegMode.AUTO, dpi: int = 300
+    ) -> OcrResult:
+        words = self.readings.pop(0) if self.readings else []
+        return OcrResult([Word(t, Box(40, 10, 30, h), c, 0) for t, c, h in words])
+
+
+def test_straightened_lines_reading_as_texture_are_left_out_but_lone_numbers_kept() -> None:
+    gray = _page(6)
+    lines = [ln for ln in _lines(gray) if len(ln.boxes) >= 3]
+    assert len(lines) == 4
+    engine = _ScriptedEngine(
+        [
+            [("4", 92.0, 12)],  # wood grain read surely as a digit, but tiny: texture
+            [("x", 70.0, 30), ("A,", 80.0, 30)],  # two fragments: texture
+            [("37", 88.0, 32)],  # a page number, as tall as the text (32 px in the strip)
+            [("jugs", 90.0, 32)],
+        ]
+    )
+    text_h = min(ln.height_px for ln in lines)  # strips are enlarged to make this 32 px
+    words = read_straightened_lines(gray, lines, engine, text_h)
+    assert [w.text for w in words] == ["37", "jugs"]
+    assert [w.line for w in words] == [0, 1]
