@@ -130,3 +130,13 @@ def test_the_score_counts_hits_and_false_words(
     assert figures["hit_rate"] == 1.0 and figures["false_word_rate"] == 0.0
     assert figures["localisation_error_px"] < 2.0
     assert 0 <= figures["latency_ms"] < 100
+
+
+def test_a_slow_return_sweep_still_starts_each_line_at_its_first_word(
+    phototest_page: np.ndarray, phototest_model: PageModel
+) -> None:
+    # a slow sweep back slows down over the next line's first words on its way to the start:
+    # they must not be said then (the line's first word would be "going back" and lost)
+    run = _read(phototest_page, phototest_model, max_lines=4, sweep_s=2.5, lift_every_lines=0)
+    said = [e.word_id for e in run.emitted]
+    assert said == run.word_sequence
