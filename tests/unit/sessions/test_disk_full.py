@@ -95,7 +95,11 @@ def test_memory_stays_bounded_while_the_disk_is_full(db_path: Path, reader) -> N
         s.record(ev.ElectrodeSummary(1, 1.0, 1.4, 60.0, 35.0))
     s.record(ev.AdverseEvent("pain", "kept even when memory is bounded"))
     assert not log.flush(2.0)  # cannot be saved: the disk is full
-    assert sum(e.count for e in got if isinstance(e, ev.LogRecordsDropped)) >= 200
+    # The writer reports drops from its own thread on its next pass: give it that time.
+    assert wait_for(
+        lambda: sum(e.count for e in got if isinstance(e, ev.LogRecordsDropped)) >= 200,
+        timeout_s=15.0,
+    )
     assert len(log._pending) <= 102  # the bound, plus the adverse event
     assert any(isinstance(r, ev.AdverseEvent) for _t, r in log._pending)
     log.close(1.0)
