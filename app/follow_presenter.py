@@ -12,6 +12,13 @@ from drivers.speech.base import SpeechOutput
 
 log = logging.getLogger(__name__)
 
+CUE_EARCONS = {
+    "line_end": "line_end",
+    "drift_above": "drift_above",
+    "drift_below": "drift_below",
+    "recovered": "tracking_recovered",
+}
+
 
 class LivePresenter:
     """What ``present_events`` drives: a running Presenter fed word by word."""
@@ -32,12 +39,10 @@ class LivePresenter:
     def present_cue(self, kind: str, line: int | None) -> None:
         if kind == "lost":
             self.presenter.tracking_lost()
-        elif kind in ("line_end", "next_line"):
-            # The presenter plays line earcons itself when words change line; a line end
-            # without a next word (the finger left the line) still gets its tone.
-            play = getattr(self.speech, "play_earcon", None)
-            if play is not None and kind == "line_end":
-                play("line_end")
+        elif kind in CUE_EARCONS:
+            # The presenter plays the next-line tone itself when words change line; these
+            # guide the finger between words (FingerReader- and HandSight-style cues).
+            self.speech.play_earcon(CUE_EARCONS[kind])
         else:
             log.debug("cue %s on line %s not presented", kind, line)
 

@@ -23,6 +23,11 @@ EARCONS: dict[str, tuple[tuple[float, float, float], ...]] = {
     "next_line": ((660.0, 60.0, 10.0), (880.0, 70.0, 0.0)),
     "tracking_lost": ((220.0, 45.0, 25.0), (220.0, 45.0, 25.0), (220.0, 45.0, 0.0)),
     "page_end": ((988.0, 50.0, 10.0), (784.0, 50.0, 10.0), (587.0, 80.0, 0.0)),
+    # Finger guidance: drifting above the line is a high tick, below a low one (pitch says
+    # which way to move back), and regained tracking two quick rising tones.
+    "drift_above": ((1320.0, 60.0, 0.0),),
+    "drift_below": ((330.0, 60.0, 0.0),),
+    "tracking_recovered": ((440.0, 35.0, 10.0), (660.0, 35.0, 0.0)),
 }
 
 

@@ -156,3 +156,30 @@ def test_a_folder_of_frames_is_followed(tmp_path: Path) -> None:
     assert run.code == 0, run.err
     assert "  This  (line 1)" in run.out
     assert run.out.strip().splitlines()[-1].startswith(f"{len(LINE_1)} words from")
+
+
+def test_guidance_cues_are_heard_as_earcons() -> None:
+    from app.follow_presenter import LivePresenter
+    from app.presenter import PresenterSettings
+    from drivers.braille_out.base import RecordingBraille
+    from drivers.speech.base import RecordingSpeech
+    from drivers.speech.earcons import earcon
+
+    speech = RecordingSpeech()
+    live = LivePresenter(RecordingBraille(), speech, PresenterSettings(mode="audio"))
+    try:
+        for cue in ("drift_above", "drift_below", "recovered", "line_end", "line_jump"):
+            live.present_cue(cue, 0)
+    finally:
+        live.presenter.close()
+    heard = [name for _t, name in speech.earcons]
+    assert heard == ["drift_above", "drift_below", "tracking_recovered", "line_end"]
+    # above and below are told apart by pitch, not only by name
+    above, below = earcon("drift_above"), earcon("drift_below")
+    import numpy as np
+
+    def zero_crossings(clip) -> int:  # type: ignore[no-untyped-def]
+        s = clip.samples.astype(float)
+        return int(np.sum(np.abs(np.diff(np.sign(s))) > 0))
+
+    assert zero_crossings(above) > 2 * zero_crossings(below)
