@@ -14,11 +14,13 @@ called from whichever thread made the change, so a UI must hand events to its ow
 
 from __future__ import annotations
 
+import dataclasses
 import enum
+import logging
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from drivers.cells import Cell
 
@@ -204,3 +206,47 @@ class ReadingBackend(Protocol):
         ...
 
     def close(self) -> None: ...
+
+
+_log = logging.getLogger(__name__)
+
+
+class StatePublisher:
+    """The state snapshot and listener list every backend publishes, behind one lock.
+
+    A subclass sets ``_guard`` (a lock, or a Condition whose waiters each change wakes),
+    ``_state`` and ``_listeners`` in its constructor.
+    """
+
+    _guard: threading.Lock | threading.RLock | threading.Condition
+    _state: ReadingState
+    _listeners: list[Listener]
+
+    def state(self) -> ReadingState:
+        with self._guard:
+            return self._state
+
+    def subscribe(self, listener: Listener) -> Callable[[], None]:
+        with self._guard:
+            self._listeners.append(listener)
+
+        def unsubscribe() -> None:
+            with self._guard:
+                if listener in self._listeners:
+                    self._listeners.remove(listener)
+
+        return unsubscribe
+
+    def _change(self, kind: EventKind, detail: str = "", /, **changes: Any) -> None:
+        """Update the state (caller holds no lock), wake waiters and tell listeners."""
+        with self._guard:
+            self._state = dataclasses.replace(self._state, **changes)
+            event = ReadingEvent(kind, self._state, detail)
+            listeners = list(self._listeners)
+            if isinstance(self._guard, threading.Condition):
+                self._guard.notify_all()
+        for listener in listeners:
+            try:
+                listener(event)
+            except Exception:  # a broken listener must not stop reading or the other listeners
+                _log.exception("reading listener failed on %s", kind)

@@ -24,10 +24,10 @@ from app.tui.backend import (
     SPEED_MIN_WPM,
     EventKind,
     Listener,
-    ReadingEvent,
     ReadingMode,
     ReadingSettings,
     ReadingState,
+    StatePublisher,
     Tracking,
 )
 from drivers.braille_out.base import BrailleOutput
@@ -50,7 +50,7 @@ def page_loader(page: str | Path | None = None, grade: int = 2, code: str = "ueb
     return load
 
 
-class DemoReadingBackend:
+class DemoReadingBackend(StatePublisher):
     """Reads a list of words to a braille output and a speech output at the chosen pace."""
 
     def __init__(
@@ -64,6 +64,7 @@ class DemoReadingBackend:
         self._braille = braille
         self._speech = speech
         self._cv = threading.Condition()
+        self._guard = self._cv
         self._words: list[DemoWord] = []
         self._listeners: list[Listener] = []
         self._generation = 0  # bumped by every command that changes what is presented
@@ -79,34 +80,6 @@ class DemoReadingBackend:
         )
 
     # -- state and listeners ------------------------------------------------------------------
-
-    def state(self) -> ReadingState:
-        with self._cv:
-            return self._state
-
-    def subscribe(self, listener: Listener) -> Callable[[], None]:
-        with self._cv:
-            self._listeners.append(listener)
-
-        def unsubscribe() -> None:
-            with self._cv:
-                if listener in self._listeners:
-                    self._listeners.remove(listener)
-
-        return unsubscribe
-
-    def _change(self, kind: EventKind, detail: str = "", /, **changes: Any) -> None:
-        """Update the state (caller holds no lock), wake the presenter and tell listeners."""
-        with self._cv:
-            self._state = dataclasses.replace(self._state, **changes)
-            event = ReadingEvent(kind, self._state, detail)
-            listeners = list(self._listeners)
-            self._cv.notify_all()
-        for listener in listeners:
-            try:
-                listener(event)
-            except Exception:  # a broken listener must not stop reading or the other listeners
-                log.exception("reading listener failed on %s", kind)
 
     def _word_fields(self, index: int) -> dict[str, Any]:
         w = self._words[index]

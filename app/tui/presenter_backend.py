@@ -26,10 +26,10 @@ from app.tui.backend import (
     SPEED_MIN_WPM,
     EventKind,
     Listener,
-    ReadingEvent,
     ReadingMode,
     ReadingSettings,
     ReadingState,
+    StatePublisher,
     Tracking,
 )
 from app.tui.live_session import LiveSession, SessionConfig
@@ -103,7 +103,7 @@ class GuardedBraille(BrailleOutput):
         self.inner.close()
 
 
-class PresenterReadingBackend:
+class PresenterReadingBackend(StatePublisher):
     """The presenter and the glove behind the :class:`~app.tui.backend.ReadingBackend` seam.
 
     Args:
@@ -133,6 +133,7 @@ class PresenterReadingBackend:
         self._driver = driver
         self._glove_name = glove_name
         self._lock = threading.RLock()
+        self._guard = self._lock
         self._listeners: list[Listener] = []
         self._words: list[DemoWord] = []
         self._braille = GuardedBraille(braille, self._glove_refused)
@@ -159,32 +160,6 @@ class PresenterReadingBackend:
         self._apply_quietly(s)
 
     # -- state and listeners ------------------------------------------------------------------
-
-    def state(self) -> ReadingState:
-        with self._lock:
-            return self._state
-
-    def subscribe(self, listener: Listener) -> Callable[[], None]:
-        with self._lock:
-            self._listeners.append(listener)
-
-        def unsubscribe() -> None:
-            with self._lock:
-                if listener in self._listeners:
-                    self._listeners.remove(listener)
-
-        return unsubscribe
-
-    def _change(self, kind: EventKind, detail: str = "", /, **changes: Any) -> None:
-        with self._lock:
-            self._state = dataclasses.replace(self._state, **changes)
-            event = ReadingEvent(kind, self._state, detail)
-            listeners = list(self._listeners)
-        for listener in listeners:
-            try:
-                listener(event)
-            except Exception:  # a broken listener must not stop reading or the other listeners
-                log.exception("reading listener failed on %s", kind)
 
     def _set(self, **changes: Any) -> None:
         with self._lock:
