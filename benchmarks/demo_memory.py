@@ -4,6 +4,12 @@ Starts `fingereye demo` as a user would, in a pseudo-terminal, presses Play, let
 while, then quits; samples the resident memory of the demo's whole process tree (the voice
 decoder runs in a child process) every 50 ms. Target: <= 250 MB, to fit a 512 MB Raspberry Pi.
 
+This machine has no microphone, so the voice layer would stay off; the demo is given a
+"microphone" that plays real spoken commands from the shared recordings (right, three, back,
+two, 3 s of quiet room noise between them) in real time, in always-listening mode, so the
+decoder's process loads and decodes while the page is read. What the app said (its
+confirmations among them) is taken from the speech log.
+
 usage: python -m benchmarks.demo_memory [SECONDS]
 """
 
@@ -21,19 +27,64 @@ TARGET_MB = 250.0
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _tree_rss_mb(pid: int) -> float:
+COMMANDS = ROOT.parent / "shared" / "data" / "speech" / "commands"
+SPOKEN = ("right", "three", "back", "two")
+
+
+def _microphone_wav(path: Path, seconds: float) -> int:
+    """Spoken commands, 3 s apart, for ``seconds``: the demo's microphone. Returns how many."""
+    import wave
+
+    import numpy as np
+
+    rate, parts, n, total = 16000, [], 0, 0.0
+    # a quiet room (-64 dBFS), as a real microphone hears between words: never digital zeros
+    gap = np.random.default_rng(7).normal(0.0, 20.0, 3 * rate).round().astype(np.int16)
+    while total < seconds:
+        word = SPOKEN[n % len(SPOKEN)]
+        with wave.open(str(sorted((COMMANDS / word).glob("*.wav"))[0]), "rb") as w:
+            assert w.getframerate() == rate and w.getnchannels() == 1
+            clip = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
+        parts += [gap, clip]
+        total += (len(gap) + len(clip)) / rate
+        n += 1
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes(np.concatenate(parts).tobytes())
+    return n
+
+
+def _sample(pid: int) -> dict[str, tuple[float, float]]:
+    """(RSS, PSS) in MB of each process of the demo's tree, by a short name.
+
+    RSS counts shared pages (Python, NumPy, libc) once per process, so its sum overstates what
+    the processes take together; PSS shares them out and sums to the real figure. A child
+    between fork and exec shows its parent's pages as its own RSS: named "starting child".
+    """
     import psutil
 
-    try:
-        proc = psutil.Process(pid)
-        procs = [proc, *proc.children(recursive=True)]
-    except psutil.NoSuchProcess:
-        return 0.0
-    total = 0
-    for p in procs:
-        with contextlib.suppress(psutil.NoSuchProcess, psutil.AccessDenied):
-            total += p.memory_info().rss
-    return total / 2**20
+    out: dict[str, tuple[float, float]] = {}
+    with contextlib.suppress(psutil.NoSuchProcess):
+        root = psutil.Process(pid)
+        for p in [root, *root.children(recursive=True)]:
+            with contextlib.suppress(psutil.NoSuchProcess, psutil.AccessDenied):
+                cmd = " ".join(p.cmdline())
+                if p.pid == pid:
+                    name = "app"
+                elif "spawn_main" in cmd:
+                    name = "spawned child (voice decoder, page OCR)"
+                elif "resource_tracker" in cmd:
+                    name = "multiprocessing tracker"
+                elif " -m app " in f" {cmd} ":
+                    name = "starting child"
+                else:
+                    name = p.name()
+                mem = p.memory_full_info()
+                rss, pss = out.get(name, (0.0, 0.0))
+                out[name] = (rss + mem.rss / 2**20, pss + getattr(mem, "pss", mem.rss) / 2**20)
+    return out
 
 
 def main(read_s: float = 20.0) -> dict[str, object]:
@@ -42,15 +93,29 @@ def main(read_s: float = 20.0) -> dict[str, object]:
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
     with tempfile.TemporaryDirectory(prefix="fe-demo-mem-") as tmp:
         env = {**os.environ, "FINGEREYE_HOME": tmp, "TERM": "xterm-256color"}
+        mic = Path(tmp) / "microphone.wav"
+        spoken = _microphone_wav(mic, read_s + 5)
+        speech_log = Path(tmp) / "speech.log"
         child = pexpect.spawn(
             sys.executable,
-            ["-m", "app", "demo", "--always-listening"],
+            [
+                "-m",
+                "app",
+                "demo",
+                "--always-listening",
+                "--microphone-wav",
+                str(mic),
+                "--speech-log",
+                str(speech_log),
+            ],
             cwd=str(ROOT),
             env=env,
             dimensions=(40, 100),
             timeout=30,
         )
-        peak, samples, t0, pressed = 0.0, 0, time.monotonic(), False
+        peak_rss = peak_pss = 0.0
+        samples, t0, pressed = 0, time.monotonic(), False
+        peaks: dict[str, float] = {}
         try:
             while time.monotonic() - t0 < read_s + 5:
                 with contextlib.suppress(pexpect.TIMEOUT):
@@ -58,7 +123,11 @@ def main(read_s: float = 20.0) -> dict[str, object]:
                 if not pressed and time.monotonic() - t0 > 5:
                     child.send(" ")  # Play: the page is read to the glove and speech
                     pressed = True
-                peak = max(peak, _tree_rss_mb(child.pid))
+                tree = _sample(child.pid)
+                peak_rss = max(peak_rss, sum(rss for rss, _ in tree.values()))
+                peak_pss = max(peak_pss, sum(pss for _, pss in tree.values()))
+                for name, (rss, _) in tree.items():
+                    peaks[name] = max(peaks.get(name, 0.0), rss)
                 samples += 1
         finally:
             child.sendcontrol("q")
@@ -67,10 +136,16 @@ def main(read_s: float = 20.0) -> dict[str, object]:
             except pexpect.TIMEOUT:
                 child.terminate(force=True)
             child.close()
+        said = speech_log.read_text(encoding="utf-8") if speech_log.exists() else ""
     return {
-        "peak_rss_mb": round(peak, 1),
+        "peak_pss_mb": round(peak_pss, 1),
+        "peak_rss_sum_mb": round(peak_rss, 1),
+        "peak_rss_mb_by_process": {k: round(v, 1) for k, v in sorted(peaks.items())},
+        "commands_played": spoken,
+        "speech_log_lines": len(said.splitlines()),
+        "speech_log_tail": said.splitlines()[-12:],
         "target_mb": TARGET_MB,
-        "meets_target": peak <= TARGET_MB,
+        "meets_target": peak_rss <= TARGET_MB,
         "read_s": read_s,
         "samples": samples,
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),

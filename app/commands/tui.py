@@ -42,6 +42,8 @@ def add_interface_options(p: argparse.ArgumentParser, no_speech: bool = True) ->
         help="act on every spoken command, not only after the push-to-talk key F8",
     )
     p.add_argument("--speech-log", type=Path, help=argparse.SUPPRESS)  # benchmarks and tests
+    # benchmarks and tests: a recording played in real time as the microphone
+    p.add_argument("--microphone-wav", type=Path, help=argparse.SUPPRESS)
     p.add_argument("--braille-log", type=Path, help=argparse.SUPPRESS)
 
 
@@ -81,6 +83,7 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
         profile_name=args.profile,  # unknown: a one-line error, before the screen is taken
         voice=not args.no_voice,
         always_listening=args.always_listening,
+        microphone_wav=args.microphone_wav,
     )
     try:
         if args.plain:

@@ -11,7 +11,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from app.errors import BadInput
 from app.output import warn
@@ -25,6 +25,10 @@ from drivers.braille_out.base import BrailleOutput, NullBraille, RecordingBraill
 from drivers.cells import Cell
 from drivers.errors import MissingDriverDependency
 from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
+
+if TYPE_CHECKING:
+    from app.tui.voice_control import Recognizer
+    from drivers.audio_in import AudioSource
 
 PIN_ENV = "FINGEREYE_CLINICIAN_PIN"
 
@@ -111,10 +115,12 @@ def default_seams(
     profile_name: str | None = None,
     voice: bool = True,
     always_listening: bool = False,
+    microphone_wav: Path | None = None,
 ) -> Seams:
     """The real parts: the device's profiles, the presenter on the glove (the simulator unless
     ``bus`` is given) and speech, every reading session in the log, the session log's clinician
-    PIN, and voice control on the microphone.
+    PIN, and voice control on the microphone (or on ``microphone_wav``, a recording played in
+    real time as if spoken into it: benchmarks and tests on machines without a sound card).
 
     An unknown ``profile_name`` or a profile the glove cannot take raises ``BadInput`` before
     anything is opened.
@@ -143,11 +149,18 @@ def default_seams(
     except BaseException:
         profiles.close()
         raise
-    voice_parts = None
+    voice_parts: tuple[AudioSource, Recognizer | None] | None = None
     if voice:
         from app.tui.voice_control import prepare_voice
 
-        voice_parts = prepare_voice()  # its recogniser loads in a process of its own
+        if microphone_wav is not None:
+            from app.commands.voice import load_recording
+            from app.tui.voice_process import ProcessRecognizer
+            from drivers.audio_in import ArraySource
+
+            voice_parts = (ArraySource(load_recording(str(microphone_wav))), ProcessRecognizer())
+        else:
+            voice_parts = prepare_voice()  # its recogniser loads in a process of its own
     speech = open_speech(speech_enabled, speech_log)
     glove = GloveBraille.open(bus, stim)
     braille: BrailleOutput = glove
