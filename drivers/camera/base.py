@@ -128,3 +128,42 @@ class CaptureThread:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout_s)
+
+
+class LiveCamera(CameraSource):
+    """A live camera: a capture thread keeps only the newest frame, ``read`` waits for it.
+
+    Subclasses open their device in ``_start`` (returning the function that grabs one frame) and
+    free it in ``_release``; opening twice, reading before opening and closing twice are handled
+    here once.
+    """
+
+    def __init__(self) -> None:
+        self._thread: CaptureThread | None = None
+
+    @abstractmethod
+    def _start(self) -> tuple[Callable[[], np.ndarray | None], str]:
+        """Open the device; the frame grabber and the capture thread's name."""
+
+    @abstractmethod
+    def _release(self) -> None:
+        """Free the device (after the capture thread has stopped)."""
+
+    def open(self) -> None:
+        if self._thread is not None:
+            return  # already open
+        grab, name = self._start()
+        self._thread = CaptureThread(grab, name)
+        self._thread.start()
+
+    def read(self, timeout_s: float = 2.0) -> Frame | None:
+        if self._thread is None:
+            self.open()
+        assert self._thread is not None
+        return self._thread.read(timeout_s)
+
+    def close(self) -> None:
+        if self._thread is not None:
+            self._thread.stop()
+            self._thread = None
+        self._release()

@@ -5,23 +5,26 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
-from drivers.camera.base import CameraSource, CaptureThread, Frame
+import numpy as np
+
+from drivers.camera.base import LiveCamera
 from drivers.errors import DeviceNotFound, MissingDriverDependency
 
 
-class OpenCVCamera(CameraSource):
+class OpenCVCamera(LiveCamera):
     name = "opencv"
     description = "USB / V4L2 camera through OpenCV"
 
     def __init__(
         self, index: int = 0, width: int = 320, height: int = 240, fps: float = 30
     ) -> None:
+        super().__init__()
         self.index = index
         self.width, self.height, self.fps = width, height, fps
         self._cap: object | None = None
-        self._thread: CaptureThread | None = None
 
     @classmethod
     def check(cls) -> bool:
@@ -34,9 +37,7 @@ class OpenCVCamera(CameraSource):
             return Path(f"/dev/video{index}").exists()
         return True
 
-    def open(self) -> None:
-        if self._thread is not None:
-            return  # already open
+    def _start(self) -> tuple[Callable[[], np.ndarray | None], str]:
         if not self.check():
             raise MissingDriverDependency("OpenCV (cv2) is not installed")
         import cv2
@@ -53,23 +54,13 @@ class OpenCVCamera(CameraSource):
         cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)  # the newest frame, not a queue of old ones
         self._cap = cap
 
-        def grab() -> object:
+        def grab() -> np.ndarray | None:
             ok, image = cap.read()
             return image if ok else None
 
-        self._thread = CaptureThread(grab, f"video{self.index}")  # type: ignore[arg-type]
-        self._thread.start()
+        return grab, f"video{self.index}"
 
-    def read(self, timeout_s: float = 2.0) -> Frame | None:
-        if self._thread is None:
-            self.open()
-        assert self._thread is not None
-        return self._thread.read(timeout_s)
-
-    def close(self) -> None:
-        if self._thread is not None:
-            self._thread.stop()
-            self._thread = None
+    def _release(self) -> None:
         if self._cap is not None:
             self._cap.release()  # type: ignore[attr-defined]
             self._cap = None

@@ -3,29 +3,30 @@
 from __future__ import annotations
 
 import importlib.util
+from collections.abc import Callable
 from typing import Any
 
-from drivers.camera.base import CameraError, CameraSource, CaptureThread, Frame
+import numpy as np
+
+from drivers.camera.base import CameraError, LiveCamera
 from drivers.errors import DeviceNotFound, MissingDriverDependency
 
 
-class Picamera2Camera(CameraSource):
+class Picamera2Camera(LiveCamera):
     name = "picamera2"
     description = "Raspberry Pi camera through picamera2"
 
     def __init__(self, camera_num: int = 0, width: int = 320, height: int = 240) -> None:
+        super().__init__()
         self.camera_num = camera_num
         self.width, self.height = width, height
         self._cam: Any = None
-        self._thread: CaptureThread | None = None
 
     @classmethod
     def check(cls) -> bool:
         return importlib.util.find_spec("picamera2") is not None
 
-    def open(self) -> None:
-        if self._thread is not None:
-            return  # already open
+    def _start(self) -> tuple[Callable[[], np.ndarray | None], str]:
         if not self.check():
             raise MissingDriverDependency(
                 "picamera2 is not installed (Raspberry Pi OS: python3-picamera2)"
@@ -45,21 +46,9 @@ class Picamera2Camera(CameraSource):
         cam.configure(config)
         cam.start()
         self._cam = cam
-        self._thread = CaptureThread(
-            lambda: cam.capture_array("main"), f"picamera{self.camera_num}"
-        )
-        self._thread.start()
+        return (lambda: cam.capture_array("main")), f"picamera{self.camera_num}"
 
-    def read(self, timeout_s: float = 2.0) -> Frame | None:
-        if self._thread is None:
-            self.open()
-        assert self._thread is not None
-        return self._thread.read(timeout_s)
-
-    def close(self) -> None:
-        if self._thread is not None:
-            self._thread.stop()
-            self._thread = None
+    def _release(self) -> None:
         if self._cam is not None:
             try:
                 self._cam.stop()

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -20,7 +21,7 @@ from drivers.camera import (
     VideoFileSource,
     open_live_camera,
 )
-from drivers.camera.base import CaptureThread
+from drivers.camera.base import CaptureThread, LiveCamera
 from drivers.camera.simulated import SimulatedCamera
 from drivers.errors import DeviceNotFound, MissingDriverDependency
 from tests.conftest import SCANS
@@ -145,3 +146,36 @@ def test_the_simulated_camera_reads_a_real_page(tmp_path: Path) -> None:
     assert [model.words[w].text for w in camera.word_sequence][:3] == ["This", "is", "a"]
     assert camera.last is not None and camera.last.index == frames[-1].index
     assert frames[1].t_s - frames[0].t_s == pytest.approx(1 / 30)
+
+
+class _CountingCamera(LiveCamera):
+    """A live camera whose device is a counter: what the base class opens and frees."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.opened = self.released = 0
+
+    @classmethod
+    def check(cls) -> bool:
+        return True
+
+    def _start(self) -> tuple[Callable[[], np.ndarray | None], str]:
+        self.opened += 1
+        return (lambda: np.full((4, 4, 3), self.opened, np.uint8)), "counting"
+
+    def _release(self) -> None:
+        self.released += 1
+
+
+def test_a_live_camera_opens_once_reads_on_demand_and_closes_safely_twice() -> None:
+    cam = _CountingCamera()
+    frame = cam.read(1.0)  # reading opens the device
+    assert frame is not None and frame.image.shape == (4, 4, 3)
+    cam.open()  # already open: the device is not opened again
+    assert cam.opened == 1
+    cam.close()
+    assert cam.released == 1
+    cam.close()  # a second close must not fail (the subclass frees only what it holds)
+    with cam as same:  # and it can be opened again after a close
+        assert same.read(1.0) is not None
+    assert cam.opened == 2
