@@ -10,6 +10,7 @@ output to zero, latches, and is reported to listeners as a typed event; ``rearm(
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import threading
@@ -51,6 +52,9 @@ class _ElectrodeState:
     measured: bool = False
     codes: tuple[int, int] | None = None
     last_count: int | None = None
+    gain: float = 1.0  # the profile's gain for this electrode
+    level_ma: float = 0.0  # its ramped level: the intensity's ramp times the gain
+    limit_ua: int | None = None  # its ELECTRODE_LIMIT_UA as last written (None: unknown)
 
 
 class GloveDriver:
@@ -95,6 +99,7 @@ class GloveDriver:
         self._heartbeat = 0
         self._telemetry_recorder = TelemetryRecorder(0, 0.0)
         self._sense_limit_ma = 0.0  # a higher limit still valid for readings not yet checked
+        self._electrode_limits = False  # the board has ELECTRODE_LIMIT_UA (firmware 1.3+)
 
     # ----------------------------------------------------------------- life cycle
     def open(self) -> GloveDriver:
@@ -121,7 +126,9 @@ class GloveDriver:
                     f"electrode map has {self._map.electrode_count} electrodes, "
                     f"the glove {ident.electrodes}"
                 )
-            self._electrodes = [_ElectrodeState() for _ in range(ident.electrodes)]
+            gains = self.settings.gains_for(ident.electrodes)  # SettingsError: wrong count
+            self._electrodes = [_ElectrodeState(gain=g) for g in gains]
+            self._electrode_limits = ident.fw_minor >= R.ELECTRODE_LIMITS_SINCE_MINOR
             self._telemetry_recorder = TelemetryRecorder(ident.electrodes, self.clock.now())
             self._guard(self._disarm_board)
             self._guard(lambda: self.link.write(R.FAULT_CLEAR, R.FAULT_CLEAR_KEY))
@@ -201,6 +208,15 @@ class GloveDriver:
         """The ramped intensity the electrodes are regulated to now."""
         return self._level_ma
 
+    @property
+    def electrode_gains(self) -> tuple[float, ...]:
+        """Each electrode's gain (the open glove's)."""
+        return tuple(s.gain for s in self._electrodes)
+
+    def electrode_levels_ma(self) -> list[float]:
+        """Each electrode's ramped level now: the current it is regulated to when pulsed."""
+        return [s.level_ma for s in self._electrodes]
+
     def impedances_ohm(self) -> list[float]:
         return [s.impedance_ohm for s in self._electrodes]
 
@@ -214,18 +230,21 @@ class GloveDriver:
             with self._lock:
                 self._require_running()
                 n = len(self._electrodes)
-                probe_v = min(12.0, 0.8 * self.limit_ma / 1000.0 * safety.PROBE_IMPEDANCE_OHM)
-                if probe_v < safety.MIN_PULSE_V:
+                probe_ua, codes = self._probe_plan()
+                if not codes:
                     return [None] * n  # too low a limit to probe safely; learnt when pulsing
-                cal = self.calibration or NOMINAL
-                pair = (cal.dac_code_for(probe_v), cal.dac_code_for(-probe_v))
-                codes = dict.fromkeys(range(n), pair)
+                probe_mask = sum(1 << e for e in codes)
                 before = self.link.read_values(R.PULSE_COUNT)[:n]
+                if self._electrode_limits:
+                    self._write_electrode_limits(probe_ua)
                 self._guard(lambda: self.link.write_amplitudes(codes))
-                self._guard(lambda: self.link.write(R.DOT_MASK, (1 << n) - 1))
-                slot_s = n * self.settings.pulse_length_us / 1e6
+                self._guard(lambda: self.link.write(R.DOT_MASK, probe_mask))
+                slot_s = len(codes) * self.settings.pulse_length_us / 1e6
                 self.clock.sleep(slot_s + 0.002)  # one slot drives every electrode once
                 self._guard(lambda: self.link.write(R.DOT_MASK, 0))
+                self._board_mask = 0
+                if self._electrode_limits:
+                    self._write_electrode_limits()  # back to the ramped levels
                 board = R.parse_status(self._guard(lambda: self.link.read(R.STATUS)))
                 if board.faults:
                     self._latch(
@@ -241,7 +260,7 @@ class GloveDriver:
                     state.codes = None
                     state.last_count = None
                     v, a = abs(volts[e]) / 10.0, abs(amps[e]) / 1e6
-                    if after[e] == before[e] or a < 2e-6:
+                    if e not in codes or after[e] == before[e] or a < 2e-6:
                         out.append(None)
                         continue
                     z = min(max(v / a, safety.MIN_IMPEDANCE_OHM), safety.MAX_IMPEDANCE_OHM)
@@ -253,6 +272,29 @@ class GloveDriver:
             raise StimulationStopped(f"stimulation is stopped: {exc}") from exc
         finally:
             self._dispatch_now()
+
+    def _probe_plan(self) -> tuple[dict[int, int], dict[int, tuple[int, int]]]:
+        """Each probed electrode's limit (uA) and DAC codes; gain-0 electrodes are never probed.
+
+        The probe keeps each electrode below 80 % of its own limit (the intensity limit times
+        its gain) even at the lowest plausible skin impedance. A board with electrode limits
+        also holds the probe at that limit, so there the probe may use the 5 V minimum.
+        """
+        cal = self.calibration or NOMINAL
+        limits: dict[int, int] = {}
+        codes: dict[int, tuple[int, int]] = {}
+        for e, state in enumerate(self._electrodes):
+            bound_ma = self.limit_ma * state.gain
+            if bound_ma < safety.MIN_PULSE_MA:
+                continue
+            probe_v = min(12.0, 0.8 * bound_ma / 1000.0 * safety.PROBE_IMPEDANCE_OHM)
+            if self._electrode_limits:
+                probe_v = max(probe_v, safety.MIN_PULSE_V)
+            if probe_v < safety.MIN_PULSE_V:
+                continue
+            limits[e] = math.floor(bound_ma * 1000.0)
+            codes[e] = (cal.dac_code_for(probe_v), cal.dac_code_for(-probe_v))
+        return limits, codes
 
     # ----------------------------------------------------------------- stimulation
     def present_cell(self, cell: Cell, duration_s: float | None = None) -> None:
@@ -361,14 +403,19 @@ class GloveDriver:
         """New limits (a profile or clinician change); the target is clamped to them."""
         try:
             with self._lock:
+                gains = settings.gains_for(len(self._electrodes)) if self._electrodes else None
                 # Pulses sensed before the change were clamped at the old limit: judge them by it.
                 self._sense_limit_ma = max(self._sense_limit_ma, self.limit_ma)
                 self.settings = settings
                 self._target_ma = min(self._target_ma, self.limit_ma)
                 self._level_ma = min(self._level_ma, self.limit_ma)
+                for state, gain in zip(self._electrodes, gains or (), strict=False):
+                    # A lower gain or limit holds at once; a higher gain ramps from here.
+                    state.gain = gain
+                    state.level_ma = min(state.level_ma, self._level_ma * gain)
                 if self._armed and self._latched is None:
-                    # Lower the amplitudes before the clamp, or the next pulse would meet a
-                    # clamp below its command and read as an over-current.
+                    # Lower the electrode limits and amplitudes before the board's clamp, or the
+                    # next pulse would meet a clamp below its command and read as an over-current.
                     self._board_mask = -1
                     self._write_mask(self._mask)
                     self._write_timing()
@@ -383,6 +430,11 @@ class GloveDriver:
                 )
         finally:
             self._dispatch_now()
+
+    def set_electrode_gains(self, gains: Sequence[float]) -> None:
+        """New per-electrode gains (0-1, one per electrode); a raised gain ramps, a lowered one
+        holds at once. Raises ``SettingsError`` for a wrong count or value."""
+        self.update_settings(dataclasses.replace(self.settings, electrode_gains=tuple(gains)))
 
     # ----------------------------------------------------------------- stop and re-arm
     def emergency_stop(self, source: str = "api") -> None:
@@ -555,6 +607,9 @@ class GloveDriver:
         for state in self._electrodes:
             state.codes = None
             state.last_count = None
+            state.level_ma = 0.0
+        if self._electrode_limits:
+            self._write_electrode_limits(force=True)  # zero: the board holds the soft start too
         self._level_ma = 0.0  # soft start: every arm ramps up from zero
         self._ramp_t = self.clock.now()
         self._target_ma = min(self._target_ma, self.limit_ma)
@@ -574,8 +629,37 @@ class GloveDriver:
         self._guard(lambda: self.link.write(R.BURST_RATE_HZ, s.burst_rate_hz))
 
     def _ramp(self, now: float) -> None:
-        self._level_ma = safety.ramp_toward(self._level_ma, self._target_ma, now - self._ramp_t)
+        elapsed_s = now - self._ramp_t
+        self._level_ma = safety.ramp_toward(self._level_ma, self._target_ma, elapsed_s)
+        for state in self._electrodes:
+            state.level_ma = safety.electrode_level_ma(
+                state.level_ma, self._level_ma * state.gain, elapsed_s
+            )
         self._ramp_t = now
+
+    def _write_electrode_limits(
+        self, limits_ua: dict[int, int] | None = None, force: bool = False
+    ) -> None:
+        """Set each electrode's own clamp on the board: its ramped level (or ``limits_ua``).
+
+        So the board itself holds every electrode at its level times its gain, whatever the
+        skin does and whatever voltage a pulse to learn the impedance uses.
+        """
+        wanted = []
+        for e, state in enumerate(self._electrodes):
+            if limits_ua is not None:
+                wanted.append(limits_ua.get(e, 0))
+            else:
+                level = min(state.level_ma, self.limit_ma * state.gain)
+                wanted.append(max(0, math.floor(level * 1000.0)))
+        known = [state.limit_ua for state in self._electrodes]
+        if not force and wanted == known:
+            return
+        for state in self._electrodes:
+            state.limit_ua = None  # unknown until the write succeeded
+        self._guard(lambda: self.link.write(R.ELECTRODE_LIMIT_UA, *wanted))
+        for w, state in zip(wanted, self._electrodes, strict=True):
+            state.limit_ua = w
 
     def _write_codes(self, mask: int) -> int:
         """Write the electrodes' DAC codes for the cell's mask; returns the mask to pulse.
@@ -584,14 +668,16 @@ class GloveDriver:
         """
         cal = self.calibration or NOMINAL
         changed: dict[int, tuple[int, int]] = {}
-        level = min(self._level_ma, self.limit_ma)
         board_mask = 0
         for e, state in enumerate(self._electrodes):
-            if not mask >> e & 1 or level <= 0:
-                continue
+            level = min(state.level_ma, self.limit_ma * state.gain)
+            if not mask >> e & 1 or level < safety.MIN_PULSE_MA:
+                continue  # a gain of 0 is never pulsed
             volts = safety.plateau_voltage_v(level, state.impedance_ohm)
             if not state.measured:
-                volts = max(volts, safety.MIN_PULSE_V)  # a weak pulse to learn its impedance
+                # A weak pulse to learn its impedance; the electrode's own limit on the board
+                # holds its current at the ramped level.
+                volts = max(volts, safety.MIN_PULSE_V)
             if volts < safety.MIN_PULSE_V:
                 continue
             board_mask |= 1 << e
@@ -605,6 +691,8 @@ class GloveDriver:
         return board_mask
 
     def _write_mask(self, cell_mask: int) -> None:
+        if self._electrode_limits:
+            self._write_electrode_limits()  # before the codes: a lower limit holds at once
         board_mask = self._write_codes(cell_mask)
         if board_mask != self._board_mask:
             self._guard(lambda: self.link.write(R.DOT_MASK, board_mask))

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 DEFAULT_ADDRESS = 0x2A
 WHO_AM_I_VALUE = 0xE7
 FIRMWARE_MAJOR = 1
+# Firmware 1.3 added ELECTRODE_LIMIT_UA (each electrode's own clamp); older 1.x boards lack it.
+ELECTRODE_LIMITS_SINCE_MINOR = 3
 MAX_ELECTRODES = 8
 MAX_BLOCK_BYTES = 32  # SMBus block limit, PEC included
 
@@ -119,6 +121,14 @@ SENSE_V = _r("SENSE_V", 0x60, 2, "r", count=8, signed=True, description="plateau
 SENSE_I = _r("SENSE_I", 0x70, 2, "r", count=8, signed=True, description="plateau current uA")
 PEAK_I = _r("PEAK_I", 0x80, 2, "r", count=8, description="peak |current| uA; read clears")
 PULSE_COUNT = _r("PULSE_COUNT", 0x90, 2, "r", count=8, description="pulses delivered (wraps)")
+ELECTRODE_LIMIT_UA = _r(
+    "ELECTRODE_LIMIT_UA",
+    0xA0,
+    2,
+    "rw",
+    count=8,
+    description="per electrode at 0xA0 + 2e: its own clamp, uA (<= 10000); held, not a fault",
+)
 
 REGISTERS: tuple[Register, ...] = (
     IDENTITY,
@@ -141,6 +151,7 @@ REGISTERS: tuple[Register, ...] = (
     SENSE_I,
     PEAK_I,
     PULSE_COUNT,
+    ELECTRODE_LIMIT_UA,
 )
 BY_ADDRESS = {r.address: r for r in REGISTERS}
 BY_NAME = {r.name: r for r in REGISTERS}

@@ -13,6 +13,9 @@ IMPLAUSIBLE_MARGIN = 1.05
 # Below this plateau voltage the converter's residual error (calibration, one DAC step) exceeds
 # 1% of the phase, so such pulses could not be charge-balanced; they are imperceptible anyway.
 MIN_PULSE_V = 5.0
+# An electrode asked for less than this is not pulsed: far below any perception threshold, and
+# the board's fault checks need a clamp of at least 20 uA to tell a short.
+MIN_PULSE_MA = 0.05
 
 _FLAG_KINDS = (
     (R.FaultFlag.SHORT, FaultKind.SHORT),
@@ -39,6 +42,15 @@ def ramp_toward(level_ma: float, target_ma: float, elapsed_s: float) -> float:
     if target_ma > level_ma:
         return min(target_ma, level_ma + step)
     return max(target_ma, level_ma - step)
+
+
+def electrode_level_ma(level_ma: float, wanted_ma: float, elapsed_s: float) -> float:
+    """An electrode's ramped level: down to ``wanted_ma`` at once, up by the ramp at most.
+
+    ``wanted_ma`` is the ramped intensity times the electrode's gain, so with a steady gain the
+    electrode follows the intensity's own ramp; a raised gain ramps, a lowered one is immediate.
+    """
+    return max(0.0, min(wanted_ma, level_ma + MAX_RAMP_MA_PER_S * max(0.0, elapsed_s)))
 
 
 def plateau_voltage_v(current_ma: float, impedance_ohm: float) -> float:

@@ -38,7 +38,20 @@ class Segment:
     period_us: int
     burst_pulses: int
     burst_period_us: int
-    limit_a: float
+    limit_a: float  # CURRENT_LIMIT_UA: the board's clamp, an over-current when it binds
+    # ELECTRODE_LIMIT_UA per electrode slot 0-7 (firmware 1.3): each electrode's own clamp,
+    # which holds the current without a fault; empty on boards without it.
+    electrode_limit_a: tuple[float, ...] = ()
+
+    def clamp_a(self, electrode: int) -> float:
+        """The clamp electrode ``electrode``'s pulses meet: the lower of the two limits."""
+        if not self.electrode_limit_a:
+            return self.limit_a
+        return min(self.limit_a, self.electrode_limit_a[electrode])
+
+    def electrode_limit_binds(self, electrode: int) -> bool:
+        """True when the electrode's own limit, not the board's clamp, is the lower one."""
+        return bool(self.electrode_limit_a) and self.electrode_limit_a[electrode] < self.limit_a
 
     @property
     def burst_span_us(self) -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from drivers.glove.errors import GloveError
@@ -38,6 +39,9 @@ class StimulationSettings:
     charge_per_phase_limit_uc: float = 2.0
     electrode_area_mm2: float = 1.77  # a 1.5 mm dot
     current_density_limit_ma_per_mm2: float = 5.0
+    # One gain 0-1 per electrode (the profile's): electrode k gets the intensity x gain[k], a
+    # gain of 0 never stimulates. None: every electrode at the full intensity.
+    electrode_gains: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         lo, hi = PHASE_WIDTH_RANGE_US
@@ -56,6 +60,26 @@ class StimulationSettings:
         _check_range(
             "current density limit", self.current_density_limit_ma_per_mm2, 0.1, 100.0, "mA/mm2"
         )
+        if self.electrode_gains is not None:
+            object.__setattr__(self, "electrode_gains", _checked_gains(self.electrode_gains))
+
+    def gains_for(self, electrodes: int) -> tuple[float, ...]:
+        """The gain of each of a glove's electrodes (all 1 when the settings have none).
+
+        Raises ``SettingsError`` when the gains are for another number of electrodes.
+        """
+        if self.electrode_gains is None:
+            return (1.0,) * electrodes
+        if len(self.electrode_gains) != electrodes:
+            raise SettingsError(
+                f"{len(self.electrode_gains)} electrode gains for a glove with {electrodes}"
+                " electrodes"
+            )
+        return self.electrode_gains
+
+    def electrode_limit_ma(self, electrode: int, electrodes: int) -> float:
+        """The most current one electrode may carry: the limit times its gain."""
+        return self.max_current_ma * self.gains_for(electrodes)[electrode]
 
     @property
     def max_current_ma(self) -> float:
@@ -74,6 +98,21 @@ class StimulationSettings:
     def pulse_length_us(self) -> int:
         """One electrode's biphasic pulse, settling included."""
         return 2 * self.phase_width_us + INTERPHASE_GAP_US + PULSE_TAIL_US
+
+
+def _checked_gains(gains: object) -> tuple[float, ...]:
+    if isinstance(gains, str) or not isinstance(gains, tuple | list):
+        raise SettingsError("electrode gains must be a list of numbers")
+    if len(gains) not in (6, 8):
+        raise SettingsError(f"electrode gains need 6 or 8 values, not {len(gains)}")
+    out = []
+    for k, gain in enumerate(gains, start=1):
+        if isinstance(gain, bool) or not isinstance(gain, int | float) or not math.isfinite(gain):
+            raise SettingsError(f"electrode {k} gain must be a number, not {gain!r}")
+        if not 0.0 <= gain <= 1.0:
+            raise SettingsError(f"electrode {k} gain {gain:g} is outside 0-1")
+        out.append(float(gain))
+    return tuple(out)
 
 
 def _check_range(what: str, value: float, lo: float, hi: float, unit: str) -> None:

@@ -75,6 +75,7 @@ class GloveSimulator:
         sweat_tau_s: float = 300.0,
         seed: int = 1,
         firmware_latency_us: int = 20,
+        firmware_minor: int = 3,
     ) -> None:
         if electrodes not in (6, 8):
             raise ValueError("a glove has 6 or 8 electrodes")
@@ -82,8 +83,9 @@ class GloveSimulator:
         self.address = address
         self.electrodes = electrodes
         self.identity = R.Identity(
-            R.WHO_AM_I_VALUE, R.FIRMWARE_MAJOR, 2, electrodes, serial & 0xFFFFFFFF
+            R.WHO_AM_I_VALUE, R.FIRMWARE_MAJOR, firmware_minor, electrodes, serial & 0xFFFFFFFF
         )
+        self.has_electrode_limits = firmware_minor >= R.ELECTRODE_LIMITS_SINCE_MINOR
         self.converter = converter or HvConverterModel()
         self.loads = list(loads) if loads is not None else _default_loads(electrodes, seed)
         if len(self.loads) != electrodes:
@@ -112,6 +114,8 @@ class GloveSimulator:
         self.dot_mask = 0
         self.hv_dac = R.DAC_MID_CODE
         self.amp = [R.DAC_MID_CODE] * (2 * R.MAX_ELECTRODES)
+        # Each electrode's own clamp; at power-up the board's clamp alone limits.
+        self.electrode_limit_ua = [int(OPAMP_LIMIT_MA * 1000)] * R.MAX_ELECTRODES
         self._sense_v = [0.0] * R.MAX_ELECTRODES
         self._sense_a = [0.0] * R.MAX_ELECTRODES
         self._peak_a = [0.0] * R.MAX_ELECTRODES
@@ -250,6 +254,8 @@ class GloveSimulator:
     # ----------------------------------------------------------------- firmware: registers
     def _read(self, register: int, now: int) -> list[int]:
         reg = R.BY_ADDRESS.get(register)
+        if reg is R.ELECTRODE_LIMIT_UA and not self.has_electrode_limits:
+            reg = None  # older firmware: an unknown register, NACKed
         if reg is None or "r" not in reg.access:
             raise OSError(errno.EREMOTEIO, f"register 0x{register:02X} is not readable")
         n = R.MAX_ELECTRODES
@@ -291,6 +297,8 @@ class GloveSimulator:
             return reg.encode(peaks)
         if reg is R.PULSE_COUNT:
             return reg.encode([c & 0xFFFF for c in self._count])
+        if reg is R.ELECTRODE_LIMIT_UA:
+            return reg.encode(self.electrode_limit_ua)
         values = {
             R.PHASE_WIDTH_US: self.phase_width_us,
             R.PULSE_RATE_HZ: self.pulse_rate_hz,
@@ -307,6 +315,12 @@ class GloveSimulator:
     def _write(self, register: int, payload: list[int], now: int) -> None:
         if R.AMP.address <= register < R.AMP.address + R.AMP.size:
             self._write_amp(register, payload, now)
+            return
+        limits = R.ELECTRODE_LIMIT_UA
+        if limits.address <= register < limits.address + limits.size:
+            if not self.has_electrode_limits:
+                raise OSError(errno.EREMOTEIO, f"no register 0x{register:02X}")
+            self._write_electrode_limits(register, payload, now)
             return
         reg = R.BY_ADDRESS.get(register)
         if reg is None:
@@ -405,6 +419,26 @@ class GloveSimulator:
             self.amp[2 * (first + k) + 1] = n
         self._reschedule(now, new_burst=False)
 
+    def _write_electrode_limits(self, register: int, payload: list[int], now: int) -> None:
+        # Like AMP: a write may cover consecutive electrodes and is applied atomically.
+        offset = register - R.ELECTRODE_LIMIT_UA.address
+        if offset % 2 or not payload or len(payload) % 2:
+            self._fault(R.FaultFlag.CONFIG, None, now)
+            return
+        first = offset // 2
+        values = R.ELECTRODE_LIMIT_UA.decode(payload)
+        if first + len(values) > self.electrodes or any(
+            v > int(OPAMP_LIMIT_MA * 1000) for v in values
+        ):
+            self._fault(R.FaultFlag.CONFIG, None, now)
+            return
+        changed = False
+        for k, value in enumerate(values):
+            changed |= self.electrode_limit_ua[first + k] != value
+            self.electrode_limit_ua[first + k] = value
+        if changed:
+            self._reschedule(now, new_burst=False)
+
     # ----------------------------------------------------------------- firmware: behaviour
     def _arm(self, now: int) -> None:
         if self.faults or self.mode != R.Mode.STIMULATE:
@@ -466,6 +500,11 @@ class GloveSimulator:
                 burst_pulses=self.burst_pulses,
                 burst_period_us=burst_period,
                 limit_a=self.current_limit_ua / 1e6,
+                electrode_limit_a=(
+                    tuple(ua / 1e6 for ua in self.electrode_limit_ua)
+                    if self.has_electrode_limits
+                    else ()
+                ),
             )
         )
 
@@ -474,7 +513,7 @@ class GloveSimulator:
             segment.v_pos[electrode],
             segment.v_neg[electrode],
             self.load_at(electrode, start_us),
-            segment.limit_a,
+            segment.clamp_a(electrode),
             segment.phase_width_us,
             self.converter.slew_v_per_us,
             self.converter.rail_v,
@@ -529,12 +568,17 @@ class GloveSimulator:
         v_cmd = seg.v_pos[electrode]
         if abs(v_cmd) >= 299.0 or abs(seg.v_neg[electrode]) >= 299.0:
             return R.FaultFlag.OVERVOLTAGE
-        limit = seg.limit_a
+        limit = seg.clamp_a(electrode)
         if limit < 20e-6:
             return R.FaultFlag(0)
         v_s, i_s = abs(wave.sense_v), abs(wave.sense_a)
         if i_s >= 0.95 * limit and v_s < 0.9 * abs(v_cmd):
-            return R.FaultFlag.SHORT if v_s / i_s < 1000.0 else R.FaultFlag.OVERCURRENT
+            if v_s / i_s < 1000.0:
+                return R.FaultFlag.SHORT
+            if not seg.electrode_limit_binds(electrode):
+                return R.FaultFlag.OVERCURRENT
+            # Held at the electrode's own limit: the board regulates, the host re-regulates.
+            return R.FaultFlag(0)
         if v_s > 10.0 and i_s < 20e-6:
             return R.FaultFlag.OPEN
         return R.FaultFlag(0)
