@@ -139,7 +139,11 @@ class GloveDriver:
                     self.calibration = NOMINAL
             self._opened = True
             self._arm()
-            self.measure_impedances()
+            if not self._electrode_limits:
+                # Older boards: one probe pulse per electrode now, so the first cell is not
+                # sent blind. A board with electrode limits needs no probe: it holds each
+                # learning pulse at the electrode's ramped level, so nothing exceeds the ramp.
+                self.measure_impedances()
         if self.background:
             self._thread = threading.Thread(target=self._run, name="glove-heartbeat", daemon=True)
             self._thread.start()
@@ -645,13 +649,19 @@ class GloveDriver:
         So the board itself holds every electrode at its level times its gain, whatever the
         skin does and whatever voltage a pulse to learn the impedance uses.
         """
+        board_ua = math.floor(self.limit_ma * 1000.0)  # CURRENT_LIMIT_UA
         wanted = []
         for e, state in enumerate(self._electrodes):
             if limits_ua is not None:
-                wanted.append(limits_ua.get(e, 0))
+                ua = limits_ua.get(e, 0)
             else:
                 level = min(state.level_ma, self.limit_ma * state.gain)
-                wanted.append(max(0, math.floor(level * 1000.0)))
+                ua = math.floor(level * 1000.0)
+            if limits_ua is not None or not state.measured:
+                # A pulse whose impedance is unknown may meet its limit: keep that limit below
+                # the board's clamp, where being held is regulation, not an over-current fault.
+                ua = min(ua, board_ua - 1)
+            wanted.append(max(0, ua))
         known = [state.limit_ua for state in self._electrodes]
         if not force and wanted == known:
             return

@@ -57,3 +57,52 @@ def first_activity_s(sim: GloveSimulator, t0_s: float, t1_s: float) -> float | N
     active = (tr.current_ma != 0).any(axis=0) | (tr.voltage_v != 0).any(axis=0)
     idx = np.nonzero(active)[0]
     return float(tr.t_s[idx[0]]) if len(idx) else None
+
+
+def pulse_peaks(
+    sim: GloveSimulator, t0_s: float, t1_s: float, electrode: int | None = None
+) -> list[tuple[float, int, float]]:
+    """(start s, electrode, peak |current| mA) of every finished pulse in the window, from the
+    trace (edges included)."""
+    out = []
+    for rec in sim.pulse_records(t0_s, t1_s):
+        if electrode is not None and rec.electrode != electrode:
+            continue
+        start = rec.start_us / 1e6
+        end = start + rec.wave.duration_us / 1e6
+        if end > min(t1_s, sim.now_s()):
+            continue
+        tr = render_trace(sim, start, end, DENSE_HZ, electrodes=[rec.electrode])
+        out.append((start, rec.electrode, float(np.abs(tr.current_ma[0]).max())))
+    return out
+
+
+def plateaus(
+    sim: GloveSimulator, t0_s: float, t1_s: float, electrode: int, phase_width_us: int = 100
+) -> list[tuple[float, float]]:
+    """(start s, mA) of each pulse's first-phase plateau on one electrode: the mean of the trace
+    over the last 10 us of the phase."""
+    out = []
+    for rec in sim.pulse_records(t0_s, t1_s):
+        if rec.electrode != electrode:
+            continue
+        start = rec.start_us / 1e6
+        end = start + phase_width_us / 1e6
+        if end > min(t1_s, sim.now_s()):
+            continue
+        tr = render_trace(sim, end - 10e-6, end, DENSE_HZ, electrodes=[electrode])
+        out.append((start, float(tr.current_ma[0].mean())))
+    return out
+
+
+def electrode_peak_ma(sim: GloveSimulator, t0_s: float, t1_s: float) -> list[float]:
+    """Max |current| in mA per electrode over a window (every sample, not only pulses)."""
+    peaks = [0.0] * sim.electrodes
+    t = t0_s
+    while t < t1_s:
+        tr = render_trace(sim, t, min(t1_s, t + 0.2), DENSE_HZ)
+        if tr.current_ma.size:
+            for k, e in enumerate(tr.electrodes):
+                peaks[e] = max(peaks[e], float(np.abs(tr.current_ma[k]).max()))
+        t += 0.2
+    return peaks
