@@ -58,6 +58,9 @@ def test_open_reads_identity_and_arms_with_the_documented_bytes(wire) -> None:  
     assert bus.writes(0x26) == [(0xD0, 0x07, 0x35)]  # 2000 uA clamp (the default 2 mA)
     assert (0x01, 0xCA) in bus.writes(0x11) and (0x00, 0xCD) in bus.writes(0x11)
     assert bus.writes(0x10)[-1] == (0xA5, 0xAA)  # armed last
+    # Firmware 1.3: every electrode's own limit at 0 before arming (the soft start), as in
+    # REGISTERS.md.
+    assert bus.writes(0xA0)[0] == (0,) * 12 + (0x07,)
     driver.close()
     assert bus.writes(0x10)[-1] == (0x00, 0xD8)
 

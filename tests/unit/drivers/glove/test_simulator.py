@@ -7,6 +7,7 @@ import pytest
 
 from drivers.glove import GloveSimulator, ManualClock
 from drivers.glove import registers as R
+from drivers.glove.errors import GloveFault
 from drivers.glove.link import BoardLink
 from drivers.glove.physics import ElectrodeLoad, HvConverterModel, pulse_wave
 from drivers.glove.trace import render_trace, write_trace_csv
@@ -209,3 +210,47 @@ def test_a_fault_met_by_a_running_pulse_also_stops_what_was_written_meanwhile() 
     assert status(link).faults & R.FaultFlag.SHORT
     starts = [r.start_us for r in sim.pulse_records(burst2_us / 1e6, clock.now())]
     assert starts == [burst2_us], "a pulse after the one that met the short"
+
+
+def test_an_electrode_limit_holds_its_current_without_a_fault() -> None:
+    sim, link, clock = board()
+    # ~97 V into 18-30 kOhm would be 3-5.4 mA; electrode 0 is limited to 1 mA, electrode 1 not.
+    link.write(R.ELECTRODE_LIMIT_UA, 1000, 10_000, 10_000, 10_000, 10_000, 10_000)
+    start_pulsing(link, 0b11, code_delta=10_000, limit_ua=8000)
+    t0 = clock.now()
+    for beat in range(1, 4):  # 0.24 s: a few bursts
+        clock.advance(0.08)
+        link.write(R.HEARTBEAT, beat)
+    assert not status(link).faults
+    trace = render_trace(sim, t0, clock.now(), 1_000_000)
+    assert np.abs(trace.current_of(0)).max() == pytest.approx(1.0, abs=1e-9)
+    assert np.abs(trace.current_of(1)).max() > 3.0
+    assert link.read_values(R.ELECTRODE_LIMIT_UA)[:6] == [1000] + [10_000] * 5
+    # The board's own clamp binding is still an over-current.
+    sim.inject("overcurrent", clock.now(), electrode=1)
+    clock.advance(0.09)
+    st = status(link)
+    assert st.faults & R.FaultFlag.OVERCURRENT and st.fault_electrode == 1
+
+
+def test_electrode_limits_out_of_range_are_config_faults() -> None:
+    _sim, link, _clock = board()
+    link.write(R.ELECTRODE_LIMIT_UA, *([1000] * 7))  # a six-electrode glove has no slot 6
+    assert status(link).faults & R.FaultFlag.CONFIG
+    link.write(R.FAULT_CLEAR, R.FAULT_CLEAR_KEY)
+    link.write_bytes(R.ELECTRODE_LIMIT_UA.address + 2, R.ELECTRODE_LIMIT_UA.encode([10_001]))
+    assert status(link).faults & R.FaultFlag.CONFIG
+    link.write(R.FAULT_CLEAR, R.FAULT_CLEAR_KEY)
+    link.write_bytes(R.ELECTRODE_LIMIT_UA.address + 4, R.ELECTRODE_LIMIT_UA.encode([250]))
+    assert not status(link).faults
+    assert link.read_values(R.ELECTRODE_LIMIT_UA)[2] == 250
+
+
+def test_firmware_before_1_3_has_no_electrode_limits() -> None:
+    clock = ManualClock()
+    link = BoardLink(GloveSimulator(clock, firmware_minor=2))
+    assert R.parse_identity(link.read(R.IDENTITY)).fw_minor == 2
+    with pytest.raises(GloveFault, match=r"I2C write of ELECTRODE_LIMIT_UA failed"):
+        link.write(R.ELECTRODE_LIMIT_UA, *([1000] * 6))
+    with pytest.raises(GloveFault):
+        link.read(R.ELECTRODE_LIMIT_UA)
