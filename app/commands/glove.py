@@ -7,6 +7,7 @@ command runs anywhere; the stimulate trace is the simulator's own electrode reco
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -37,6 +38,7 @@ from drivers.glove.trace import MIN_RATE_HZ, render_trace, write_trace_csv
 
 FAULTS = ("open", "short", "overcurrent", "i2c", "crc", "watchdog")
 DEFAULT_CEILING_MA = 6.0
+DEFAULT_INTENSITY_MA = 2.0
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -55,10 +57,21 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
     sm = inner.add_parser("stimulate", help="present text as braille on the glove")
     sm.add_argument("--text", required=True, help="text to present")
-    sm.add_argument("--intensity", type=float, default=2.0, metavar="MA", help="intensity, mA")
     sm.add_argument(
-        "--ceiling", type=float, default=DEFAULT_CEILING_MA, metavar="MA",
-        help=f"clinician ceiling, mA (default {DEFAULT_CEILING_MA})",
+        "--intensity", type=float, metavar="MA",
+        help=f"intensity, mA (default: the profile's, else {DEFAULT_INTENSITY_MA})",
+    )  # fmt: skip
+    sm.add_argument(
+        "--ceiling", type=float, metavar="MA",
+        help=f"clinician ceiling, mA (default: the profile's, else {DEFAULT_CEILING_MA})",
+    )  # fmt: skip
+    sm.add_argument(
+        "--profile", metavar="NAME",
+        help="use this stored profile's limits, intensity, timing and electrode gains",
+    )  # fmt: skip
+    sm.add_argument(
+        "--gains", metavar="G,G,...",
+        help="one gain 0-1 per electrode (6 or 8), scaling each electrode's current",
     )  # fmt: skip
     sm.add_argument("--grade", type=int, choices=[1, 2], default=2, help="braille grade")
     sm.add_argument("--wpm", type=float, default=30.0, help="reading speed, words per minute")
@@ -196,13 +209,71 @@ def _parse_inject(spec: str | None) -> tuple[str, float] | None:
     return kind, seconds
 
 
+def profile_stimulation(name: str) -> tuple[StimulationSettings, float]:
+    """A stored profile's glove settings and its intensity (``BadInput`` if it has none).
+
+    The same mapping as the reading app's (limits, timing, electrode gains), so a profile
+    stimulates the same way from every command.
+    """
+    from app.tui.presenter_backend import glove_settings
+    from app.tui.store_profiles import StoreProfiles
+
+    profiles = StoreProfiles(paths.database_path())
+    try:
+        reading = profiles.get(name).reading_settings()  # BadInput for an unknown name
+    finally:
+        profiles.close()
+    try:
+        stim = glove_settings(StimulationSettings(), reading)
+    except SettingsError as exc:
+        raise BadInput(f"profile {name}: {exc}") from None
+    return stim, min(reading.intensity_ma, stim.max_current_ma)
+
+
+def parse_gains(text: str) -> tuple[float, ...]:
+    """Electrode gains from "1,0.5,1 1 1 0.8" (validated by StimulationSettings)."""
+    parts = [p for p in text.replace(",", " ").split() if p]
+    try:
+        return tuple(float(p) for p in parts)
+    except ValueError:
+        raise BadInput(f"--gains wants numbers 0-1 separated by commas, not {text!r}") from None
+
+
+def _stimulate_settings(args: argparse.Namespace) -> tuple[StimulationSettings, float]:
+    """The settings and intensity for a run: the profile's, then the options on top."""
+    if args.profile:
+        settings, intensity = profile_stimulation(args.profile)
+        if args.intensity is not None:
+            intensity = min(args.intensity, settings.max_current_ma)
+    else:
+        intensity = DEFAULT_INTENSITY_MA if args.intensity is None else args.intensity
+        settings = StimulationSettings(
+            profile_intensity_ma=min(intensity, OPAMP_LIMIT_MA),
+            clinician_ceiling_ma=DEFAULT_CEILING_MA,
+        )
+    changes: dict[str, Any] = {}
+    if args.ceiling is not None:
+        # With a profile, a ceiling given here can only lower the clinician's.
+        ceiling = settings.clinician_ceiling_ma if args.profile else OPAMP_LIMIT_MA
+        changes["clinician_ceiling_ma"] = min(args.ceiling, ceiling)
+    if args.gains is not None:
+        changes["electrode_gains"] = parse_gains(args.gains)
+    try:
+        settings = dataclasses.replace(settings, **changes)
+    except SettingsError as exc:
+        raise BadInput(str(exc)) from exc
+    return settings, min(intensity, settings.max_current_ma)
+
+
 def run_stimulate(args: argparse.Namespace) -> ExitCode:
     from app.braille import BrailleTranslator
 
     inject = _parse_inject(args.inject)
-    if not math.isfinite(args.intensity) or args.intensity < 0:
+    if args.intensity is not None and (not math.isfinite(args.intensity) or args.intensity < 0):
         raise BadInput(f"intensity {args.intensity} mA must be a positive number")
-    if not math.isfinite(args.ceiling) or not 0 <= args.ceiling <= OPAMP_LIMIT_MA:
+    if args.ceiling is not None and (
+        not math.isfinite(args.ceiling) or not 0 <= args.ceiling <= OPAMP_LIMIT_MA
+    ):
         raise BadInput(f"clinician ceiling {args.ceiling} mA must be 0-{OPAMP_LIMIT_MA:.0f} mA")
     if not 1 <= args.wpm <= 300:
         raise BadInput(f"reading speed {args.wpm} wpm is outside 1-300")
@@ -212,13 +283,7 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
         raise BadInput("nothing to present: --text is empty")
     translator = BrailleTranslator(args.grade)
     words = translator.translate_words(args.text)
-    try:
-        settings = StimulationSettings(
-            profile_intensity_ma=min(args.intensity, OPAMP_LIMIT_MA),
-            clinician_ceiling_ma=args.ceiling,
-        )
-    except SettingsError as exc:
-        raise BadInput(str(exc)) from exc
+    settings, intensity_ma = _stimulate_settings(args)
     bus, sim = _open(args)
     if sim is None and (inject or args.trace):
         bus.close()
@@ -232,7 +297,11 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
         driver = GloveDriver(bus, settings, address=args.address, calibration=calibration)
         driver.add_listener(events.append)
         try:
-            driver.open()
+            try:
+                driver.open()
+            except SettingsError as exc:  # gains for another number of electrodes
+                raise BadInput(str(exc)) from None
+            driver.set_intensity(intensity_ma)
             t_start = driver.clock.now()
             if inject and sim is not None:
                 sim.inject(inject[0], t_start + inject[1])
@@ -242,7 +311,9 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
         t_end = driver.clock.now()
     finally:
         bus.close()
-    doc = _stimulate_doc(args, settings, driver, events, shown, t_start, t_end - t_start)
+    doc = _stimulate_doc(
+        args, settings, intensity_ma, driver, events, shown, t_start, t_end - t_start
+    )
     if sim is not None:
         doc["trace"] = _trace_doc(sim, args, t_open, t_end + 0.01, t_start)
     stopped = driver.fault is not None
@@ -252,7 +323,11 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
         for item in shown:
             say(f"{item['t_s']:7.3f} s  {item['unicode']}  {item['dots']}  ({item['word']})")
         used, limit = doc["intensity"]["used_ma"], doc["intensity"]["limit_ma"]
-        say(f"intensity used {used:.2f} mA (asked {args.intensity:.2f}, limit {limit:.2f} mA)")
+        asked = doc["intensity"]["requested_ma"]
+        say(f"intensity used {used:.2f} mA (asked {asked:.2f}, limit {limit:.2f} mA)")
+        gains = doc["settings"]["electrode_gains"]
+        if gains is not None:
+            say("electrode gains " + ", ".join(f"{g:g}" for g in gains))
         for fault in doc["faults"]:
             where = "" if fault["electrode"] is None else f" on electrode {fault['electrode']}"
             say(f"SAFETY STOP at {fault['t_s']:.3f} s: {fault['kind']}{where} ({fault['detail']})")
@@ -295,6 +370,7 @@ def _present_words(
 def _stimulate_doc(
     args: argparse.Namespace,
     settings: StimulationSettings,
+    intensity_ma: float,
     driver: GloveDriver,
     events: list[GloveEvent],
     shown: list[dict[str, Any]],
@@ -324,11 +400,12 @@ def _stimulate_doc(
         "simulated": isinstance(driver.link.bus, GloveSimulator),
         "glove": _identity_json(driver.identity) if driver.identity else None,
         "cells": shown,
+        "profile": args.profile,
         "intensity": {
-            "requested_ma": args.intensity,
-            "ceiling_ma": args.ceiling,
+            "requested_ma": args.intensity if args.intensity is not None else intensity_ma,
+            "ceiling_ma": settings.clinician_ceiling_ma,
             "limit_ma": round(settings.max_current_ma, 4),
-            "used_ma": round(min(args.intensity, settings.max_current_ma), 4),
+            "used_ma": round(intensity_ma, 4),
             "max_ramped_ma": round(max(levels), 4) if levels else 0.0,
             "changes": len(changes),
         },
@@ -337,6 +414,7 @@ def _stimulate_doc(
             "pulse_rate_hz": settings.pulse_rate_hz,
             "burst_pulses": settings.burst_pulses,
             "burst_rate_hz": settings.burst_rate_hz,
+            "electrode_gains": None if driver.identity is None else list(driver.electrode_gains),
         },
         "faults": faults,
         "emergency_stops": stops,
@@ -350,16 +428,18 @@ def _trace_doc(
 ) -> dict[str, Any]:
     """Limits seen on the simulator's trace, and the CSV (t_s from the start of stimulation)."""
     doc: dict[str, Any] = {"rate_hz": args.trace_rate, "t0_s": round(t0_s - origin_s, 4)}
-    max_ma = 0.0
+    by_electrode = [0.0] * sim.electrodes
     max_v = 0.0
     t = t0_s
     while t < t1_s:  # in chunks: a long session never needs its whole trace in memory
         trace = render_trace(sim, t, min(t1_s, t + 0.5), args.trace_rate)
         if trace.current_ma.size:
-            max_ma = max(max_ma, float(abs(trace.current_ma).max()))
+            for k, e in enumerate(trace.electrodes):
+                by_electrode[e] = max(by_electrode[e], float(abs(trace.current_ma[k]).max()))
             max_v = max(max_v, float(abs(trace.voltage_v).max()))
         t += 0.5
-    doc["max_abs_current_ma"] = round(max_ma, 4)
+    doc["max_abs_current_ma"] = round(max(by_electrode), 4)
+    doc["max_abs_current_ma_by_electrode"] = [round(ma, 4) for ma in by_electrode]
     doc["max_abs_voltage_v"] = round(max_v, 3)
     if args.trace:
         try:

@@ -149,7 +149,17 @@ def default_seams(
 
         voice_parts = prepare_voice()  # its recogniser loads in a process of its own
     speech = open_speech(speech_enabled, speech_log)
-    glove = GloveBraille.open(bus, stim)
+    try:
+        glove = GloveBraille.open(bus, stim)
+    except SettingsError as exc:  # e.g. eight electrode gains for a six-electrode glove
+        speech.close()
+        if voice_parts is not None:
+            source, recognizer = voice_parts
+            source.close()
+            close = getattr(recognizer, "close", None)  # the child process, when there is one
+            if close is not None:
+                close()
+        raise BadInput(f"profile {name}: {exc}") from None
     braille: BrailleOutput = glove
     if braille_log:
         braille = TeeBraille(glove, RecordingBraille(braille_log))

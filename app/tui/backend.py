@@ -139,6 +139,7 @@ class ReadingSettings:
     speech_rate_wpm: int | None = None
     speech_volume: float | None = None
     speech_voice: str | None = None
+    electrode_gains: tuple[float, ...] | None = None  # one per electrode, 0-1 (None: all 1)
 
 
 @runtime_checkable

@@ -52,7 +52,9 @@ def glove_settings(base: StimulationSettings, settings: ReadingSettings) -> Stim
 
     The profile's limit (its comfort maximum, never above the ceiling) is the driver's profile
     intensity, the clinician's ceiling its ceiling. A pulse rate too slow for the driver's
-    bursts gets fewer pulses per burst, so a burst still fits in its period.
+    bursts gets fewer pulses per burst, so a burst still fits in its period. The profile's
+    electrode gains go to the driver (which refuses them for a glove with another number of
+    electrodes); gains all 1 are no gains, so such a profile suits a glove of either size.
     """
     limit = min(settings.limit_ma, HARDWARE_MAX_MA)
     ceiling = min(settings.ceiling_ma or limit, HARDWARE_MAX_MA)
@@ -64,6 +66,10 @@ def glove_settings(base: StimulationSettings, settings: ReadingSettings) -> Stim
         most = StimulationSettings().burst_pulses  # the default, not a previous profile's
         pulses = max(1, min(most, rate_hz // base.burst_rate_hz))
         stim = dataclasses.replace(stim, pulse_rate_hz=rate_hz, burst_pulses=pulses)
+    gains = settings.electrode_gains
+    if gains is not None:
+        uniform = all(g == 1.0 for g in gains)
+        stim = dataclasses.replace(stim, electrode_gains=None if uniform else tuple(gains))
     return stim
 
 

@@ -40,6 +40,7 @@ class TuiProfile:
     pulse_rate_hz: float | None = None
     speech_volume: float | None = None
     speech_voice: str | None = None
+    electrode_gains: tuple[float, ...] | None = None  # the profile's, one per electrode
 
     def __post_init__(self) -> None:
         if not self.name.strip():
@@ -85,6 +86,7 @@ class TuiProfile:
             speech_rate_wpm=self.speech_rate_wpm,
             speech_volume=self.speech_volume,
             speech_voice=self.speech_voice,
+            electrode_gains=self.electrode_gains,
         )
 
     def summary(self) -> str:

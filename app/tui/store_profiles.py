@@ -38,6 +38,7 @@ _FIELDS = (
     "max_session_minutes",
     "phase_width_us",
     "pulse_rate_hz",
+    "electrode_gains",
 )
 CEILING_FIELDS = ("max_intensity_ma", "max_session_minutes")
 

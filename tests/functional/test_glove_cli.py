@@ -6,6 +6,8 @@ import csv
 import json
 from pathlib import Path
 
+import pytest
+
 from app.braille import BrailleTranslator
 from tests.cli_helpers import fingereye
 
@@ -119,3 +121,40 @@ def test_bad_options_get_one_line_and_an_exit_code() -> None:
     assert run.code == 5 and len(run.err.strip().splitlines()) == 1
     run = fingereye("glove", "stimulate", "--text", "a", "--bus", "7")
     assert run.code == 4 and "no I2C bus 7" in run.err
+
+
+def test_stimulate_with_a_profile_scales_each_electrode_by_its_gain(tmp_path: Path) -> None:
+    gains = (1.0, 0.5, 0.0, 1.0, 0.25, 1.0)
+    made = fingereye("profiles", "create", "ana", "intensity_ma=3", "comfort_max_ma=3")
+    assert made.code == 0, made.err
+    changed = fingereye("profiles", "set", "ana", "electrode_gains=" + ",".join(map(str, gains)))
+    assert changed.code == 0, changed.err
+    trace = tmp_path / "trace.csv"
+    run = fingereye(
+        "glove", "stimulate", "--profile", "ana", "--text", "fry", "--grade", "1",
+        "--wpm", "20", "--sim", "--trace", str(trace), "--json",
+    )  # fmt: skip
+    assert run.code == 0, run.err
+    doc = run.json()
+    assert doc["settings"]["electrode_gains"] == list(gains)
+    assert doc["intensity"]["used_ma"] == 3.0 and doc["intensity"]["limit_ma"] == 3.0
+    # f r y: dots 1-6 all used. Every electrode's current, read off the simulator's own trace,
+    # reaches the intensity times its gain and never more; the gain-0 electrode carries nothing.
+    rows = read_trace(trace)
+    for e, gain in enumerate(gains):
+        peak = max((abs(i) for _t, el, _v, i in rows if el == e), default=0.0)
+        assert peak <= 3.0 * gain + 1e-3, f"electrode {e}: {peak} mA"
+        if gain:
+            assert peak >= 0.95 * 3.0 * gain, f"electrode {e}: {peak} mA"
+        else:
+            assert peak == 0.0 and not [r for r in rows if r[1] == e and r[2] != 0]
+    by_electrode = doc["trace"]["max_abs_current_ma_by_electrode"]
+    assert by_electrode[2] == 0.0 and by_electrode[1] == pytest.approx(1.5, rel=0.05)
+
+
+def test_stimulate_refuses_gains_for_another_glove() -> None:
+    run = fingereye("glove", "stimulate", "--text", "a", "--gains", "1,1,1,1,1,1,1,0.5", "--sim")
+    assert run.code == 5 and "8 electrode gains for a glove with 6 electrodes" in run.err
+    assert "Traceback" not in run.err
+    bad = fingereye("glove", "stimulate", "--text", "a", "--gains", "1,1,1,1,1,2", "--sim")
+    assert bad.code == 5 and "electrode 6 gain 2 is outside 0-1" in bad.err
