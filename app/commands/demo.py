@@ -49,11 +49,11 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     args.wpm = args.wpm or 60
     args.grade = args.grade or 2
     from app import paths
+    from app.commands.glove import open_glove
     from app.demo import page_words, run_demo, sample_page_path, word_printer
     from app.presenter import PresenterSettings
     from app.sessions.adapters import logged_session
     from app.sessions.live import glove_listener, presenter_listener
-    from drivers.braille_out.glove import GloveBraille
     from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
     page = args.page or sample_page_path()
@@ -72,12 +72,18 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
         speech = EspeakSpeech(rate_wpm=settings.speech_rate_wpm)
         if getattr(getattr(speech, "player", None), "name", "") == "null":
             warn("No sound card found: speech goes to a silent sink.")
-    glove = GloveBraille.open(args.bus)
+    try:
+        glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains
+    except BaseException:
+        speech.close()
+        raise
     profile = {"reading_speed_wpm": args.wpm, "grade": args.grade, "page": str(page)}
+    if args.profile:
+        profile |= {"profile": args.profile, "electrode_gains": list(glove.driver.electrode_gains)}
     listeners = [] if args.json else [word_printer(sys.stdout)]
     try:
         # Every reading session goes to the session log, the demo's too.
-        user = args.user or "guest"
+        user = args.user or args.profile or "guest"
         with logged_session(paths.database_path(), user, profile, mode, speech) as session:
             glove.driver.add_listener(glove_listener(session))
             presented = run_demo(

@@ -102,6 +102,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--bus", type=int, metavar="N", help="the glove on I2C bus N (default: simulator)"
     )
+    p.add_argument(
+        "--profile", metavar="NAME",
+        help="with --mode: the glove uses this stored profile's limits, intensity and gains",
+    )  # fmt: skip
     p.add_argument("--wpm", type=float, default=120.0, help="simulated reading speed")
     p.add_argument("--frame-size", default="320x240", help="simulated frame size, WxH")
     p.add_argument("--max-lines", type=int, default=0, help="simulate only the first N lines")
@@ -131,6 +135,10 @@ def run(args: argparse.Namespace) -> ExitCode:
     if args.folder and not Path(args.folder).is_dir():
         raise BadInput(f"no such folder: {args.folder}")
     frame_size = parse_frame_size(args.frame_size)
+    if args.profile and args.mode and not args.dry_run:
+        from app.commands.glove import profile_stimulation
+
+        profile_stimulation(args.profile)  # an unknown profile fails before anything opens
     try:
         source, model = _open(args, frame_size)
     except PageModelError as exc:
@@ -179,15 +187,15 @@ def _presenter_for(args: argparse.Namespace) -> Presenter:
     """The real presenter on the glove (simulated unless --bus) and speech; --dry-run prints."""
     if args.dry_run:
         return PrintPresenter(args.mode, sys.stderr if args.json else sys.stdout)
+    from app.commands.glove import open_glove
     from app.follow_presenter import LivePresenter
     from app.presenter import PresenterSettings
-    from drivers.braille_out.glove import GloveBraille
     from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
+    glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains
     speech: SpeechOutput = (
         EspeakSpeech() if args.mode != "braille" and EspeakSpeech.check() else NullSpeech()
     )
-    glove = GloveBraille.open(args.bus)
     settings = PresenterSettings(mode=args.mode, reading_speed_wpm=int(args.wpm))
     return LivePresenter(glove, speech, settings)
 

@@ -17,6 +17,7 @@ from typing import Any
 from app import paths
 from app.errors import BadInput, ExitCode, UsageError
 from app.output import emit_json, say
+from drivers.braille_out.glove import GloveBraille
 from drivers.bus import I2CBus, available_buses, open_bus
 from drivers.cells import dots_label, to_unicode
 from drivers.glove import registers as R
@@ -228,6 +229,20 @@ def profile_stimulation(name: str) -> tuple[StimulationSettings, float]:
     except SettingsError as exc:
         raise BadInput(f"profile {name}: {exc}") from None
     return stim, min(reading.intensity_ma, stim.max_current_ma)
+
+
+def open_glove(bus_number: int | None, profile: str | None = None) -> GloveBraille:
+    """The glove as a braille output (the simulator unless a bus), with a stored profile's
+    limits, intensity and electrode gains when ``profile`` names one."""
+    if profile is None:
+        return GloveBraille.open(bus_number)
+    settings, intensity_ma = profile_stimulation(profile)
+    try:
+        glove = GloveBraille.open(bus_number, settings)
+    except SettingsError as exc:  # e.g. eight electrode gains for a six-electrode glove
+        raise BadInput(f"profile {profile}: {exc}") from None
+    glove.driver.set_intensity(intensity_ma)
+    return glove
 
 
 def parse_gains(text: str) -> tuple[float, ...]:

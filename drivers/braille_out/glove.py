@@ -42,7 +42,12 @@ class GloveBraille(BrailleOutput):
     ) -> GloveBraille:
         """The glove on an I2C bus, or the board simulator when ``bus_number`` is None."""
         bus = GloveSimulator() if bus_number is None else open_bus(bus_number)
-        return cls(GloveDriver(bus, settings).open(), bus=bus)
+        try:
+            driver = GloveDriver(bus, settings).open()
+        except BaseException:
+            bus.close()  # e.g. settings the glove cannot take: nothing was started
+            raise
+        return cls(driver, bus=bus)
 
     def show(self, cells: Sequence[Cell], text: str | None = None) -> None:
         """One cell: stimulate it until the next call. Several: one after another, blocking."""

@@ -158,3 +158,36 @@ def test_stimulate_refuses_gains_for_another_glove() -> None:
     assert "Traceback" not in run.err
     bad = fingereye("glove", "stimulate", "--text", "a", "--gains", "1,1,1,1,1,2", "--sim")
     assert bad.code == 5 and "electrode 6 gain 2 is outside 0-1" in bad.err
+
+
+def test_headless_demo_with_a_profile_logs_per_electrode_currents_by_gain(fe_home: Path) -> None:
+    import sqlite3
+
+    gains = (1.0, 0.5, 0.0, 1.0, 0.25, 1.0)
+    assert fingereye("profiles", "create", "ana", "intensity_ma=3", "comfort_max_ma=3").code == 0
+    fingereye("profiles", "set", "ana", "electrode_gains=" + " ".join(map(str, gains)))
+    run = fingereye(
+        "demo", "--headless", "--seconds", "4", "--wpm", "120", "--no-speech", "--json",
+        "--profile", "ana", timeout=90,
+    )  # fmt: skip
+    assert run.code == 0, run.err
+    db = sqlite3.connect(fe_home / "data" / "fingereye.sqlite3")
+    [(user,)] = db.execute("SELECT user FROM sessions").fetchall()
+    assert user == "ana"  # the profile's log, as the TUI does
+    peaks: dict[int, float] = {}
+    for e, max_ma in db.execute("SELECT electrode, max_current_ma FROM electrode_samples"):
+        peaks[e] = max(peaks.get(e, 0.0), max_ma)
+    # The session log's per-electrode summary (the board's peak hold, edges included).
+    assert 2 not in peaks, "the gain-0 electrode must never be pulsed"
+    for e, gain in enumerate(gains):
+        if gain:
+            assert 0.8 * 3.0 * gain <= peaks[e] <= 3.0 * gain + 0.005, (e, peaks)
+
+
+def test_follow_mode_refuses_an_unknown_profile_before_opening_anything() -> None:
+    from tests.conftest import SCANS
+
+    page = str(SCANS / "phototest.tif")
+    run = fingereye("follow", "--simulate", page, "--mode", "braille", "--profile", "nobody")
+    assert run.code == 5 and "no profile named 'nobody'" in run.err
+    assert "Traceback" not in run.err
