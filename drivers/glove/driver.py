@@ -139,11 +139,7 @@ class GloveDriver:
                     self.calibration = NOMINAL
             self._opened = True
             self._arm()
-            if not self._electrode_limits:
-                # Older boards: one probe pulse per electrode now, so the first cell is not
-                # sent blind. A board with electrode limits needs no probe: it holds each
-                # learning pulse at the electrode's ramped level, so nothing exceeds the ramp.
-                self.measure_impedances()
+            self.measure_impedances()  # one sensing pulse each: the first cell is not blind
         if self.background:
             self._thread = threading.Thread(target=self._run, name="glove-heartbeat", daemon=True)
             self._thread.start()
@@ -227,8 +223,9 @@ class GloveDriver:
     def measure_impedances(self) -> list[float | None]:
         """Probe every electrode with one weak pulse and return its impedance (None if unseen).
 
-        The probe voltage keeps the current below the clamp even at the lowest plausible skin
-        impedance, so a probe cannot itself trip the over-current check.
+        The probe never trips the over-current check: on boards with electrode limits it is
+        held below the board's clamp, on older ones its voltage keeps it below the clamp even
+        at the lowest plausible skin impedance. Electrodes with a gain of 0 are not probed.
         """
         try:
             with self._lock:
@@ -262,7 +259,7 @@ class GloveDriver:
                 out: list[float | None] = []
                 for e, state in enumerate(self._electrodes):
                     state.codes = None
-                    state.last_count = None
+                    state.last_count = after[e]
                     v, a = abs(volts[e]) / 10.0, abs(amps[e]) / 1e6
                     if e not in codes or after[e] == before[e] or a < 2e-6:
                         out.append(None)
@@ -280,9 +277,11 @@ class GloveDriver:
     def _probe_plan(self) -> tuple[dict[int, int], dict[int, tuple[int, int]]]:
         """Each probed electrode's limit (uA) and DAC codes; gain-0 electrodes are never probed.
 
-        The probe keeps each electrode below 80 % of its own limit (the intensity limit times
-        its gain) even at the lowest plausible skin impedance. A board with electrode limits
-        also holds the probe at that limit, so there the probe may use the 5 V minimum.
+        A board with electrode limits holds the probe at PROBE_MAX_MA (0.25 mA, below any
+        perception threshold; less if the electrode's own bound, the intensity limit times its
+        gain, is lower) whatever the skin: a sensing pulse, not stimulation. Older boards: the
+        probe voltage keeps each electrode below 80 % of its bound even at the lowest plausible
+        skin impedance.
         """
         cal = self.calibration or NOMINAL
         limits: dict[int, int] = {}
@@ -291,12 +290,13 @@ class GloveDriver:
             bound_ma = self.limit_ma * state.gain
             if bound_ma < safety.MIN_PULSE_MA:
                 continue
-            probe_v = min(12.0, 0.8 * bound_ma / 1000.0 * safety.PROBE_IMPEDANCE_OHM)
             if self._electrode_limits:
-                probe_v = max(probe_v, safety.MIN_PULSE_V)
+                probe_v = safety.PROBE_V  # held at the limit below: the current cannot follow
+                limits[e] = math.floor(min(bound_ma, safety.PROBE_MAX_MA) * 1000.0)
+            else:
+                probe_v = min(safety.PROBE_V, 0.8 * bound_ma / 1000.0 * safety.PROBE_IMPEDANCE_OHM)
             if probe_v < safety.MIN_PULSE_V:
                 continue
-            limits[e] = math.floor(bound_ma * 1000.0)
             codes[e] = (cal.dac_code_for(probe_v), cal.dac_code_for(-probe_v))
         return limits, codes
 
@@ -608,9 +608,12 @@ class GloveDriver:
 
     def _arm(self) -> None:
         self._write_timing()
-        for state in self._electrodes:
+        # The pulse counters now: the very first pulses after arming are sensed (an electrode's
+        # first pulse is the one that learns its impedance).
+        counts = self._guard(lambda: self.link.read_values(R.PULSE_COUNT))
+        for e, state in enumerate(self._electrodes):
             state.codes = None
-            state.last_count = None
+            state.last_count = counts[e]
             state.level_ma = 0.0
         if self._electrode_limits:
             self._write_electrode_limits(force=True)  # zero: the board holds the soft start too
@@ -685,6 +688,8 @@ class GloveDriver:
                 continue  # a gain of 0 is never pulsed
             volts = safety.plateau_voltage_v(level, state.impedance_ohm)
             if not state.measured:
+                if level < safety.LEARN_MIN_MA:
+                    continue
                 # A weak pulse to learn its impedance; the electrode's own limit on the board
                 # holds its current at the ramped level.
                 volts = max(volts, safety.MIN_PULSE_V)

@@ -16,6 +16,14 @@ MIN_PULSE_V = 5.0
 # An electrode asked for less than this is not pulsed: far below any perception threshold, and
 # the board's fault checks need a clamp of at least 20 uA to tell a short.
 MIN_PULSE_MA = 0.05
+# The impedance probe: one pulse per electrode at open (and on request), 12 V, held by the
+# board's electrode limit at 0.25 mA (a sensing pulse, below any perception threshold).
+PROBE_V = 12.0
+PROBE_MAX_MA = 0.25
+# An electrode whose impedance is unknown is first pulsed (at MIN_PULSE_V, to learn it) once its
+# level reaches what a typical 20 kOhm fingertip would need for MIN_PULSE_V: below that a known
+# electrode would not be pulsed either.
+LEARN_MIN_MA = MIN_PULSE_V / 20_000.0 * 1000.0
 
 _FLAG_KINDS = (
     (R.FaultFlag.SHORT, FaultKind.SHORT),

@@ -74,10 +74,11 @@ def test_stimulate_presents_the_text_one_cell_at_a_time(tmp_path: Path) -> None:
     assert len(rows) == doc["trace"]["rows"]
     assert max(abs(i) for *_x, i in rows) <= 3.0
     assert max(abs(v) for *_x, v, _i in rows) <= 300.0
-    # Nothing flows before the first cell (firmware 1.3 needs no impedance probe at open: the
-    # board holds each learning pulse at the ramped level), and the electrodes that carried
-    # current are those of the cells' dots (six-electrode map).
-    assert not [e for t, e, _v, i in rows if i != 0 and t < 0]
+    # Before the cells (t < 0) the impedance probe pulses every electrode once, held at
+    # 0.25 mA by the board; from then on the electrodes that carried current are those of the
+    # cells' dots (six-electrode map).
+    assert {e for t, e, _v, i in rows if i != 0 and t < 0} == set(range(6))
+    assert max(abs(i) for t, _e, _v, i in rows if t < 0) <= 0.25
     used = {e for t, e, _v, i in rows if i != 0 and t >= 0}
     dots = {d for c in expected for d in range(6) if c >> d & 1}
     assert used == dots

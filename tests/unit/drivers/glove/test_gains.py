@@ -8,9 +8,11 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 
-from drivers.glove import GloveDriver, GloveSimulator, ManualClock, StimulationSettings
+from drivers.glove import GloveDriver, GloveSimulator, ManualClock, StimulationSettings, safety
 from drivers.glove import registers as R
+from drivers.glove.physics import ElectrodeLoad
 from drivers.glove.settings import SettingsError
+from drivers.glove.simulator import _default_loads
 from drivers.glove.trace import render_trace
 from tests.fakes.i2c import RecordingBus
 from tests.unit.drivers.glove.trace_checks import DENSE_HZ, electrode_peak_ma, plateaus
@@ -68,9 +70,10 @@ def test_a_gain_of_zero_is_never_probed() -> None:
     trace = render_trace(sim, t0, clock.now(), DENSE_HZ)
     active = {e for e in trace.electrodes if np.any(trace.current_of(e))}
     assert active == {0, 1, 2, 3, 5}
-    # The probe stays inside each electrode's own bound (the limit times its gain).
+    # The probe is a sensing pulse: held at 0.25 mA, or the electrode's own bound if lower.
     peaks = electrode_peak_ma(sim, t0, clock.now())
-    assert all(peaks[e] <= 4.0 * g + 1e-9 for e, g in enumerate(GAINS))
+    assert all(peaks[e] <= min(0.25, 4.0 * g) + 1e-9 for e, g in enumerate(GAINS))
+    assert peaks[0] > 0.2
     driver.close()
 
 
@@ -104,22 +107,32 @@ def test_gains_changed_mid_cell_ramp_up_and_hold_down_at_once() -> None:
     driver.close()
 
 
-def test_no_pulse_exceeds_the_ramped_level_at_the_soft_start() -> None:
-    # Issue 3's gap: a pulse to learn an impedance went out at the 5 V minimum whatever the
-    # ramp. With the electrode limits the board holds it at the ramped level times the gain.
-    driver, sim, clock, bus = open_glove((1.0, 0.3, 1.0, 1.0, 1.0, 1.0))
-    t_arm = clock.now()  # the manual clock does not move while open() writes
-    assert bus.writes(R.ARM.address)[-1][0] == R.ARM_KEY
-    driver.present_cell(0b11)
+def test_no_pulse_exceeds_the_ramped_level_when_an_impedance_is_learnt() -> None:
+    # Issue 3's gap: a pulse to learn an unknown impedance went out at the 5 V minimum whatever
+    # the ramp (0.83 mA into this 6 kOhm electrode). Now the board holds it at the ramped level.
+    clock = ManualClock()
+    loads = _default_loads(6, seed=1)
+    loads[1] = ElectrodeLoad(6_000.0, loads[1].capacitance_f)
+    sim = GloveSimulator(clock, sweat_drop=0.0, loads=loads)
+    bus = RecordingBus(sim)
+    settings = StimulationSettings(profile_intensity_ma=4.0, electrode_gains=(1, 0, 1, 1, 1, 1))
+    driver = GloveDriver(bus, settings, clock=clock, background=False).open()
+    assert driver.impedances_ohm()[1] == safety.PROBE_IMPEDANCE_OHM  # gain 0: never probed
+    driver.present_cell(0b11)  # electrodes 0 and 1
     driver.wait(1.2)
-    for e, gain in ((0, 1.0), (1, 0.3)):
-        pulses = plateaus(sim, t_arm, clock.now(), e)
-        assert pulses, "the soft start must pulse"
-        for start, ma in pulses:
-            ramped = min(4.0, 4.0 * (start - t_arm)) * gain  # 4 mA/s from the arm
-            assert ma <= ramped + 1e-9, f"electrode {e} at {start - t_arm:.3f} s: {ma} mA"
-    peaks = electrode_peak_ma(sim, t_arm, t_arm + 0.1)  # every sample, edges included
-    assert max(peaks) <= 4.0 * 0.1 + 1e-9
+    t_change = clock.now()
+    driver.set_electrode_gains((1.0,) * 6)  # electrode 1 now ramps from 0, impedance unknown
+    driver.wait(1.3)  # 4 mA at 4 mA/s, and a burst more
+    pulses = plateaus(sim, t_change, clock.now(), 1)
+    assert pulses, "the raised electrode must pulse"
+    for start, ma in pulses:
+        ramped = min(4.0, 4.0 * (start - t_change))  # 4 mA/s from the change
+        assert ma <= ramped + 1e-9, f"{start - t_change:.3f} s: {ma} mA > {ramped} mA"
+    first_start, first_ma = pulses[0]
+    assert first_ma < 0.8 * 5.0 / 6.0  # it was held: 5 V alone would drive 0.83 mA
+    peaks = electrode_peak_ma(sim, t_change, first_start + 0.02)  # edges included
+    assert peaks[1] <= 4.0 * (first_start + 0.02 - t_change) + 1e-9
+    assert pulses[-1][1] == pytest.approx(4.0, rel=0.03) and driver.fault is None
     driver.close()
 
 

@@ -6,7 +6,7 @@ an envelope computed from the commands alone: an electrode's current is never ab
 times its gain, never above the soft start's 4 mA/s from the arm, and after a gain change never
 above its previous bound plus 4 mA/s since the change. So a raised gain ramps, a lowered gain
 holds from the next pulse, a gain of 0 carries nothing, and a pulse sent to learn an impedance
-stays under the ramped level.
+stays under the ramped level. The one sensing pulse per electrode at open stays at 0.25 mA.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from drivers.glove import GloveDriver, GloveSimulator, ManualClock, StimulationSettings
 from drivers.glove import registers as R
 from drivers.glove.errors import StimulationStopped
+from drivers.glove.safety import PROBE_MAX_MA
 from drivers.glove.settings import MAX_RAMP_MA_PER_S
 from tests.unit.drivers.glove.test_safety_properties import TimedBus
 from tests.unit.drivers.glove.trace_checks import pulse_peaks
@@ -50,6 +51,7 @@ def run(s: StimulationSettings, commands: list[tuple[Any, ...]]) -> dict[str, An
     bus = TimedBus(sim, clock)
     driver = GloveDriver(bus, s, clock=clock, background=False)
     driver.open()
+    t_opened = clock.now()  # the impedance probe ran in open()
     arms = [t for t, op, reg, data in bus.log if op == "write" and reg == R.ARM.address]
     assert s.electrode_gains is not None
     changes: list[tuple[float, tuple[float, ...]]] = [(arms[-1], s.electrode_gains)]
@@ -82,6 +84,7 @@ def run(s: StimulationSettings, commands: list[tuple[Any, ...]]) -> dict[str, An
         "changes": changes,
         "fault": fault,
         "limit": s.max_current_ma,
+        "t_opened": t_opened,
     }
 
 
@@ -112,6 +115,12 @@ def test_no_electrode_passes_its_gain_bound_or_the_ramp(
     sim, changes, limit = out["sim"], out["changes"], out["limit"]
     assert out["fault"] is None, f"a gain change must never fault: {out['fault']}"
     peaks = pulse_peaks(sim, changes[0][0], out["t_end"])
+    initial = changes[0][1]
+    probes = [p for p in peaks if p[0] < out["t_opened"]]
+    for _start, e, peak_ma in probes:  # a sensing pulse, held at 0.25 mA by the board
+        assert peak_ma <= min(PROBE_MAX_MA, limit * initial[e]) + 1e-9, (e, peak_ma)
+    assert {e for _s, e, _p in probes} <= {e for e, g in enumerate(initial) if g}
+    peaks = [p for p in peaks if p[0] >= out["t_opened"]]
     event(f"pulses: {'none' if not peaks else 'some' if len(peaks) < 300 else 'many'}")
     event(f"gain changes: {len(changes) - 1}")
     for start, e, peak_ma in peaks:
