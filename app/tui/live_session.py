@@ -126,6 +126,8 @@ class LiveSession:
         if driver is not None:
             s = driver.settings
             profile |= {"phase_width_us": s.phase_width_us, "pulse_rate_hz": s.pulse_rate_hz}
+            if driver.identity is not None:  # what the open glove applies, per electrode
+                profile["electrode_gains"] = list(driver.electrode_gains)
         stack = contextlib.ExitStack()
         try:
             session = stack.enter_context(
