@@ -138,3 +138,12 @@ def test_no_hardware_is_touched_at_import() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_electrode_limits_frame_is_the_documented_one() -> None:
+    clock = ManualClock()
+    bus = RecordingBus(GloveSimulator(clock))
+    BoardLink(bus).write(R.ELECTRODE_LIMIT_UA, 1000, 500, 0, 1000, 250, 1000)
+    assert bus.writes(0xA0) == [
+        (0xE8, 0x03, 0xF4, 0x01, 0x00, 0x00, 0xE8, 0x03, 0xFA, 0x00, 0xE8, 0x03, 0xAE)
+    ]
