@@ -13,6 +13,17 @@ IMPLAUSIBLE_MARGIN = 1.05
 # Below this plateau voltage the converter's residual error (calibration, one DAC step) exceeds
 # 1% of the phase, so such pulses could not be charge-balanced; they are imperceptible anyway.
 MIN_PULSE_V = 5.0
+# An electrode asked for less than this is not pulsed: far below any perception threshold, and
+# the board's fault checks need a clamp of at least 20 uA to tell a short.
+MIN_PULSE_MA = 0.05
+# The impedance probe: one pulse per electrode at open (and on request), 12 V, held by the
+# board's electrode limit at 0.25 mA (a sensing pulse, below any perception threshold).
+PROBE_V = 12.0
+PROBE_MAX_MA = 0.25
+# An electrode whose impedance is unknown is first pulsed (at MIN_PULSE_V, to learn it) once its
+# level reaches what a typical 20 kOhm fingertip would need for MIN_PULSE_V: below that a known
+# electrode would not be pulsed either.
+LEARN_MIN_MA = MIN_PULSE_V / 20_000.0 * 1000.0
 
 _FLAG_KINDS = (
     (R.FaultFlag.SHORT, FaultKind.SHORT),
@@ -39,6 +50,15 @@ def ramp_toward(level_ma: float, target_ma: float, elapsed_s: float) -> float:
     if target_ma > level_ma:
         return min(target_ma, level_ma + step)
     return max(target_ma, level_ma - step)
+
+
+def electrode_level_ma(level_ma: float, wanted_ma: float, elapsed_s: float) -> float:
+    """An electrode's ramped level: down to ``wanted_ma`` at once, up by the ramp at most.
+
+    ``wanted_ma`` is the ramped intensity times the electrode's gain, so with a steady gain the
+    electrode follows the intensity's own ramp; a raised gain ramps, a lowered one is immediate.
+    """
+    return max(0.0, min(wanted_ma, level_ma + MAX_RAMP_MA_PER_S * max(0.0, elapsed_s)))
 
 
 def plateau_voltage_v(current_ma: float, impedance_ohm: float) -> float:

@@ -48,7 +48,7 @@ def test_open_reads_identity_and_arms_with_the_documented_bytes(wire) -> None:  
     driver.open()
     first = bus.transfers[0]
     assert (first.op, first.register) == ("read", 0x00)
-    assert first.data == (0xE7, 0x01, 0x02, 0x06, 0xE0, 0xE7, 0xF1, 0x00, 0x54)
+    assert first.data == (0xE7, 0x01, 0x03, 0x06, 0xE0, 0xE7, 0xF1, 0x00, 0x7D)
     assert (0x00, 0xD8) in bus.writes(0x10)  # disarm before anything else
     assert (0x5A, 0x73) in bus.writes(0x12)
     assert bus.writes(0x20) == [(0x64, 0x00, 0x46)]  # phase width 100 us
@@ -58,6 +58,9 @@ def test_open_reads_identity_and_arms_with_the_documented_bytes(wire) -> None:  
     assert bus.writes(0x26) == [(0xD0, 0x07, 0x35)]  # 2000 uA clamp (the default 2 mA)
     assert (0x01, 0xCA) in bus.writes(0x11) and (0x00, 0xCD) in bus.writes(0x11)
     assert bus.writes(0x10)[-1] == (0xA5, 0xAA)  # armed last
+    # Firmware 1.3: every electrode's own limit at 0 before arming (the soft start), as in
+    # REGISTERS.md.
+    assert bus.writes(0xA0)[0] == (0,) * 12 + (0x07,)
     driver.close()
     assert bus.writes(0x10)[-1] == (0x00, 0xD8)
 
@@ -135,3 +138,12 @@ def test_no_hardware_is_touched_at_import() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_electrode_limits_frame_is_the_documented_one() -> None:
+    clock = ManualClock()
+    bus = RecordingBus(GloveSimulator(clock))
+    BoardLink(bus).write(R.ELECTRODE_LIMIT_UA, 1000, 500, 0, 1000, 250, 1000)
+    assert bus.writes(0xA0) == [
+        (0xE8, 0x03, 0xF4, 0x01, 0x00, 0x00, 0xE8, 0x03, 0xFA, 0x00, 0xE8, 0x03, 0xAE)
+    ]
