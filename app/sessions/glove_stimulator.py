@@ -10,8 +10,9 @@ from __future__ import annotations
 import dataclasses
 
 from drivers.braille_out.glove import GloveBraille
+from drivers.glove.driver import HEARTBEAT_S, GloveDriver
 from drivers.glove.errors import StimulationStopped
-from drivers.glove.settings import StimulationSettings
+from drivers.glove.settings import MAX_RAMP_MA_PER_S, StimulationSettings
 
 
 def calibration_settings(
@@ -34,30 +35,37 @@ def calibration_settings(
     return stim
 
 
-class GloveStimulator:
-    """Set the current and present cells on the glove; satisfies ``Stimulator``."""
+class DriverStimulator:
+    """Set the current and present cells through a glove driver another part owns (the TUI's
+    reading backend); satisfies ``Stimulator``. It never closes the driver."""
 
-    def __init__(self, output: GloveBraille) -> None:
-        self.output = output
-        self.driver = output.driver
-        self._closed = False
-
-    @classmethod
-    def open(
-        cls,
-        ceiling_ma: float,
-        bus_number: int | None = None,
-        phase_width_us: int | None = None,
-        pulse_rate_hz: float | None = None,
-    ) -> GloveStimulator:
-        """The glove on I2C bus ``bus_number``, or the board simulator when None."""
-        settings = calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz)
-        return cls(GloveBraille.open(bus_number, settings))
+    def __init__(self, driver: GloveDriver) -> None:
+        self.driver = driver
 
     def set_intensity_ma(self, intensity_ma: float, electrode: int | None = None) -> None:
         # The driver's current is one for all electrodes; a per-electrode run presents only that
         # electrode's dot, so the current set here is the one it gets.
-        self.driver.set_intensity(intensity_ma, "calibration")
+        target_ma = self.driver.set_intensity(intensity_ma, "calibration")
+        if target_ma > 0:
+            self._settle(target_ma)
+
+    def _settle(self, target_ma: float) -> None:
+        """Wait, dots blank (nothing flows), until the driver's ramp is at ``target_ma``.
+
+        The driver ramps every change (down as well as up) at MAX_RAMP_MA_PER_S; without this
+        wait a stimulus after a step down would start at the stronger level before it (measured:
+        a first 0.2 mA stimulus after reading at 3.8 mA flowed at 3 mA), and the answer would be
+        about a current nobody asked for.
+        """
+        gap_ma = abs(self.driver.level_ma - target_ma)
+        if gap_ma < 1e-6:
+            return
+        self.driver.blank()
+        waited_s, most_s = 0.0, gap_ma / MAX_RAMP_MA_PER_S + 5 * HEARTBEAT_S
+        while abs(self.driver.level_ma - target_ma) >= 1e-6 and waited_s < most_s:
+            if self.driver.wait(HEARTBEAT_S):
+                raise StimulationStopped(f"stimulation stopped: {self.driver.fault}")
+            waited_s += HEARTBEAT_S
 
     def present_cell(self, cell: int, duration_s: float) -> None:
         if cell:
@@ -73,6 +81,27 @@ class GloveStimulator:
         """Zero the current and the dots now; the glove stays open for another run."""
         self.driver.set_intensity(0.0, "stop")
         self.driver.blank()
+
+
+class GloveStimulator(DriverStimulator):
+    """The glove opened for one run (calibration, recognition): closed, at zero, at the end."""
+
+    def __init__(self, output: GloveBraille) -> None:
+        super().__init__(output.driver)
+        self.output = output
+        self._closed = False
+
+    @classmethod
+    def open(
+        cls,
+        ceiling_ma: float,
+        bus_number: int | None = None,
+        phase_width_us: int | None = None,
+        pulse_rate_hz: float | None = None,
+    ) -> GloveStimulator:
+        """The glove on I2C bus ``bus_number``, or the board simulator when None."""
+        settings = calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz)
+        return cls(GloveBraille.open(bus_number, settings))
 
     def close(self) -> None:
         """Leave every output at zero and release the glove (and its bus)."""

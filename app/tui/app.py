@@ -21,11 +21,19 @@ from app.errors import BadInput
 from app.tui import keymap
 from app.tui.announcer import Announcer
 from app.tui.backend import EventKind, ReadingBackend, ReadingEvent
+from app.tui.calibration import CalibrationOutcome, GuidedCalibration, store_outcome
 from app.tui.clinician import PinCheck
-from app.tui.messages import Notice, SettingChanged, StateChanged
+from app.tui.messages import (
+    CalibrationFinished,
+    CalibrationPrompt,
+    Notice,
+    SettingChanged,
+    StateChanged,
+)
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
 from app.tui.profiles import ProfileSource, TuiProfile
 from app.tui.screens.base import FingerEyeScreen
+from app.tui.screens.calibration import CalibrationScreen
 from app.tui.screens.clinician import ClinicianPinScreen
 from app.tui.screens.comfort import ComfortScreen
 from app.tui.screens.help import HelpScreen
@@ -109,6 +117,8 @@ class FingerEyeApp(App[int]):
         self._spoke_title = False
         self._held_news: list[str] = []
         self._stop_reading = threading.Event()
+        self.calibration: GuidedCalibration | None = None
+        self.calibration_present_s = 0.5  # each stimulus of a guided calibration
         self._unsubscribe = backend.subscribe(self._on_backend_event)
 
     def _on_backend_event(self, event: ReadingEvent) -> None:
@@ -138,6 +148,7 @@ class FingerEyeApp(App[int]):
         self._stop_reading.set()
 
     def on_unmount(self) -> None:
+        self.cancel_calibration()
         if self.voice is not None:
             self.voice.close()
         self.stop_reading()
@@ -145,6 +156,7 @@ class FingerEyeApp(App[int]):
         self.announcer.close()
 
     def action_quit_app(self) -> None:
+        self.cancel_calibration()
         self.stop_reading()
         self.announcer.silence()
         self.exit(0)
@@ -422,3 +434,99 @@ class FingerEyeApp(App[int]):
             f"saved: maximum intensity {max_intensity_ma:g} milliamps, "
             f"maximum session {max_session_minutes} minutes"
         )
+
+    # -- the guided calibration (app/tui/calibration.py; its screen: screens/calibration.py) ----
+
+    @property
+    def calibration_running(self) -> bool:
+        return self.calibration is not None
+
+    def begin_calibration(self, method: str) -> None:
+        """Start a run for the profile in use (its screen is only reached after the PIN)."""
+        if self.calibration is not None:
+            self.announce("the calibration is running already")
+            return
+        if not callable(getattr(self.backend, "calibrating", None)):
+            self.announce("guided calibration is not possible with this reading backend")
+            return
+
+        def prompt(text: str) -> None:  # the worker's thread: post_message is thread-safe
+            self.post_message(CalibrationPrompt(text, run.level_ma, run.trial_number))
+
+        run = GuidedCalibration(
+            self.backend,  # type: ignore[arg-type]
+            self.current_profile(),
+            method,
+            on_prompt=prompt,
+            present_s=self.calibration_present_s,
+        )
+        self.calibration = run
+        self.announce(
+            f"guided calibration, {method}, up to {run.ceiling_ma:g} milliamps."
+            " Feel the glove, then answer Y for yes or N for no. Escape cancels"
+        )
+        self._run_calibration(run)
+
+    @work(thread=True, name="guided-calibration", exit_on_error=False)
+    def _run_calibration(self, run: GuidedCalibration) -> None:
+        try:
+            outcome = run.run()
+        except Exception as exc:  # never leave the screen waiting on a run that died
+            log.exception("guided calibration failed")
+            outcome = CalibrationOutcome(
+                None, f"Guided calibration failed: {exc}; nothing was stored.", "error"
+            )
+        self.post_message(CalibrationFinished(outcome))
+
+    def answer_calibration(self, yes: bool, via: str = "key") -> None:
+        run = self.calibration
+        if run is None:
+            self.announce("no calibration is running: Start calibration begins one")
+        elif not run.answer(yes, via):
+            self.announce("wait for the question")
+
+    def cancel_calibration(self) -> None:
+        if self.calibration is not None:
+            self.calibration.cancel("cancel")
+
+    def _calibration_screen(self) -> CalibrationScreen | None:
+        for screen in self.screen_stack:
+            if isinstance(screen, CalibrationScreen):
+                return screen
+        return None
+
+    def on_calibration_prompt(self, message: CalibrationPrompt) -> None:
+        if self.calibration is None:
+            return  # a question of a run already over
+        screen = self._calibration_screen()
+        focused = False
+        if screen is not None:
+            with contextlib.suppress(NoMatches):
+                focused = screen.show_prompt(message.text, message.trial, message.level_ma)
+        if not focused:  # else the question is said as focus arrives on it
+            self.announce(message.text)
+        self.call_after_refresh(self.place_cursor)
+
+    def on_calibration_finished(self, message: CalibrationFinished) -> None:
+        self.calibration = None
+        outcome = message.outcome
+        text = outcome.message
+        if outcome.result is not None:
+            try:
+                stored = store_outcome(
+                    outcome.result, self.profiles, self.profile_name, self.pin_check
+                )
+            except BadInput as exc:
+                text = f"{text} Not saved: {exc}"
+            else:
+                profile = stored.profile
+                self.draft_threshold_ma = profile.threshold_ma
+                self.draft_comfort_max_ma = profile.comfort_max_ma
+                self._quiet_profile_events += 1  # said below, with the result
+                self.backend.apply(profile.reading_settings())
+                text = f"{text} {stored.phrase()}"
+        screen = self._calibration_screen()
+        if screen is not None:
+            with contextlib.suppress(NoMatches):
+                screen.show_result(text)
+        self.announce(text)

@@ -18,11 +18,15 @@ import dataclasses
 import enum
 import logging
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from drivers.cells import Cell
+
+if TYPE_CHECKING:
+    from app.sessions.stimulator import Stimulator
 
 #: Stimulation bounds the UI offers; the glove driver enforces its own limits whatever we ask.
 INTENSITY_STEP_MA = 0.5
@@ -101,7 +105,9 @@ class ReadingState:
     profile: str = ""
     message: str = ""  # the last error, in one line
     flowing_ma: float | None = None  # the current the glove measured last second (None: none)
-    question: str = ""  # "comfort" while the app waits for a 1-5 comfort rating
+    # "comfort" while the app waits for a 1-5 comfort rating; "calibration" while a guided
+    # calibration runs (it waits for yes or no)
+    question: str = ""
 
     @property
     def position_label(self) -> str:
@@ -250,3 +256,85 @@ class StatePublisher:
                 listener(event)
             except Exception:  # a broken listener must not stop reading or the other listeners
                 _log.exception("reading listener failed on %s", kind)
+
+
+#: ``ReadingState.question`` while a guided calibration waits for yes/no answers.
+CALIBRATION_QUESTION = "calibration"
+CALIBRATION_BUSY = "not during the guided calibration: answer yes or no, Escape cancels it"
+
+
+class AnswerSink(Protocol):
+    """Where the backend hands a calibration's answers (and "stop" on an emergency stop)."""
+
+    def put(self, text: str, via: str = "key") -> None: ...
+
+
+class CalibrationUnavailable(Exception):
+    """This backend cannot run a calibration now (no glove, or one is running already)."""
+
+
+class CalibrationHost(StatePublisher):
+    """The guided calibration's side of a backend: one run at a time, reading held meanwhile.
+
+    A subclass gives :meth:`_calibration_stimulator` (the glove through its driver, or the demo's
+    braille output); :meth:`calibrating` wraps it so that while the run lasts the state says so
+    (``question == "calibration"``), reading and intensity commands are refused, answers from
+    the keys or the voice go to the run (:meth:`answer_calibration`), and an emergency stop
+    ends it (:meth:`_abort_calibration`, called by the subclass's ``emergency_stop``).
+    """
+
+    _calibration: AnswerSink | None = None
+
+    @contextmanager
+    def calibrating(
+        self,
+        ceiling_ma: float,
+        answers: AnswerSink,
+        phase_width_us: int | None = None,
+        pulse_rate_hz: float | None = None,
+    ) -> Iterator[Stimulator]:
+        """Hold reading and lend the glove to one calibration run; yields its stimulator."""
+        with self._guard:
+            if self._calibration is not None:
+                raise CalibrationUnavailable("a guided calibration is running already")
+            self._calibration = answers
+        try:
+            with self._calibration_stimulator(ceiling_ma, phase_width_us, pulse_rate_hz) as stim:
+                self._change(
+                    EventKind.STATUS,
+                    "calibration started",
+                    question=CALIBRATION_QUESTION,
+                    playing=False,
+                    stimulation_on=True,
+                    tracking=Tracking.PAUSED,
+                )
+                yield stim
+        finally:
+            with self._guard:
+                self._calibration = None
+            self._change(EventKind.STATUS, "calibration over", question="")
+
+    def _calibration_stimulator(
+        self, ceiling_ma: float, phase_width_us: int | None, pulse_rate_hz: float | None
+    ) -> AbstractContextManager[Stimulator]:
+        raise CalibrationUnavailable("this backend has no glove to calibrate on")
+
+    def answer_calibration(self, text: str, via: str = "key") -> bool:
+        """An answer ("yes", "no", "stop") for the running calibration; False when none runs."""
+        sink = self._calibration
+        if sink is None:
+            return False
+        sink.put(text, via)
+        return True
+
+    def _abort_calibration(self, via: str) -> None:
+        sink = self._calibration
+        if sink is not None:
+            sink.put("stop", via)
+
+    def _refused_while_calibrating(self) -> bool:
+        """True (and the user told why) when a reading command comes during a calibration."""
+        if self._calibration is None:
+            return False
+        self._change(EventKind.LIMIT, CALIBRATION_BUSY)
+        return True

@@ -1,8 +1,8 @@
 """The clinician seam: a PIN check, and an in-memory default with a lockout.
 
 :class:`StoredPin` is the real check (the session log's scrypt PIN, its lockout and audit trail)
-and, behind it, the session log's per-session series for the Clinician screen's charts; the
-in-memory ones are for tests.
+and, behind it, the session log's per-session series for the Clinician screen's charts and the
+place a guided calibration is kept; the in-memory ones are for tests.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 from app.sessions.access import FREE_ATTEMPTS, ClinicianAccess
+from app.sessions.calibration import CalibrationResult, store_calibration
 from app.sessions.errors import AccessDenied, PinLocked
 from app.sessions.schema import open_database
 from app.sessions.store import SessionStore, Viewer
@@ -111,6 +112,17 @@ class StoredPin:
         conn = open_database(self._db_path)
         try:
             return SessionStore(conn, Viewer.clinician()).user_series(user)
+        finally:
+            conn.close()
+
+    def store_calibration(self, user: str, result: CalibrationResult) -> int:
+        """Keep a guided calibration (every trial) with its audit entry; returns its id.
+
+        Only called after the PIN was accepted (the TUI's calibration screen is behind it).
+        """
+        conn, access = self._access()
+        try:
+            return store_calibration(conn, user, result, access)
         finally:
             conn.close()
 

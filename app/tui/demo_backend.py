@@ -8,29 +8,32 @@ commands only change the state and wake that thread, so the UI thread never bloc
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from app.demo import DemoWord
+from app.sessions.errors import CalibrationAborted
 from app.tui.backend import (
     HARDWARE_MAX_MA,
     INTENSITY_STEP_MA,
     SPEED_MAX_WPM,
     SPEED_MIN_WPM,
+    CalibrationHost,
     EventKind,
     Listener,
     ReadingMode,
     ReadingSettings,
     ReadingState,
-    StatePublisher,
     Tracking,
 )
 from drivers.braille_out.base import BrailleOutput
+from drivers.cells import Cell
 from drivers.speech.base import SpeechOutput
 
 log = logging.getLogger(__name__)
@@ -50,7 +53,7 @@ def page_loader(page: str | Path | None = None, grade: int = 2, code: str = "ueb
     return load
 
 
-class DemoReadingBackend(StatePublisher):
+class DemoReadingBackend(CalibrationHost):
     """Reads a list of words to a braille output and a speech output at the chosen pace."""
 
     def __init__(
@@ -70,6 +73,7 @@ class DemoReadingBackend(StatePublisher):
         self._generation = 0  # bumped by every command that changes what is presented
         self._pending: str | None = None  # "word" or "spell": present once even when paused
         self._presented_generation = -1
+        self._calibration_stop = threading.Event()
         s = settings or ReadingSettings(ReadingMode.BRAILLE, 60, 2.0, 6.0, "")
         self._state = ReadingState(
             mode=s.mode,
@@ -218,6 +222,8 @@ class DemoReadingBackend(StatePublisher):
     def _move(
         self, index: int | None, pending: str = "word", kind: EventKind = EventKind.WORD
     ) -> None:
+        if self._refused_while_calibrating():
+            return
         with self._cv:
             if not self._words:
                 return
@@ -231,6 +237,8 @@ class DemoReadingBackend(StatePublisher):
                 self._cv.notify_all()
 
     def start(self) -> None:
+        if self._refused_while_calibrating():
+            return
         with self._cv:
             st = self._state
             restart = st.tracking is Tracking.END or not self._words
@@ -302,6 +310,8 @@ class DemoReadingBackend(StatePublisher):
         self._change(EventKind.SPEED, str(clamped), speed_wpm=clamped)
 
     def set_intensity(self, intensity_ma: float) -> None:
+        if self._refused_while_calibrating():
+            return
         st = self.state()
         wanted = round(float(intensity_ma) / INTENSITY_STEP_MA) * INTENSITY_STEP_MA
         clamped = max(0.0, min(st.limit_ma, wanted))
@@ -334,6 +344,9 @@ class DemoReadingBackend(StatePublisher):
         with self._cv:
             self._generation += 1
             self._pending = None
+        # A running calibration learns why its stimulus ends (a flag and a queue: no delay).
+        self._abort_calibration("emergency")
+        self._calibration_stop.set()
         # Silence first, then tell anyone: the outputs must be blank before this returns.
         self._braille.clear()
         self._speech.stop()
@@ -341,12 +354,59 @@ class DemoReadingBackend(StatePublisher):
             EventKind.STOPPED, playing=False, stimulation_on=False, tracking=Tracking.STOPPED
         )
 
+    @contextlib.contextmanager
+    def _calibration_stimulator(
+        self, ceiling_ma: float, phase_width_us: int | None, pulse_rate_hz: float | None
+    ) -> Iterator[BrailleStimulator]:
+        """The braille output as the calibration's glove (the demo has no current to set)."""
+        with self._cv:
+            self._generation += 1  # whatever was being presented stops
+        if self.state().playing:
+            self.pause()
+        self._calibration_stop.clear()
+        stimulator = BrailleStimulator(self._braille, ceiling_ma, self._calibration_stop)
+        try:
+            yield stimulator
+        finally:
+            stimulator.stop()
+
     def close(self) -> None:
+        self._calibration_stop.set()
         with self._cv:
             self._generation += 1
             self._listeners.clear()
             self._cv.notify_all()
         self._braille.clear()
+
+
+class BrailleStimulator:
+    """Calibration's ``Stimulator`` over a braille output: each stimulus is the cell shown for
+    its time, and the current asked for is kept (``levels_ma``) where no glove can take it."""
+
+    def __init__(self, braille: BrailleOutput, ceiling_ma: float, stopped: threading.Event) -> None:
+        self.braille = braille
+        self.ceiling_ma = ceiling_ma
+        self.stopped = stopped
+        self.intensity_ma = 0.0
+        self.presented: list[tuple[Cell, float]] = []  # (cell, intensity) of every stimulus
+
+    def set_intensity_ma(self, intensity_ma: float, electrode: int | None = None) -> None:
+        # As the glove driver would: never above the run's ceiling.
+        self.intensity_ma = max(0.0, min(self.ceiling_ma, intensity_ma))
+
+    def present_cell(self, cell: int, duration_s: float) -> None:
+        if self.stopped.is_set():
+            raise CalibrationAborted("stimulation stopped")
+        self.braille.show((cell,), "calibration")
+        self.presented.append((cell, self.intensity_ma))
+        stopped = self.stopped.wait(duration_s)
+        self.braille.clear()
+        if stopped:
+            raise CalibrationAborted("stimulation stopped")
+
+    def stop(self) -> None:
+        self.intensity_ma = 0.0
+        self.braille.clear()
 
 
 def _ma(value: float) -> str:

@@ -136,6 +136,46 @@ LEVEL_KEYS: tuple[Key, ...] = tuple(
 )
 LEVEL_HELP = "1 to 9, and 0 for 10: Intensity level, in tenths of the ceiling"
 
+#: Keys of the Comfort screen (bound there; the plain mode's command word is the id).
+COMFORT_KEYS: tuple[Key, ...] = (
+    Key(
+        "calibrate",
+        "g",
+        "guided_calibration",
+        "Comfort screen: guided calibration of threshold and comfort maximum (clinician PIN)",
+        "G",
+        "comfort",
+    ),
+)
+
+#: Keys of the guided calibration (bound on its screen, where they come before Reading's N).
+CALIBRATION_KEYS: tuple[Key, ...] = (
+    Key(
+        "yes",
+        "y",
+        "answer(True)",
+        "Calibration: yes, I feel it, or yes, it is comfortable (also said: yes)",
+        "Y",
+        "calibration",
+    ),
+    Key(
+        "no",
+        "n",
+        "answer(False)",
+        "Calibration: no (also said: no)",
+        "N",
+        "calibration",
+    ),
+    Key(
+        "cancel",
+        "escape",
+        "cancel_or_back",
+        "Calibration: cancel the run, stimulation off, nothing stored",
+        "Escape",
+        "calibration",
+    ),
+)
+
 #: Keys every control understands (documented and spoken with the rest; handled by the widgets).
 CONTROL_KEYS: tuple[Key, ...] = (
     Key(
@@ -165,7 +205,8 @@ CONTROL_KEYS: tuple[Key, ...] = (
 )
 
 BOUND_KEYS: tuple[Key, ...] = GLOBAL_KEYS + READING_KEYS + LEVEL_KEYS  # the app's bindings
-ALL_KEYS: tuple[Key, ...] = BOUND_KEYS + CONTROL_KEYS
+SCREEN_KEYS: tuple[Key, ...] = COMFORT_KEYS + CALIBRATION_KEYS  # bound on their own screens
+ALL_KEYS: tuple[Key, ...] = BOUND_KEYS + SCREEN_KEYS + CONTROL_KEYS
 
 
 def bindings(keys: tuple[Key, ...]) -> list[BindingType]:

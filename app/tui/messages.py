@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from textual.message import Message
 
 from app.tui.backend import ReadingEvent
+
+if TYPE_CHECKING:
+    from app.tui.calibration import CalibrationOutcome
 
 
 class StateChanged(Message):
@@ -30,3 +35,21 @@ class Notice(Message):
     def __init__(self, text: str) -> None:
         super().__init__()
         self.text = text
+
+
+class CalibrationPrompt(Message):
+    """The guided calibration asks a question (posted from its worker)."""
+
+    def __init__(self, text: str, level_ma: float, trial: int) -> None:
+        super().__init__()
+        self.text = text
+        self.level_ma = level_ma
+        self.trial = trial  # the number of the trial this question is about, from 1
+
+
+class CalibrationFinished(Message):
+    """The guided calibration's run is over (a result to store, or why there is none)."""
+
+    def __init__(self, outcome: CalibrationOutcome) -> None:
+        super().__init__()
+        self.outcome = outcome

@@ -10,26 +10,29 @@ log runs exactly as in ``fingereye demo --headless`` (:mod:`app.tui.live_session
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from app.demo import DemoWord
 from app.presenter import PageWord, Presenter, PresenterSettings
 from app.presenter import events as pe
+from app.sessions.glove_stimulator import DriverStimulator, calibration_settings
 from app.tui.backend import (
     HARDWARE_MAX_MA,
     INTENSITY_STEP_MA,
     SPEED_MAX_WPM,
     SPEED_MIN_WPM,
+    CalibrationHost,
+    CalibrationUnavailable,
     EventKind,
     Listener,
     ReadingMode,
     ReadingSettings,
     ReadingState,
-    StatePublisher,
     Tracking,
 )
 from app.tui.live_session import LiveSession, SessionConfig
@@ -103,7 +106,7 @@ class GuardedBraille(BrailleOutput):
         self.inner.close()
 
 
-class PresenterReadingBackend(StatePublisher):
+class PresenterReadingBackend(CalibrationHost):
     """The presenter and the glove behind the :class:`~app.tui.backend.ReadingBackend` seam.
 
     Args:
@@ -341,7 +344,7 @@ class PresenterReadingBackend(StatePublisher):
             which = "this session" if notice.limit == "session" else "today"
             self._change(EventKind.STATUS, f"reading time: {minutes} min left {which}")
         question = "comfort" if live.comfort_waiting() else ""
-        if question != self.state().question:
+        if self._calibration is None and question != self.state().question:
             self._change(EventKind.STATUS, "comfort question" if asked else "", question=question)
 
     def _end_session(self) -> None:
@@ -363,6 +366,8 @@ class PresenterReadingBackend(StatePublisher):
             self._presenter.resume()
 
     def start(self) -> None:
+        if self._refused_while_calibrating():
+            return
         live = self._live
         if live is not None and live.limit_reached() is not None:
             self._change(EventKind.LIMIT, "reading time limit reached")
@@ -401,6 +406,8 @@ class PresenterReadingBackend(StatePublisher):
         self._change(EventKind.PAUSED, playing=False, tracking=Tracking.PAUSED)
 
     def _navigate(self, action: Callable[[], None]) -> None:
+        if self._refused_while_calibrating():
+            return
         st = self.state()
         if not self._words:
             return
@@ -465,6 +472,8 @@ class PresenterReadingBackend(StatePublisher):
         self._change(EventKind.SPEED, str(clamped), speed_wpm=clamped)
 
     def set_intensity(self, intensity_ma: float) -> None:
+        if self._refused_while_calibrating():
+            return
         st = self.state()
         wanted = round(float(intensity_ma) / INTENSITY_STEP_MA) * INTENSITY_STEP_MA
         if self._driver is not None:
@@ -534,7 +543,10 @@ class PresenterReadingBackend(StatePublisher):
 
     def emergency_stop(self, source: str = "tui") -> None:
         # The glove first: its stop sets a flag the heartbeat honours at once and zeroes the
-        # board; then speech; then the presenter, so it does not give the next word.
+        # board; then speech; then the presenter, so it does not give the next word. A running
+        # calibration is told first (a flag and a queue, no device: the stop is not delayed), so
+        # it knows why its stimulus ended.
+        self._abort_calibration("emergency")
         if self._driver is not None:
             self._driver.emergency_stop(source)
         self._braille.clear()
@@ -543,6 +555,35 @@ class PresenterReadingBackend(StatePublisher):
         self._change(
             EventKind.STOPPED, playing=False, stimulation_on=False, tracking=Tracking.STOPPED
         )
+
+    @contextlib.contextmanager
+    def _calibration_stimulator(
+        self, ceiling_ma: float, phase_width_us: int | None, pulse_rate_hz: float | None
+    ) -> Iterator[DriverStimulator]:
+        """The glove for a calibration: reading paused, every driver limit at the run's ceiling
+        (as `fingereye sessions calibrate` opens it), the profile's limits back afterwards."""
+        driver = self._driver
+        if driver is None:
+            raise CalibrationUnavailable("no glove is connected")
+        if self.state().playing:
+            self.pause()
+        self._braille.clear()
+        if driver.fault is not None:
+            # Starting a calibration is an explicit request for stimulation, as P is.
+            driver.rearm()
+        self._refusal_told = False
+        reading = driver.settings
+        driver.update_settings(calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz))
+        stimulator = DriverStimulator(driver)
+        try:
+            yield stimulator
+        finally:
+            with contextlib.suppress(StimulationStopped):
+                stimulator.stop()
+            driver.update_settings(reading)
+            # Back to the reading intensity (calibrate() left the glove at zero).
+            level = round(driver.set_intensity(self.state().intensity_ma, "settings"), 3)
+            self._set(intensity_ma=level, limit_ma=driver.limit_ma)
 
     def _limit_reached(self) -> None:
         """At a prolonged-use limit (after the ramp down): reading stops and stays stopped."""

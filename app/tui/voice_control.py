@@ -74,8 +74,14 @@ def act_on(backend: ReadingBackend, action: vc.VoiceAction, via: str = "voice") 
         if move is None:
             return False
         move()
+    elif isinstance(action, vc.Answer):
+        # Only the guided calibration asks yes/no questions (the backend hands it the answer).
+        answer_calibration = getattr(backend, "answer_calibration", None)
+        return bool(
+            callable(answer_calibration) and answer_calibration("yes" if action.yes else "no", via)
+        )
     else:
-        return False  # yes/no: no question in reading asks for them
+        return False
     return True
 
 

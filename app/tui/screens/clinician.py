@@ -60,7 +60,11 @@ class ClinicianPinScreen(FingerEyeScreen):
         self.query_one("#pin-result", Static).update(result.message)
         self.fe_app.announce(result.message)
         if result.ok:
-            self.app.switch_screen(ClinicianScreen())
+            self.unlocked()
+
+    def unlocked(self) -> None:
+        """What the accepted PIN opens (a subclass opens the guided calibration instead)."""
+        self.app.switch_screen(ClinicianScreen())
 
 
 class ClinicianScreen(FingerEyeScreen):

@@ -1,16 +1,22 @@
 """The Comfort screen: adjust the intensity and mark the perception threshold and comfort maximum.
 
-The guided calibration (ascending and descending staircases) belongs to the clinician issue and
-plugs in here; this screen is the part every user needs: feel, adjust, mark, save.
+Feel, adjust, mark, save: the part every user needs. The guided calibration (the clinician
+issue's staircase or bisection on the glove, stored as a clinician change) starts here too, with
+its button or G, behind the clinician PIN (app/tui/screens/calibration.py).
 """
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 from textual.app import ComposeResult
+from textual.binding import BindingType
 from textual.widgets import Button, Header, Static
 
+from app.tui import keymap
 from app.tui.backend import ReadingState
 from app.tui.screens.base import FingerEyeScreen
+from app.tui.screens.calibration import CalibrationPinScreen
 from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 
 
@@ -23,6 +29,11 @@ class ComfortScreen(FingerEyeScreen):
     TITLE_TEXT = "Comfort"
     HINT = "Left and Right on Intensity change it; the clinician ceiling always holds"
 
+    BINDINGS: ClassVar[list[BindingType]] = [
+        *FingerEyeScreen.BINDINGS,
+        *keymap.bindings(keymap.COMFORT_KEYS),
+    ]
+
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
         with Column(id="comfort-body"):
@@ -32,6 +43,9 @@ class ComfortScreen(FingerEyeScreen):
             yield ActionButton("Mark as perception threshold", id="mark-threshold")
             yield ActionButton("Mark as comfort maximum", id="mark-comfort")
             yield ActionButton("Save to profile", id="save-comfort")
+            yield ActionButton(
+                "Guided calibration", id="guided-calibration", hint="key G, clinician PIN"
+            )
             yield ActionButton("Emergency stop", id="emergency", hint="keys Control X or F12")
         yield KeyHint()
 
@@ -67,4 +81,10 @@ class ComfortScreen(FingerEyeScreen):
         elif event.button.id == "save-comfort":
             event.stop()
             app.save_comfort()
+        elif event.button.id == "guided-calibration":
+            event.stop()
+            self.action_guided_calibration()
         self.show_state(app.backend.state())
+
+    def action_guided_calibration(self) -> None:
+        self.app.push_screen(CalibrationPinScreen())  # Escape comes back here

@@ -1,0 +1,141 @@
+"""The guided calibration screen: behind the clinician PIN, reached from the Comfort screen.
+
+The run itself is :class:`app.tui.calibration.GuidedCalibration` in a worker (the app starts it);
+this screen shows and says where it is: the question waiting (a focusable line, so the cursor and
+a braille display sit on it), the trial and its current for the clinician, Yes and No buttons
+(Y and N too, and the voice's "yes" and "no"), Cancel (Escape) and the emergency stop.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from textual.app import ComposeResult
+from textual.binding import BindingType
+from textual.widgets import Button, Header, Static
+
+from app.tui import keymap
+from app.tui.calibration import METHODS
+from app.tui.messages import SettingChanged
+from app.tui.screens.base import FingerEyeScreen
+from app.tui.screens.clinician import ClinicianPinScreen
+from app.tui.widgets.controls import ActionButton, Column, HelpLine, KeyHint, Setting
+
+ANSWER_CONTROLS = ("answer-yes", "answer-no", "cancel-calibration", "emergency")
+NOT_STARTED = "Not started. Start calibration begins; the glove stimulates, then asks."
+
+
+class CalibrationPinScreen(ClinicianPinScreen):
+    """The clinician PIN, asked as the Clinician screen asks it, before a guided calibration."""
+
+    SCREEN_ID = "calibration-pin"
+    TITLE_TEXT = "Clinician PIN for the guided calibration"
+
+    def unlocked(self) -> None:
+        self.app.switch_screen(CalibrationScreen())
+
+
+class PromptLine(HelpLine):
+    """The question waiting: focusable, so the terminal's cursor (and BRLTTY) is on it."""
+
+    def show(self, text: str) -> None:
+        self.text = text
+        self.update(text)
+
+
+class CalibrationScreen(FingerEyeScreen):
+    SCREEN_ID = "calibration"
+    TITLE_TEXT = "Guided calibration"
+    HINT = "Y yes, N no, Escape cancels; Control X stops stimulation"
+
+    BINDINGS: ClassVar[list[BindingType]] = [
+        *FingerEyeScreen.BINDINGS,
+        *keymap.bindings(keymap.CALIBRATION_KEYS),
+    ]
+
+    def compose(self) -> ComposeResult:
+        profile = self.fe_app.current_profile()
+        self.method = METHODS[0]
+        yield Header(show_clock=False, icon="")
+        with Column(id="calibration-body"):
+            yield Static(
+                f"Profile: {profile.name}. Whole cell, never above the clinician ceiling of "
+                f"{profile.max_intensity_ma:g} mA. First the perception threshold, then the "
+                "comfort maximum; the result is stored in the profile.",
+                id="calibration-about",
+            )
+            yield Setting("Method", self.method, cycles=True, id="calibration-method")
+            yield ActionButton("Start calibration", id="start-calibration")
+            yield PromptLine(NOT_STARTED)
+            yield Static("", id="calibration-trial")
+            yield ActionButton("Yes", id="answer-yes", hint="key Y")
+            yield ActionButton("No", id="answer-no", hint="key N")
+            yield ActionButton("Cancel", id="cancel-calibration", hint="key Escape")
+            yield ActionButton("Emergency stop", id="emergency", hint="keys Control X or F12")
+            yield Static("", id="calibration-result")
+        yield KeyHint()
+
+    # -- what the run reports (the app passes its messages on) ---------------------------------
+
+    def show_prompt(self, text: str, trial: int, level_ma: float) -> bool:
+        """Show the question; True when focus moved to it (its arrival then says it)."""
+        phase = "comfort" if "comfortable" in text.lower() else "threshold"
+        self.query_one("#calibration-trial", Static).update(
+            f"Trial {trial} ({phase}): {level_ma:.2f} mA on the whole cell."
+        )
+        line = self.query_one(PromptLine)
+        line.show(text)
+        # Focus goes to the question, unless the user answers with the buttons.
+        focused = self.focused
+        if focused is line or (focused is not None and focused.id in ANSWER_CONTROLS):
+            return False
+        line.focus()
+        return True
+
+    def show_result(self, text: str) -> None:
+        self.query_one(PromptLine).show(text)
+        self.query_one("#calibration-result", Static).update(text)
+
+    # -- keys and controls ---------------------------------------------------------------------
+
+    def action_answer(self, yes: bool) -> None:
+        self.fe_app.answer_calibration(yes, "key")
+
+    def action_cancel_or_back(self) -> None:
+        if self.fe_app.calibration_running:
+            self.fe_app.cancel_calibration()
+        else:
+            self.fe_app.action_go_back()
+
+    def on_setting_changed(self, message: SettingChanged) -> None:
+        message.stop()
+        if message.setting_id != "calibration-method":
+            return
+        if self.fe_app.calibration_running:
+            self.fe_app.announce("the method cannot change during a run")
+            return
+        i = METHODS.index(self.method)
+        self.method = METHODS[(i + (message.step or 1)) % len(METHODS)]
+        self.query_one("#calibration-method", Setting).value = self.method
+        self.fe_app.announce(f"method {self.method}")
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        button = event.button.id
+        if button == "emergency":
+            return  # the app's handler stops the glove
+        event.stop()
+        app = self.fe_app
+        if button == "start-calibration":
+            app.begin_calibration(self.method)
+        elif button in ("answer-yes", "answer-no"):
+            app.answer_calibration(button == "answer-yes", "key")
+        elif button == "cancel-calibration":
+            if app.calibration_running:
+                app.cancel_calibration()
+            else:
+                app.announce("no calibration is running")
+
+    def on_unmount(self) -> None:
+        # Leaving the screen (F2, F4 ...) ends the run: nobody would hear its questions.
+        if self.fe_app.calibration_running:
+            self.fe_app.cancel_calibration()
