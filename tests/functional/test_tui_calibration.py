@@ -311,6 +311,8 @@ async def test_the_emergency_stop_ends_it_at_once_and_nothing_is_stored(
     glove_rig: GloveRig,
 ) -> None:
     rig = glove_rig
+    with ProfileStore.open(rig.db) as store:
+        before = store.get("Ana")
     async with rig.app.run_test(size=SIZE) as pilot:
         await until(lambda: rig.backend.state().loaded, pilot)
         await open_calibration(rig.app, pilot)
@@ -329,7 +331,7 @@ async def test_the_emergency_stop_ends_it_at_once_and_nothing_is_stored(
         assert not rig.backend.state().stimulation_on
     assert rig.rows("SELECT COUNT(*) FROM calibrations") == [(0,)]
     with ProfileStore.open(rig.db) as store:
-        assert store.get("Ana").perception_threshold_ma is None
+        assert store.get("Ana") == before
 
 
 def test_a_stop_given_during_a_stimulus_still_ends_the_run() -> None:
