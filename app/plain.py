@@ -17,9 +17,11 @@ from app.errors import BadInput, ExitCode
 from app.tui import keymap
 from app.tui.announcer import Announcer
 from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
+from app.tui.calibration import METHODS, GuidedCalibration, store_outcome
 from app.tui.clinician import PinCheck
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, status_phrase
 from app.tui.profiles import ProfileSource
+from app.tui.session_charts import charts_for
 from app.tui.voice_seam import VoiceSeam
 from drivers.cells import to_unicode
 from drivers.speech.base import SpeechOutput
@@ -36,7 +38,21 @@ ARGUMENT_COMMANDS: tuple[tuple[str, str], ...] = (
     ("comfort-max", "Comfort: mark the intensity now as the comfort maximum"),
     ("save", "Comfort: save the marked values to the profile"),
     ("ceiling MA / session MINUTES", "Clinician, after the PIN: set the ceilings; lock ends"),
+    ("charts", "Clinician (PIN): the user's sessions, one summary line per chart"),
+    (
+        "calibrate [staircase|bisection]",
+        "Comfort, clinician (PIN): guided calibration on the glove, stored in the profile",
+    ),
+    ("y / n", "Calibration: answer yes or no after each stimulus; cancel ends it"),
 )
+
+#: What a line may say while a guided calibration runs, beyond its answers.
+_DURING_CALIBRATION = frozenset(
+    {"stop", "x", "halt", "status", "where", "help", "voice", "self-voicing", "talk", "listen"}
+)
+_YES = frozenset({"y", "yes", "j", "yeah"})
+_NO = frozenset({"n", "no", "nope"})
+_CANCEL = frozenset({"cancel", "escape", "q"})
 
 
 class PlainApp:
@@ -65,6 +81,8 @@ class PlainApp:
         self.comfort_max_ma = profile.comfort_max_ma
         self.screen = "reading"
         self.clinician_unlocked = False
+        self.calibration: GuidedCalibration | None = None
+        self.calibration_present_s = 0.5  # each stimulus of a guided calibration
         self._out: TextIO | None = None
         self._in: TextIO | None = None
         self._lock = threading.Lock()
@@ -133,6 +151,7 @@ class PlainApp:
             self.backend.emergency_stop()
             code = ExitCode.INTERRUPTED
         finally:
+            self._end_calibration()
             if self.voice is not None:
                 self.voice.close()
             self._stop.set()
@@ -147,6 +166,8 @@ class PlainApp:
         if not text:
             return
         word, _, arg = text.partition(" ")
+        if self.calibration is not None and self._calibration_line(word.lower()):
+            return
         command = self._commands.get(word.lower())
         if command is None:
             self.line(f"unknown command {word!r}: type help for the list")
@@ -185,9 +206,10 @@ class PlainApp:
             "slower": lambda _a: b.set_speed(b.state().speed_wpm - 10),
             "stronger": lambda _a: b.stronger(),
             "weaker": lambda _a: b.weaker(),
+            "calibrate": self.calibrate,
         }
         table: dict[str, Callable[[str], None]] = {}
-        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS:
+        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
             handler = by_id[key.id]
             table[key.id] = handler
             for alias in key.aliases:
@@ -215,6 +237,12 @@ class PlainApp:
                 "ceiling": lambda a: self.set_ceiling(intensity_ma=float(a)),
                 "session": lambda a: self.set_ceiling(minutes=int(a)),
                 "lock": lambda _a: self.lock(),
+                "charts": lambda _a: self.charts(),
+                # Only a running calibration takes these (handled before this table).
+                **dict.fromkeys(
+                    ("y", "yes", "no", "cancel"),
+                    lambda _a: self.line("no calibration is running"),
+                ),
                 "q": lambda _a: self.quit(),
             }
         )
@@ -222,7 +250,7 @@ class PlainApp:
 
     def help(self) -> None:
         self.line("Commands (word or key, then Enter):", interrupt=True)
-        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS:
+        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
             typed = [c for c in (_typed(k) for k in key.keys.split(",")) if c]
             alias = f" ({', '.join([*typed, *key.aliases])})" if typed or key.aliases else ""
             self.line(f"{key.id}{alias}: {key.description}", interrupt=False)
@@ -245,7 +273,7 @@ class PlainApp:
             self.line(
                 f"Comfort. {intensity_phrase(st)} of at most {st.limit_ma:g}. "
                 f"Threshold {_ma(self.threshold_ma)}, comfort maximum {_ma(self.comfort_max_ma)}. "
-                "stronger, weaker, threshold, comfort-max, save."
+                "stronger, weaker, threshold, comfort-max, save, calibrate."
             )
 
     def mode(self, arg: str) -> None:
@@ -306,22 +334,134 @@ class PlainApp:
 
     def clinician(self) -> None:
         self.screen = "clinician"
+        self.clinician_unlocked = False  # `clinician` always asks, as the TUI's F5 does
+        if self._unlock():
+            p = self.profiles.get(self.profile_name)
+            self.line(
+                f"Ceilings of {p.name}: {p.max_intensity_ma:g} milliamps, "
+                f"{p.max_session_minutes} minutes. ceiling MA, session MINUTES, charts, "
+                "calibrate, lock."
+            )
+
+    def _unlock(self) -> bool:
+        """Clinician access: already given (until lock), or the PIN asked for now."""
+        if self.clinician_unlocked:
+            return True
         check = getattr(self.pin_check, "setup_message", None)
         setup = check() if callable(check) else None
         if setup:  # no PIN to ask for: say how a clinician sets one instead
             self.line(setup)
-            return
+            return False
         self.line("Clinician PIN:")
         pin = self._read_secret()
         result = self.pin_check.verify(pin)
         self.clinician_unlocked = result.ok
         self.line(result.message)
-        if result.ok:
-            p = self.profiles.get(self.profile_name)
-            self.line(
-                f"Ceilings of {p.name}: {p.max_intensity_ma:g} milliamps, "
-                f"{p.max_session_minutes} minutes. ceiling MA, session MINUTES, lock."
-            )
+        return result.ok
+
+    def charts(self) -> None:
+        """The Clinician screen's chart summaries, one line each (behind the PIN)."""
+        if not self._unlock():
+            return
+        series = getattr(self.pin_check, "session_series", None)
+        if not callable(series):
+            self.line("no session log on this device: nothing to chart")
+            return
+        user = self.profile_name
+        charts = charts_for(series(user))
+        n = charts[0].total_sessions if charts else 0
+        if not n:
+            self.line(f"{user}: no sessions logged yet")
+            return
+        self.line(f"Sessions of {user}: {n}, oldest first.")
+        for chart in charts:
+            self.line(chart.summary, interrupt=False)
+
+    # -- the guided calibration ----------------------------------------------------------------
+
+    def calibrate(self, arg: str) -> None:
+        """Start a guided calibration for the profile in use (behind the clinician PIN)."""
+        if self.calibration is not None:
+            self.line("the calibration is running already")
+            return
+        method = (arg or METHODS[0]).lower()
+        if method not in METHODS:
+            raise BadInput(f"calibrate {arg!r}: the method is staircase or bisection")
+        if not callable(getattr(self.backend, "calibrating", None)):
+            self.line("guided calibration is not possible with this reading backend")
+            return
+        if not self._unlock():
+            return
+        self.screen = "comfort"
+        profile = self.profiles.get(self.profile_name)
+
+        def prompt(text: str) -> None:  # the run's thread
+            self.line(f"trial {run.trial_number}, {run.level_ma:.2f} mA: {text}", speak=False)
+            self.announcer.say(text)  # the question only: the level is for the clinician's eye
+
+        run = GuidedCalibration(
+            self.backend,  # type: ignore[arg-type]
+            profile,
+            method,
+            on_prompt=prompt,
+            present_s=self.calibration_present_s,
+        )
+        self.calibration = run
+        self.line(
+            f"Guided calibration of {profile.name}, {method}, whole cell, never above "
+            f"{profile.max_intensity_ma:g} milliamps. After each stimulus type y or n; "
+            "cancel ends it; x is the emergency stop."
+        )
+        threading.Thread(
+            target=self._run_calibration, args=(run,), name="guided-calibration", daemon=True
+        ).start()
+
+    def _run_calibration(self, run: GuidedCalibration) -> None:
+        try:
+            outcome = run.run()
+            text = outcome.message
+            if outcome.result is not None:
+                try:
+                    stored = store_outcome(
+                        outcome.result, self.profiles, self.profile_name, self.pin_check
+                    )
+                except BadInput as exc:
+                    text = f"{text} Not saved: {exc}"
+                else:
+                    p = stored.profile
+                    self.threshold_ma, self.comfort_max_ma = p.threshold_ma, p.comfort_max_ma
+                    self.backend.apply(p.reading_settings())
+                    text = f"{text} {stored.phrase()}"
+        except Exception as exc:  # the user must hear that it ended, whatever happened
+            text = f"Guided calibration failed: {exc}; nothing was stored."
+        finally:
+            self.calibration = None
+        self.line(text, interrupt=False)
+
+    def _calibration_line(self, word: str) -> bool:
+        """A line typed while a calibration runs; True when it was handled here."""
+        run = self.calibration
+        if run is None:
+            return False
+        if word in _YES or word in _NO:
+            if not run.answer(word in _YES, "key"):
+                self.line("wait for the question")
+            return True
+        if word in _CANCEL:
+            run.cancel("cancel")
+            return True
+        if word in ("quit", "exit"):
+            return False  # quit ends the run on its way out
+        if word in _DURING_CALIBRATION:
+            return False
+        self.line("the guided calibration is running: type y or n, cancel ends it")
+        return True
+
+    def _end_calibration(self) -> None:
+        run = self.calibration
+        if run is not None:
+            run.cancel("cancel")
+            run.done.wait(3.0)
 
     def _read_secret(self) -> str:
         stream = self._in
@@ -377,6 +517,7 @@ class PlainApp:
             self.line("self-voicing on")
 
     def quit(self) -> None:
+        self._end_calibration()
         self._quit = True
         self.line("goodbye", speak=False)
 
