@@ -170,7 +170,7 @@ CALIBRATION_KEYS: tuple[Key, ...] = (
         "cancel",
         "escape",
         "cancel_or_back",
-        "Calibration: cancel the run, stimulation off, nothing stored",
+        "Calibration: cancel the run (stimulation off, nothing stored), or go back",
         "Escape",
         "calibration",
     ),

@@ -6,7 +6,7 @@ from typing import Any
 
 import pytest
 
-from tests.fakes.tui_fakes import make_rig, until
+from tests.fakes.tui_fakes import PIN, make_rig, until
 
 SIZE = (100, 40)
 
@@ -49,3 +49,16 @@ def test_clinician_pin_screen_layout(snap_compare: Any) -> None:
 def test_profiles_screen_layout(snap_compare: Any) -> None:
     app, run_before = _loaded_app()
     assert snap_compare(app, press=["f3"], terminal_size=SIZE, run_before=run_before)
+
+
+def test_comfort_screen_layout(snap_compare: Any) -> None:
+    """Intensity, the marked values, Save, and the Guided calibration button (key G)."""
+    app, run_before = _loaded_app()
+    assert snap_compare(app, press=["f4"], terminal_size=SIZE, run_before=run_before)
+
+
+def test_guided_calibration_screen_layout(snap_compare: Any) -> None:
+    """After the PIN: method, Start, the question line, Yes, No, Cancel, Emergency stop."""
+    app, run_before = _loaded_app()
+    press = ["f4", "g", *PIN, "enter"]
+    assert snap_compare(app, press=press, terminal_size=SIZE, run_before=run_before)
