@@ -16,8 +16,8 @@ from typing import TextIO
 from app.errors import BadInput, ExitCode
 from app.tui import keymap
 from app.tui.announcer import Announcer
-from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
-from app.tui.calibration import METHODS, GuidedCalibration, store_outcome
+from app.tui.backend import CalibrationHost, EventKind, ReadingBackend, ReadingEvent, ReadingMode
+from app.tui.calibration import METHODS, GuidedCalibration, finish
 from app.tui.clinician import PinCheck
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, status_phrase
 from app.tui.profiles import ProfileSource
@@ -387,7 +387,8 @@ class PlainApp:
         method = (arg or METHODS[0]).lower()
         if method not in METHODS:
             raise BadInput(f"calibrate {arg!r}: the method is staircase or bisection")
-        if not callable(getattr(self.backend, "calibrating", None)):
+        backend = self.backend
+        if not isinstance(backend, CalibrationHost):
             self.line("guided calibration is not possible with this reading backend")
             return
         if not self._unlock():
@@ -400,7 +401,7 @@ class PlainApp:
             self.announcer.say(text)  # the question only: the level is for the clinician's eye
 
         run = GuidedCalibration(
-            self.backend,  # type: ignore[arg-type]
+            backend,
             profile,
             method,
             on_prompt=prompt,
@@ -418,20 +419,13 @@ class PlainApp:
 
     def _run_calibration(self, run: GuidedCalibration) -> None:
         try:
-            outcome = run.run()
-            text = outcome.message
-            if outcome.result is not None:
-                try:
-                    stored = store_outcome(
-                        outcome.result, self.profiles, self.profile_name, self.pin_check
-                    )
-                except BadInput as exc:
-                    text = f"{text} Not saved: {exc}"
-                else:
-                    p = stored.profile
-                    self.threshold_ma, self.comfort_max_ma = p.threshold_ma, p.comfort_max_ma
-                    self.backend.apply(p.reading_settings())
-                    text = f"{text} {stored.phrase()}"
+            text, profile = finish(run.run(), self.profiles, self.profile_name, self.pin_check)
+            if profile is not None:
+                self.threshold_ma, self.comfort_max_ma = (
+                    profile.threshold_ma,
+                    profile.comfort_max_ma,
+                )
+                self.backend.apply(profile.reading_settings())
         except Exception as exc:  # the user must hear that it ended, whatever happened
             text = f"Guided calibration failed: {exc}; nothing was stored."
         finally:

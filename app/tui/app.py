@@ -20,8 +20,8 @@ from textual.widgets import Input
 from app.errors import BadInput
 from app.tui import keymap
 from app.tui.announcer import Announcer
-from app.tui.backend import EventKind, ReadingBackend, ReadingEvent
-from app.tui.calibration import CalibrationOutcome, GuidedCalibration, store_outcome
+from app.tui.backend import CalibrationHost, EventKind, ReadingBackend, ReadingEvent
+from app.tui.calibration import CalibrationOutcome, GuidedCalibration, finish
 from app.tui.clinician import PinCheck
 from app.tui.messages import (
     CalibrationFinished,
@@ -446,7 +446,8 @@ class FingerEyeApp(App[int]):
         if self.calibration is not None:
             self.announce("the calibration is running already")
             return
-        if not callable(getattr(self.backend, "calibrating", None)):
+        backend = self.backend
+        if not isinstance(backend, CalibrationHost):
             self.announce("guided calibration is not possible with this reading backend")
             return
 
@@ -454,7 +455,7 @@ class FingerEyeApp(App[int]):
             self.post_message(CalibrationPrompt(text, run.level_ma, run.trial_number))
 
         run = GuidedCalibration(
-            self.backend,  # type: ignore[arg-type]
+            backend,
             self.current_profile(),
             method,
             on_prompt=prompt,
@@ -509,22 +510,12 @@ class FingerEyeApp(App[int]):
 
     def on_calibration_finished(self, message: CalibrationFinished) -> None:
         self.calibration = None
-        outcome = message.outcome
-        text = outcome.message
-        if outcome.result is not None:
-            try:
-                stored = store_outcome(
-                    outcome.result, self.profiles, self.profile_name, self.pin_check
-                )
-            except BadInput as exc:
-                text = f"{text} Not saved: {exc}"
-            else:
-                profile = stored.profile
-                self.draft_threshold_ma = profile.threshold_ma
-                self.draft_comfort_max_ma = profile.comfort_max_ma
-                self._quiet_profile_events += 1  # said below, with the result
-                self.backend.apply(profile.reading_settings())
-                text = f"{text} {stored.phrase()}"
+        text, profile = finish(message.outcome, self.profiles, self.profile_name, self.pin_check)
+        if profile is not None:
+            self.draft_threshold_ma = profile.threshold_ma
+            self.draft_comfort_max_ma = profile.comfort_max_ma
+            self._quiet_profile_events += 1  # said below, with the result
+            self.backend.apply(profile.reading_settings())
         screen = self._calibration_screen()
         if screen is not None:
             with contextlib.suppress(NoMatches):

@@ -15,12 +15,12 @@ import logging
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
 
+from app.errors import BadInput
 from app.sessions.calibration import CalibrationResult, Trial, calibrate
 from app.sessions.errors import CalibrationAborted
 from app.sessions.stimulator import STOP_WORDS, Answer, QueuedAnswers, Stimulator
-from app.tui.backend import AnswerSink, CalibrationUnavailable
+from app.tui.backend import CalibrationHost, CalibrationUnavailable
 from app.tui.phrases import milliamps
 from app.tui.profiles import ProfileSource, TuiProfile
 from drivers.glove.errors import GloveError
@@ -30,18 +30,6 @@ log = logging.getLogger(__name__)
 METHODS = ("staircase", "bisection")
 ANSWER_TIMEOUT_S = 120.0  # as the session package's QueuedAnswers: an unattended run ends
 NOTHING_STORED = "nothing was stored"
-
-
-class CalibratingBackend(Protocol):
-    """What a backend offers for a calibration (both of ours, via ``CalibrationHost``)."""
-
-    def calibrating(
-        self,
-        ceiling_ma: float,
-        answers: AnswerSink,
-        phase_width_us: int | None = None,
-        pulse_rate_hz: float | None = None,
-    ) -> object: ...
 
 
 @dataclass(frozen=True)
@@ -102,7 +90,7 @@ class GuidedCalibration:
 
     def __init__(
         self,
-        backend: CalibratingBackend,
+        backend: CalibrationHost,
         profile: TuiProfile,
         method: str = "staircase",
         *,
@@ -202,7 +190,7 @@ class GuidedCalibration:
     def _run(self) -> CalibrationOutcome:
         p = self.profile
         try:
-            with self.backend.calibrating(  # type: ignore[attr-defined]
+            with self.backend.calibrating(
                 self.ceiling_ma, self, p.phase_width_us, p.pulse_rate_hz
             ) as stimulator:
                 result = calibrate(
@@ -249,12 +237,6 @@ def _stopped_phrase(why: str) -> str:
     )
 
 
-class CalibrationStore(Protocol):
-    """The clinician seam's optional part that keeps a calibration in the session log."""
-
-    def store_calibration(self, user: str, result: CalibrationResult) -> int | None: ...
-
-
 def store_outcome(
     result: CalibrationResult, profiles: ProfileSource, profile_name: str, log_store: object
 ) -> StoredCalibration:
@@ -276,3 +258,16 @@ def store_outcome(
     )
     profiles.save(new, clinician=True)
     return StoredCalibration(profiles.get(profile_name), old.intensity_ma, calibration_id)
+
+
+def finish(
+    outcome: CalibrationOutcome, profiles: ProfileSource, profile_name: str, log_store: object
+) -> tuple[str, TuiProfile | None]:
+    """What to say when a run is over, and the profile as now stored (None: nothing stored)."""
+    if outcome.result is None:
+        return outcome.message, None
+    try:
+        stored = store_outcome(outcome.result, profiles, profile_name, log_store)
+    except BadInput as exc:
+        return f"{outcome.message} Not saved: {exc}", None
+    return f"{outcome.message} {stored.phrase()}", stored.profile
