@@ -14,7 +14,7 @@ from collections.abc import Callable
 from typing import TextIO
 
 from app.errors import BadInput, ExitCode
-from app.tui import keymap
+from app.tui import commands, keymap
 from app.tui.announcer import Announcer
 from app.tui.backend import CalibrationHost, EventKind, ReadingBackend, ReadingEvent, ReadingMode
 from app.tui.calibration import METHODS, GuidedCalibration, finish
@@ -192,20 +192,11 @@ class PlainApp:
             "where": lambda _a: self.line(f"{self.screen} screen. {status_phrase(b.state())}"),
             "voice": lambda _a: self.toggle_voice(),
             "talk": lambda _a: self.talk(),
-            "stop": lambda _a: b.emergency_stop(),
             "back": lambda _a: self.go("reading"),
             "quit": lambda _a: self.quit(),
-            "play": lambda _a: b.pause() if b.state().playing else b.start(),
-            "repeat": lambda _a: b.repeat(),
-            "spell": lambda _a: b.spell(),
-            "next": lambda _a: b.next(),
-            "previous": lambda _a: b.previous(),
-            "line": lambda _a: b.next_line(),
-            "mode": self.mode,
-            "faster": lambda _a: b.set_speed(b.state().speed_wpm + 10),
-            "slower": lambda _a: b.set_speed(b.state().speed_wpm - 10),
-            "stronger": lambda _a: b.stronger(),
-            "weaker": lambda _a: b.weaker(),
+            # The reading commands do what the TUI's keys do: the same table.
+            **{cid: _without_value(run, b) for cid, run in commands.READING.items()},
+            "mode": self.mode,  # with a value it names the mode
             "calibrate": self.calibrate,
         }
         table: dict[str, Callable[[str], None]] = {}
@@ -219,7 +210,7 @@ class PlainApp:
                 if char:
                     table[char] = handler
         for n in range(1, 11):  # the digit keys of the TUI: intensity levels
-            table[str(n % 10)] = lambda _a, n=n: self.digit(n)  # type: ignore[misc]
+            table[str(n % 10)] = lambda _a, n=n: commands.digit(b, n)  # type: ignore[misc]
         table.update(
             {
                 "go": lambda _a: b.start(),
@@ -278,37 +269,25 @@ class PlainApp:
 
     def mode(self, arg: str) -> None:
         if not arg:
-            self.backend.set_mode(self.backend.state().mode.next())
+            commands.next_mode(self.backend)
             return
         try:
             self.backend.set_mode(ReadingMode(arg.lower()))
         except ValueError:
             self.line(f"mode {arg!r} is not braille, audio or both")
 
-    def digit(self, n: int) -> None:
-        """A digit key: the answer to a comfort question while one waits, else a level."""
-        st = self.backend.state()
-        answer = getattr(self.backend, "answer_comfort", None)
-        if st.question == "comfort" and n <= 5 and callable(answer) and answer(str(n), "key"):
-            return
-        self.level(n)
-
     def level(self, level: int) -> None:
         if not 1 <= level <= 10:
             self.line(f"level {level} is not between 1 and 10")
             return
-        self.backend.set_intensity(self.backend.state().limit_ma * level / 10)
+        commands.set_level(self.backend, level)
 
     def use_profile(self, arg: str) -> None:
         names = self.profiles.names()
         name = names[int(arg) - 1] if arg.isdigit() and 0 < int(arg) <= len(names) else arg
-        profile = self.profiles.get(name)
+        profile = commands.use_profile(self.profiles, name, self.backend)
         self.profile_name = profile.name
-        select = getattr(self.profiles, "select", None)
-        if callable(select):  # a store that remembers the device's profile starts with it
-            select(profile.name)
         self.threshold_ma, self.comfort_max_ma = profile.threshold_ma, profile.comfort_max_ma
-        self.backend.apply(profile.reading_settings())
 
     def mark(self, what: str) -> None:
         value = self.backend.state().intensity_ma
@@ -319,13 +298,14 @@ class PlainApp:
         self.line(f"{what} {value:g} milliamps, not yet saved")
 
     def save_comfort(self) -> None:
-        profile = self.profiles.get(self.profile_name).replace(
-            intensity_ma=self.backend.state().intensity_ma,
-            threshold_ma=self.threshold_ma,
-            comfort_max_ma=self.comfort_max_ma,
-        )
         try:
-            self.profiles.save(profile)
+            profile = commands.save_comfort(
+                self.profiles,
+                self.profile_name,
+                self.backend,
+                self.threshold_ma,
+                self.comfort_max_ma,
+            )
         except BadInput as exc:
             self.line(f"not saved: {exc}")
             return
@@ -468,28 +448,13 @@ class PlainApp:
         if not self.clinician_unlocked:
             self.line("ceilings need clinician access: type clinician")
             return
-        p = self.profiles.get(self.profile_name)
-        new_max = p.max_intensity_ma if intensity_ma is None else intensity_ma
-        changes: dict[str, object] = {"max_intensity_ma": new_max}
-        if minutes is not None:
-            changes["max_session_minutes"] = minutes
-        for field in ("intensity_ma", "threshold_ma", "comfort_max_ma"):
-            value = getattr(p, field)
-            if value is not None:
-                changes[field] = min(value, new_max)
-        updated = p.replace(**changes)
-        self.profiles.save(updated, clinician=True)  # clinician_unlocked: the PIN was given
+        # clinician_unlocked: the PIN was given
+        updated = commands.save_ceilings(self.profiles, self.profile_name, intensity_ma, minutes)
         self.backend.apply(updated.reading_settings())
-        self.line(
-            f"saved: maximum intensity {updated.max_intensity_ma:g} milliamps, "
-            f"maximum session {updated.max_session_minutes} minutes"
-        )
+        self.line(commands.ceilings_phrase(updated))
 
     def talk(self) -> None:
-        if self.voice is None:
-            self.line("voice control is off in this run")
-            return
-        problem = self.voice.push_to_talk()
+        problem = commands.push_to_talk(self.voice)
         if problem:
             self.line(problem)
         # Listening: nothing is said, so the microphone hears the user rather than the app.
@@ -514,6 +479,13 @@ class PlainApp:
         self._end_calibration()
         self._quit = True
         self.line("goodbye", speak=False)
+
+
+def _without_value(
+    run: Callable[[ReadingBackend], None], backend: ReadingBackend
+) -> Callable[[str], None]:
+    """A shared reading command as a plain-mode command (it takes no value)."""
+    return lambda _arg: run(backend)
 
 
 def _typed(key: str) -> str:

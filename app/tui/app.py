@@ -18,9 +18,15 @@ from textual.widget import Widget
 from textual.widgets import Input
 
 from app.errors import BadInput
-from app.tui import keymap
+from app.tui import commands, keymap
 from app.tui.announcer import Announcer
-from app.tui.backend import CalibrationHost, EventKind, ReadingBackend, ReadingEvent
+from app.tui.backend import (
+    SPEED_STEP_WPM,
+    CalibrationHost,
+    EventKind,
+    ReadingBackend,
+    ReadingEvent,
+)
 from app.tui.calibration import CalibrationOutcome, GuidedCalibration, finish
 from app.tui.clinician import PinCheck
 from app.tui.messages import (
@@ -268,39 +274,15 @@ class FingerEyeApp(App[int]):
     def action_emergency_stop(self) -> None:
         self.backend.emergency_stop()
 
-    def action_toggle_play(self) -> None:
-        st = self.backend.state()
-        if st.playing:
-            self.backend.pause()
-        else:
-            self.backend.start()
-
-    def action_command(self, name: str) -> None:
-        getattr(self.backend, name)()
-
-    def action_next_mode(self, step: int = 1) -> None:
-        mode = self.backend.state().mode
-        for _ in range(step % 3):
-            mode = mode.next()
-        self.backend.set_mode(mode)
+    def action_command(self, command_id: str) -> None:
+        """A reading key: the shared command table's entry (the plain mode uses it too)."""
+        commands.READING[command_id](self.backend)
 
     def action_level(self, level: int) -> None:
-        if self.answer_comfort(str(level)):
-            return  # 1-5 answer the comfort question while it waits
-        self.backend.set_intensity(self.backend.state().limit_ma * level / 10)
-
-    def answer_comfort(self, text: str, via: str = "key") -> bool:
-        """Give a comfort rating to the backend when it asked for one (not every backend does)."""
-        if self.backend.state().question != "comfort":
-            return False
-        answer = getattr(self.backend, "answer_comfort", None)
-        return bool(callable(answer) and answer(text, via))
+        commands.digit(self.backend, level)  # 1-5 answer a waiting comfort question
 
     def action_push_to_talk(self) -> None:
-        if self.voice is None:
-            self.announce("voice control is off in this run")
-            return
-        problem = self.voice.push_to_talk()
+        problem = commands.push_to_talk(self.voice)
         if problem:
             self.announce(problem)
         # Listening: the app keeps quiet so the microphone hears the user, not the app.
@@ -320,33 +302,21 @@ class FingerEyeApp(App[int]):
         self.announce("Control C does not quit: press Control Q to quit")
         super().action_help_quit()
 
-    def action_speed(self, delta_wpm: int) -> None:
-        self.backend.set_speed(self.backend.state().speed_wpm + delta_wpm)
-
     def on_button_pressed(self, event: Any) -> None:
-        button_id = event.button.id
-        actions = {
-            "play": self.action_toggle_play,
-            "repeat": self.backend.repeat,
-            "spell": self.backend.spell,
-            "previous": self.backend.previous,
-            "next": self.backend.next,
-            "next_line": self.backend.next_line,
-            "emergency": self.action_emergency_stop,
-        }
-        if button_id in actions:
-            actions[button_id]()
+        command_id = commands.BUTTONS.get(event.button.id)
+        if command_id is not None:
+            commands.READING[command_id](self.backend)
 
     def on_setting_changed(self, message: SettingChanged) -> None:
         st = self.backend.state()
         if message.setting_id == "mode":
             if message.step:
-                self.action_next_mode(message.step)
+                commands.next_mode(self.backend, message.step)
             else:
                 self.announce(f"mode {st.mode.value}")
         elif message.setting_id == "speed":
             if message.step:
-                self.action_speed(10 * message.step)
+                commands.change_speed(self.backend, SPEED_STEP_WPM * message.step)
             else:
                 self.announce(speed_phrase(st))
         elif message.setting_id == "intensity":
@@ -387,25 +357,20 @@ class FingerEyeApp(App[int]):
         return self.profiles.get(self.profile_name)
 
     def use_profile(self, name: str) -> None:
-        profile = self.profiles.get(name)
-        self.profile_name = name
-        select = getattr(self.profiles, "select", None)
-        if callable(select):  # a store that remembers the device's profile starts with it
-            select(name)
+        profile = commands.use_profile(self.profiles, name, self.backend)
+        self.profile_name = profile.name
         self.draft_threshold_ma = profile.threshold_ma
         self.draft_comfort_max_ma = profile.comfort_max_ma
-        self.backend.apply(profile.reading_settings())  # its PROFILE event is announced
 
     def save_comfort(self) -> None:
-        profile = self.current_profile()
-        st = self.backend.state()
         try:
-            updated = profile.replace(
-                intensity_ma=st.intensity_ma,
-                threshold_ma=self.draft_threshold_ma,
-                comfort_max_ma=self.draft_comfort_max_ma,
+            updated = commands.save_comfort(
+                self.profiles,
+                self.profile_name,
+                self.backend,
+                self.draft_threshold_ma,
+                self.draft_comfort_max_ma,
             )
-            self.profiles.save(updated)
         except BadInput as exc:
             self.announce(f"not saved: {exc}")
             return
@@ -414,26 +379,13 @@ class FingerEyeApp(App[int]):
         self.announce(f"saved to profile {updated.name}")
 
     def save_ceilings(self, max_intensity_ma: float, max_session_minutes: int) -> str:
-        profile = self.current_profile()
-        lowered = {
-            k: min(v, max_intensity_ma)
-            for k, v in (
-                ("intensity_ma", profile.intensity_ma),
-                ("threshold_ma", profile.threshold_ma),
-                ("comfort_max_ma", profile.comfort_max_ma),
-            )
-            if v is not None
-        }
-        updated = profile.replace(
-            max_intensity_ma=max_intensity_ma, max_session_minutes=max_session_minutes, **lowered
+        # Only reachable after the PIN (the Clinician screen).
+        updated = commands.save_ceilings(
+            self.profiles, self.profile_name, max_intensity_ma, max_session_minutes
         )
-        self.profiles.save(updated, clinician=True)  # only reachable after the PIN
         self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
-        return (
-            f"saved: maximum intensity {max_intensity_ma:g} milliamps, "
-            f"maximum session {max_session_minutes} minutes"
-        )
+        return commands.ceilings_phrase(updated)
 
     # -- the guided calibration (app/tui/calibration.py; its screen: screens/calibration.py) ----
 

@@ -79,7 +79,7 @@ READING_KEYS: tuple[Key, ...] = (
     Key(
         "play",
         "p",
-        "app.toggle_play",
+        "app.command('play')",
         "Start, pause or resume reading",
         "P",
         "reading",
@@ -97,10 +97,10 @@ READING_KEYS: tuple[Key, ...] = (
         "reading",
         aliases=("back-word", "prev"),
     ),
-    Key("line", "l", "app.command('next_line')", "Next line", "L", "reading"),
-    Key("mode", "m", "app.next_mode", "Output mode: braille, audio or both", "M", "reading"),
-    Key("faster", "full_stop", "app.speed(10)", "Faster reading", "Period", "reading"),
-    Key("slower", "comma", "app.speed(-10)", "Slower reading", "Comma", "reading"),
+    Key("line", "l", "app.command('line')", "Next line", "L", "reading"),
+    Key("mode", "m", "app.command('mode')", "Output mode: braille, audio or both", "M", "reading"),
+    Key("faster", "full_stop", "app.command('faster')", "Faster reading", "Period", "reading"),
+    Key("slower", "comma", "app.command('slower')", "Slower reading", "Comma", "reading"),
     Key(
         "stronger",
         "plus,equals_sign",

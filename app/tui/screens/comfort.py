@@ -27,7 +27,10 @@ def _ma(value: float | None) -> str:
 class ComfortScreen(FingerEyeScreen):
     SCREEN_ID = "comfort"
     TITLE_TEXT = "Comfort"
-    HINT = "Left and Right on Intensity change it; the clinician ceiling always holds"
+    HINT = (
+        "Left and Right on Intensity change it; the clinician ceiling always holds; "
+        "G: guided calibration, with the clinician PIN"
+    )
 
     BINDINGS: ClassVar[list[BindingType]] = [
         *FingerEyeScreen.BINDINGS,
