@@ -7,21 +7,18 @@ id is the command word, its letter an alias).
 
 from __future__ import annotations
 
-import contextlib
-import getpass
 import threading
 from collections.abc import Callable
 from typing import TextIO
 
 from app.errors import BadInput, ExitCode
+from app.plain_clinician import ClinicianCommands
 from app.tui import commands, keymap
 from app.tui.announcer import Announcer
-from app.tui.backend import CalibrationHost, EventKind, ReadingBackend, ReadingEvent, ReadingMode
-from app.tui.calibration import METHODS, GuidedCalibration, finish
+from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
 from app.tui.clinician import PinCheck
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, status_phrase
 from app.tui.profiles import ProfileSource
-from app.tui.session_charts import charts_for
 from app.tui.voice_seam import VoiceSeam
 from drivers.cells import to_unicode
 from drivers.speech.base import SpeechOutput
@@ -46,16 +43,8 @@ ARGUMENT_COMMANDS: tuple[tuple[str, str], ...] = (
     ("y / n", "Calibration: answer yes or no after each stimulus; cancel ends it"),
 )
 
-#: What a line may say while a guided calibration runs, beyond its answers.
-_DURING_CALIBRATION = frozenset(
-    {"stop", "x", "halt", "status", "where", "help", "voice", "self-voicing", "talk", "listen"}
-)
-_YES = frozenset({"y", "yes", "j", "yeah"})
-_NO = frozenset({"n", "no", "nope"})
-_CANCEL = frozenset({"cancel", "escape", "q"})
 
-
-class PlainApp:
+class PlainApp(ClinicianCommands):
     """The line-by-line interface over the same seams as the TUI."""
 
     def __init__(
@@ -81,8 +70,7 @@ class PlainApp:
         self.comfort_max_ma = profile.comfort_max_ma
         self.screen = "reading"
         self.clinician_unlocked = False
-        self.calibration: GuidedCalibration | None = None
-        self.calibration_present_s = 0.5  # each stimulus of a guided calibration
+        self.calibration = None
         self._out: TextIO | None = None
         self._in: TextIO | None = None
         self._lock = threading.Lock()
@@ -312,147 +300,6 @@ class PlainApp:
         self.backend.apply(profile.reading_settings())
         self.line(f"saved to profile {profile.name}")
 
-    def clinician(self) -> None:
-        self.screen = "clinician"
-        self.clinician_unlocked = False  # `clinician` always asks, as the TUI's F5 does
-        if self._unlock():
-            p = self.profiles.get(self.profile_name)
-            self.line(
-                f"Ceilings of {p.name}: {p.max_intensity_ma:g} milliamps, "
-                f"{p.max_session_minutes} minutes. ceiling MA, session MINUTES, charts, "
-                "calibrate, lock."
-            )
-
-    def _unlock(self) -> bool:
-        """Clinician access: already given (until lock), or the PIN asked for now."""
-        if self.clinician_unlocked:
-            return True
-        check = getattr(self.pin_check, "setup_message", None)
-        setup = check() if callable(check) else None
-        if setup:  # no PIN to ask for: say how a clinician sets one instead
-            self.line(setup)
-            return False
-        self.line("Clinician PIN:")
-        pin = self._read_secret()
-        result = self.pin_check.verify(pin)
-        self.clinician_unlocked = result.ok
-        self.line(result.message)
-        return result.ok
-
-    def charts(self) -> None:
-        """The Clinician screen's chart summaries, one line each (behind the PIN)."""
-        if not self._unlock():
-            return
-        series = getattr(self.pin_check, "session_series", None)
-        if not callable(series):
-            self.line("no session log on this device: nothing to chart")
-            return
-        user = self.profile_name
-        charts = charts_for(series(user))
-        n = charts[0].total_sessions if charts else 0
-        if not n:
-            self.line(f"{user}: no sessions logged yet")
-            return
-        self.line(f"Sessions of {user}: {n}, oldest first.")
-        for chart in charts:
-            self.line(chart.summary, interrupt=False)
-
-    # -- the guided calibration ----------------------------------------------------------------
-
-    def calibrate(self, arg: str) -> None:
-        """Start a guided calibration for the profile in use (behind the clinician PIN)."""
-        if self.calibration is not None:
-            self.line("the calibration is running already")
-            return
-        method = (arg or METHODS[0]).lower()
-        if method not in METHODS:
-            raise BadInput(f"calibrate {arg!r}: the method is staircase or bisection")
-        backend = self.backend
-        if not isinstance(backend, CalibrationHost):
-            self.line("guided calibration is not possible with this reading backend")
-            return
-        if not self._unlock():
-            return
-        self.screen = "comfort"
-        profile = self.profiles.get(self.profile_name)
-
-        def prompt(text: str) -> None:  # the run's thread
-            self.line(f"trial {run.trial_number}, {run.level_ma:.2f} mA: {text}", speak=False)
-            self.announcer.say(text)  # the question only: the level is for the clinician's eye
-
-        run = GuidedCalibration(
-            backend,
-            profile,
-            method,
-            on_prompt=prompt,
-            present_s=self.calibration_present_s,
-        )
-        self.calibration = run
-        self.line(
-            f"Guided calibration of {profile.name}, {method}, whole cell, never above "
-            f"{profile.max_intensity_ma:g} milliamps. After each stimulus type y or n; "
-            "cancel ends it; x is the emergency stop."
-        )
-        threading.Thread(
-            target=self._run_calibration, args=(run,), name="guided-calibration", daemon=True
-        ).start()
-
-    def _run_calibration(self, run: GuidedCalibration) -> None:
-        try:
-            text, profile = finish(run.run(), self.profiles, self.profile_name, self.pin_check)
-            if profile is not None:
-                self.threshold_ma, self.comfort_max_ma = (
-                    profile.threshold_ma,
-                    profile.comfort_max_ma,
-                )
-                self.backend.apply(profile.reading_settings())
-        except Exception as exc:  # the user must hear that it ended, whatever happened
-            text = f"Guided calibration failed: {exc}; nothing was stored."
-        finally:
-            self.calibration = None
-        self.line(text, interrupt=False)
-
-    def _calibration_line(self, word: str) -> bool:
-        """A line typed while a calibration runs; True when it was handled here."""
-        run = self.calibration
-        if run is None:
-            return False
-        if word in _YES or word in _NO:
-            if not run.answer(word in _YES, "key"):
-                self.line("wait for the question")
-            return True
-        if word in _CANCEL:
-            run.cancel("cancel")
-            return True
-        if word in ("quit", "exit"):
-            return False  # quit ends the run on its way out
-        if word in _DURING_CALIBRATION:
-            return False
-        self.line("the guided calibration is running: type y or n, cancel ends it")
-        return True
-
-    def _end_calibration(self) -> None:
-        run = self.calibration
-        if run is not None:
-            run.cancel("cancel")
-            run.done.wait(3.0)
-
-    def _read_secret(self) -> str:
-        stream = self._in
-        if stream is not None and stream.isatty():
-            with contextlib.suppress(OSError):  # the PIN is not echoed on a real terminal
-                return getpass.getpass(prompt="", stream=self._out)
-        return (stream.readline() if stream is not None else "").strip()
-
-    def set_ceiling(self, intensity_ma: float | None = None, minutes: int | None = None) -> None:
-        if not self.clinician_unlocked:
-            self.line("ceilings need clinician access: type clinician")
-            return
-        # clinician_unlocked: the PIN was given
-        updated = commands.save_ceilings(self.profiles, self.profile_name, intensity_ma, minutes)
-        self.backend.apply(updated.reading_settings())
-        self.line(commands.ceilings_phrase(updated))
-
     def talk(self) -> None:
         problem = commands.push_to_talk(self.voice)
         if problem:
@@ -462,10 +309,6 @@ class PlainApp:
     def notice(self, text: str) -> None:
         """News from any thread (no microphone), printed and spoken in its turn."""
         self.line(text, interrupt=False)
-
-    def lock(self) -> None:
-        self.clinician_unlocked = False
-        self.line("clinician access locked")
 
     def toggle_voice(self) -> None:
         if self.announcer.enabled:
