@@ -154,9 +154,14 @@ class GuidedCalibration:
     # -- the run (a worker thread) ------------------------------------------------------------
 
     def _asked(self, prompt: str) -> None:
-        # QueuedAnswers calls this after dropping stale answers, just before it waits.
+        # QueuedAnswers calls this after dropping stale answers, just before it waits: a cancel
+        # that came while it dropped them is put back, so it is never lost.
         with self._lock:
             self._waiting = True
+            stopped_by = self._stopped_by
+        if stopped_by:
+            self._queue.put("stop", stopped_by)
+            return
         self._on_prompt(prompt)
 
     def ask(self, prompt: str, choices: Sequence[str] | None = None) -> Answer:

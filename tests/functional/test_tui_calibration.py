@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import sqlite3
 import statistics
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -343,3 +344,17 @@ def test_a_stop_given_during_a_stimulus_still_ends_the_run() -> None:
     assert outcome.result is None and outcome.stopped_by == "cancel"
     assert outcome.message == "Guided calibration cancelled; nothing was stored."
     assert rig.backend.state().question == ""
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.05, 0.15, 0.25])
+def test_a_cancel_from_another_thread_is_never_lost(delay_s: float) -> None:
+    """Whenever it comes (during a stimulus, while stale answers are dropped, while waiting),
+    a cancel ends the run at once, not after the two minutes an unanswered question waits."""
+    rig = make_rig()
+    run = GuidedCalibration(rig.backend, rig.profiles.get("Ana"), present_s=0.1, timeout_s=30)
+    threading.Timer(delay_s, run.cancel).start()
+    started = time.monotonic()
+    outcome = run.run()
+    assert time.monotonic() - started < 2.0
+    assert outcome.result is None and outcome.stopped_by == "cancel"
+    assert rig.braille.shown[-1].cells == ()  # the cell is off
