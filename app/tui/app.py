@@ -414,6 +414,10 @@ class FingerEyeApp(App[int]):
             present_s=self.calibration_present_s,
         )
         self.calibration = run
+        screen = self._calibration_screen()
+        if screen is not None:
+            with contextlib.suppress(NoMatches):
+                screen.show_running()
         self.announce(
             f"guided calibration, {method}, up to {run.ceiling_ma:g} milliamps."
             " Feel the glove, then answer Y for yes or N for no. Escape cancels"

@@ -358,3 +358,23 @@ def test_a_cancel_from_another_thread_is_never_lost(delay_s: float) -> None:
     assert time.monotonic() - started < 2.0
     assert outcome.result is None and outcome.stopped_by == "cancel"
     assert rig.braille.shown[-1].cells == ()  # the cell is off
+
+
+@run_async
+async def test_the_screen_answers_keys_while_the_glove_stimulates() -> None:
+    """The run is a worker: during a 1 s stimulus, Tab moves focus and is said at once."""
+    rig = make_rig()
+    rig.app.calibration_present_s = 1.0
+    async with rig.app.run_test(size=SIZE) as pilot:
+        await until(lambda: rig.backend.state().loaded, pilot)
+        await open_calibration(rig.app, pilot)
+        await pilot.press("down", "enter")
+        await until(lambda: any(s.text == "calibration" for s in rig.braille.shown), pilot)
+        shown_at = time.monotonic()
+        await pilot.press("tab")
+        await until(lambda: rig.spoken[-1].startswith("Running: feel the glove"), pilot)
+        answered_s = time.monotonic() - shown_at
+        still_stimulating = rig.braille.shown[-1].text == "calibration"
+        await pilot.press("escape")
+        await until(lambda: rig.app.calibration is None, pilot)
+    assert answered_s < 0.5 and still_stimulating

@@ -22,6 +22,7 @@ from app.tui.screens.clinician import ClinicianPinScreen
 from app.tui.widgets.controls import ActionButton, Column, HelpLine, KeyHint, Setting
 
 ANSWER_CONTROLS = ("answer-yes", "answer-no", "cancel-calibration", "emergency")
+RUNNING = "Running: feel the glove; a question comes after each stimulus."
 NOT_STARTED = "Not started. Start calibration begins; the glove stimulates, then asks."
 
 
@@ -91,6 +92,9 @@ class CalibrationScreen(FingerEyeScreen):
             return False
         line.focus()
         return True
+
+    def show_running(self) -> None:
+        self.query_one(PromptLine).show(RUNNING)
 
     def show_result(self, text: str) -> None:
         self.query_one(PromptLine).show(text)
