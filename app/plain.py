@@ -37,8 +37,9 @@ ARGUMENT_COMMANDS: tuple[tuple[str, str], ...] = (
     ("ceiling MA / session MINUTES", "Clinician, after the PIN: set the ceilings; lock ends"),
     ("charts", "Clinician (PIN): the user's sessions, one summary line per chart"),
     (
-        "calibrate [staircase|bisection]",
-        "Comfort, clinician (PIN): guided calibration on the glove, stored in the profile",
+        "calibrate [staircase|bisection] [dot N]",
+        "Comfort, clinician (PIN): guided calibration on the glove (the whole cell, stored in "
+        "the profile, or dot N alone)",
     ),
     ("y / n", "Calibration: answer yes or no after each stimulus; cancel ends it"),
 )

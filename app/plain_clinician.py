@@ -105,9 +105,7 @@ class ClinicianCommands:
         if self.calibration is not None:
             self.line("the calibration is running already")
             return
-        method = (arg or METHODS[0]).lower()
-        if method not in METHODS:
-            raise BadInput(f"calibrate {arg!r}: the method is staircase or bisection")
+        method, electrode = _calibration_args(arg)
         backend = self.backend
         if not isinstance(backend, CalibrationHost):
             self.line("guided calibration is not possible with this reading backend")
@@ -125,12 +123,14 @@ class ClinicianCommands:
             backend,
             profile,
             method,
+            electrode,
             on_prompt=prompt,
             present_s=self.calibration_present_s,
         )
         self.calibration = run
         self.line(
-            f"Guided calibration of {profile.name}, {method}, whole cell, never above "
+            f"Guided calibration of {profile.name}, {method}, "
+            f"{'whole cell' if electrode is None else f'dot {electrode} alone'}, never above "
             f"{profile.max_intensity_ma:g} milliamps. After each stimulus type y or n; "
             "cancel ends it; x is the emergency stop."
         )
@@ -197,3 +197,19 @@ class ClinicianCommands:
     def lock(self) -> None:
         self.clinician_unlocked = False
         self.line("clinician access locked")
+
+
+def _calibration_args(arg: str) -> tuple[str, int | None]:
+    """``calibrate [staircase|bisection] [dot N]``: the method and the dot (None: whole cell)."""
+    method, electrode = METHODS[0], None
+    words = arg.lower().split()
+    for word in words:
+        if word in METHODS:
+            method = word
+        elif word.isdigit() and 1 <= int(word) <= 6:
+            electrode = int(word)
+        elif word != "dot":
+            raise BadInput(
+                f"calibrate {arg!r}: give staircase or bisection, and dot 1-6 for one dot"
+            )
+    return method, electrode

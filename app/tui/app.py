@@ -393,7 +393,7 @@ class FingerEyeApp(App[int]):
     def calibration_running(self) -> bool:
         return self.calibration is not None
 
-    def begin_calibration(self, method: str) -> None:
+    def begin_calibration(self, method: str, electrode: int | None = None) -> None:
         """Start a run for the profile in use (its screen is only reached after the PIN)."""
         if self.calibration is not None:
             self.announce("the calibration is running already")
@@ -410,6 +410,7 @@ class FingerEyeApp(App[int]):
             backend,
             self.current_profile(),
             method,
+            electrode,
             on_prompt=prompt,
             present_s=self.calibration_present_s,
         )
@@ -418,8 +419,9 @@ class FingerEyeApp(App[int]):
         if screen is not None:
             with contextlib.suppress(NoMatches):
                 screen.show_running()
+        where = "" if electrode is None else f", dot {electrode} alone"
         self.announce(
-            f"guided calibration, {method}, up to {run.ceiling_ma:g} milliamps."
+            f"guided calibration{where}, {method}, up to {run.ceiling_ma:g} milliamps."
             " Feel the glove, then answer Y for yes or N for no. Escape cancels"
         )
         self._run_calibration(run)

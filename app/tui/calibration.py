@@ -43,12 +43,22 @@ class CalibrationOutcome:
 
 @dataclass(frozen=True)
 class StoredCalibration:
-    profile: TuiProfile  # the profile as saved (threshold, comfort maximum, clamped intensity)
+    # The profile as saved (threshold, comfort maximum, clamped intensity); None for one dot's
+    # calibration, which only the session log keeps (the profile holds the whole cell's limits).
+    profile: TuiProfile | None
     previous_intensity_ma: float
     calibration_id: int | None  # the session log's calibrations row (None: no log here)
+    electrode: int | None = None
 
     def phrase(self) -> str:
         p = self.profile
+        if p is None:
+            if self.calibration_id is None:
+                return f"Not kept: no session log on this device keeps dot {self.electrode}'s."
+            return (
+                f"Kept for dot {self.electrode} in the session log; the profile keeps the"
+                " whole cell's limits."
+            )
         moved = (
             f", was {milliamps(self.previous_intensity_ma)}"
             if p.intensity_ma != self.previous_intensity_ma
@@ -77,7 +87,8 @@ class _Level:
 
 
 class GuidedCalibration:
-    """One guided calibration of the whole cell, for ``profile`` up to its clinician ceiling.
+    """One guided calibration of the whole cell (or one dot), for ``profile`` up to its
+    clinician ceiling.
 
     Args:
         backend: lends the glove (``calibrating``) and routes voice answers to :meth:`put`.
@@ -93,6 +104,7 @@ class GuidedCalibration:
         backend: CalibrationHost,
         profile: TuiProfile,
         method: str = "staircase",
+        electrode: int | None = None,
         *,
         on_prompt: Callable[[str], None] = lambda _text: None,
         on_trial: Callable[[int, Trial], None] = lambda _n, _trial: None,
@@ -104,6 +116,9 @@ class GuidedCalibration:
         self.backend = backend
         self.profile = profile
         self.method = method
+        if electrode is not None and not 1 <= electrode <= 8:
+            raise ValueError(f"electrode {electrode} is not a dot number 1-8")
+        self.electrode = electrode  # a dot stimulated alone, or None for the whole cell
         self.ceiling_ma = profile.max_intensity_ma
         self.present_s = present_s
         self._on_prompt = on_prompt
@@ -202,7 +217,7 @@ class GuidedCalibration:
                     _Level(stimulator, self._set_level),
                     self,
                     self.ceiling_ma,
-                    None,
+                    self.electrode,
                     self.method,
                     present_s=self.present_s,
                     on_trial=self._trial,
@@ -221,11 +236,13 @@ class GuidedCalibration:
             )
         converged = "" if result.converged else " It did not fully converge: repeat it if unsure."
         f = result.as_profile_fields()
+        where = "" if result.electrode is None else f" of dot {result.electrode}"
+        threshold = milliamps(f["perception_threshold_ma"])
+        comfort = milliamps(f["comfort_max_ma"])
         return CalibrationOutcome(
             result,
-            f"Calibration done: perception threshold {milliamps(f['perception_threshold_ma'])},"
-            f" comfort maximum {milliamps(f['comfort_max_ma'])}, {len(result.trials)} trials."
-            + converged,
+            f"Calibration{where} done: perception threshold {threshold}, comfort maximum"
+            f" {comfort}, {len(result.trials)} trials.{converged}",
         )
 
 
@@ -249,14 +266,17 @@ def store_outcome(
 
     The calibration (every trial) goes to the session log with an audit entry where the PIN
     check can write it (``store_calibration``); the profile gets the threshold and comfort
-    maximum as a clinician change, and its intensity is clamped between the two. Raises
-    ``BadInput`` when the profile store refuses.
+    maximum as a clinician change, and its intensity is clamped between the two; one dot's
+    calibration stays in the log only, as ``fingereye sessions calibrate --electrode`` keeps it.
+    Raises ``BadInput`` when the profile store refuses.
     """
     keep = getattr(log_store, "store_calibration", None)
     calibration_id = keep(profile_name, result) if callable(keep) else None
+    old = profiles.get(profile_name)
+    if result.electrode is not None:  # as the CLI: one dot's limits stay in the log only
+        return StoredCalibration(None, old.intensity_ma, calibration_id, result.electrode)
     fields = result.as_profile_fields()
     threshold_ma, comfort_ma = fields["perception_threshold_ma"], fields["comfort_max_ma"]
-    old = profiles.get(profile_name)
     intensity_ma = round(min(comfort_ma, max(threshold_ma, old.intensity_ma)), 3)
     new = old.replace(
         threshold_ma=threshold_ma, comfort_max_ma=comfort_ma, intensity_ma=intensity_ma

@@ -53,7 +53,7 @@ def participant(child: pexpect.spawn, stop_after: int | None = None) -> list[tup
 def test_calibrate_asks_the_pin_runs_on_the_glove_and_stores_it(tmp_path: Path) -> None:
     child, log = spawn(tmp_path)
     send(child, "calibrate sideways")
-    child.expect_exact("calibrate 'sideways': the method is staircase or bisection")
+    child.expect_exact("calibrate 'sideways': give staircase or bisection, and dot 1-6 for one dot")
     send(child, "calibrate bisection")
     child.expect_exact("Clinician PIN:")
     child.sendline(PIN)
@@ -123,9 +123,10 @@ def test_cancel_ends_a_run_and_stores_nothing(tmp_path: Path) -> None:
 
 def test_the_emergency_stop_ends_a_run(tmp_path: Path) -> None:
     child, _log = spawn(tmp_path)
-    send(child, "calibrate")
+    send(child, "calibrate dot 2")
     child.expect_exact("Clinician PIN:")
     child.sendline(PIN)
+    child.expect_exact("Guided calibration of default, staircase, dot 2 alone, never above")
     child.expect(QUESTION)
     send(child, "x")
     child.expect_exact("Guided calibration stopped by the emergency stop; nothing was stored.")

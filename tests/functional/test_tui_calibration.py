@@ -68,7 +68,7 @@ async def open_calibration(app: FingerEyeApp, pilot: Any, pin: str = PIN) -> Non
 
 async def choose_bisection_and_start(app: FingerEyeApp, pilot: Any) -> None:
     assert app.focused is not None and app.focused.id == "calibration-method"
-    await pilot.press("right", "down")  # Method: bisection; then Start
+    await pilot.press("right", "down", "down")  # Method: bisection; past Electrode to Start
     assert app.focused.id == "start-calibration"
     await pilot.press("space")
 
@@ -181,7 +181,7 @@ async def test_reading_keys_are_refused_while_it_runs_and_escape_cancels() -> No
     async with rig.app.run_test(size=SIZE) as pilot:
         await until(lambda: rig.backend.state().loaded, pilot)
         await open_calibration(rig.app, pilot)
-        await pilot.press("down", "enter")  # Start, with the staircase
+        await pilot.press("down", "down", "enter")  # Start, with the staircase
         await answer_until_done(rig.app, pilot, stop_after=3)
         await pilot.press("p")  # reading would stimulate too: refused
         await settle(rig.app, pilot)
@@ -368,7 +368,7 @@ async def test_the_screen_answers_keys_while_the_glove_stimulates() -> None:
     async with rig.app.run_test(size=SIZE) as pilot:
         await until(lambda: rig.backend.state().loaded, pilot)
         await open_calibration(rig.app, pilot)
-        await pilot.press("down", "enter")
+        await pilot.press("down", "down", "enter")
         await until(lambda: any(s.text == "calibration" for s in rig.braille.shown), pilot)
         shown_at = time.monotonic()
         await pilot.press("tab")
@@ -378,3 +378,37 @@ async def test_the_screen_answers_keys_while_the_glove_stimulates() -> None:
         await pilot.press("escape")
         await until(lambda: rig.app.calibration is None, pilot)
     assert answered_s < 0.5 and still_stimulating
+
+
+@run_async
+async def test_one_dot_alone_is_kept_in_the_log_and_leaves_the_profile(tmp_path: Path) -> None:
+    rig = in_memory(make_rig())
+    db = tmp_path / "fingereye.sqlite3"
+    conn = open_database(db)
+    ClinicianAccess(conn).set_pin(PIN)
+    conn.close()
+    rig.app.pin_check = StoredPin(db)
+    before = rig.profiles.get("Ana")
+    async with rig.app.run_test(size=SIZE) as pilot:
+        await until(lambda: rig.backend.state().loaded, pilot)
+        await open_calibration(rig.app, pilot)
+        await pilot.press("right", "down")  # bisection; then Electrode
+        await pilot.press("right", "right", "right")  # whole cell -> dot 1 -> dot 2 -> dot 3
+        await settle(rig.app, pilot)
+        assert rig.spoken[-1] == "electrode dot 3 alone, kept in the session log"
+        await pilot.press("down", "space")
+        answered = await answer_until_done(rig.app, pilot)
+        await settle(rig.app, pilot)
+    assert rig.spoken[-1].startswith("Calibration of dot 3 done: perception threshold")
+    assert rig.spoken[-1].endswith(
+        "Kept for dot 3 in the session log; the profile keeps the whole cell's limits."
+    )
+    shown = [s.cells for s in rig.braille.shown if s.text == "calibration"]
+    assert len(shown) == len(answered) and set(shown) == {(0b100,)}  # dot 3 only
+    assert rig.profiles.get("Ana") == before
+    conn = sqlite3.connect(db)
+    ((user, electrode, threshold_ma),) = conn.execute(
+        "SELECT user, electrode, threshold_ma FROM calibrations"
+    ).fetchall()
+    conn.close()
+    assert (user, electrode) == ("Ana", 3) and abs(threshold_ma - THRESHOLD_MA) <= 0.1

@@ -21,6 +21,8 @@ from app.tui.screens.base import FingerEyeScreen
 from app.tui.screens.clinician import ClinicianPinScreen
 from app.tui.widgets.controls import ActionButton, Column, HelpLine, KeyHint, Setting
 
+#: The whole cell, or one dot of the six a braille cell has, stimulated alone.
+ELECTRODES: tuple[int | None, ...] = (None, 1, 2, 3, 4, 5, 6)
 ANSWER_CONTROLS = ("answer-yes", "answer-no", "cancel-calibration", "emergency")
 RUNNING = "Running: feel the glove; a question comes after each stimulus."
 NOT_STARTED = "Not started. Start calibration begins; the glove stimulates, then asks."
@@ -57,15 +59,19 @@ class CalibrationScreen(FingerEyeScreen):
     def compose(self) -> ComposeResult:
         profile = self.fe_app.current_profile()
         self.method = METHODS[0]
+        self.electrode: int | None = None
         yield Header(show_clock=False, icon="")
         with Column(id="calibration-body"):
             yield Static(
-                f"Profile: {profile.name}. Whole cell, never above the clinician ceiling of "
+                f"Profile: {profile.name}. Never above the clinician ceiling of "
                 f"{profile.max_intensity_ma:g} mA. First the perception threshold, then the "
-                "comfort maximum; the result is stored in the profile.",
+                "comfort maximum; a whole-cell result is stored in the profile.",
                 id="calibration-about",
             )
             yield Setting("Method", self.method, cycles=True, id="calibration-method")
+            yield Setting(
+                "Electrode", _electrode_text(None), cycles=True, id="calibration-electrode"
+            )
             yield ActionButton("Start calibration", id="start-calibration")
             yield PromptLine(NOT_STARTED)
             yield Static("", id="calibration-trial")
@@ -81,8 +87,9 @@ class CalibrationScreen(FingerEyeScreen):
     def show_prompt(self, text: str, trial: int, level_ma: float) -> bool:
         """Show the question; True when focus moved to it (its arrival then says it)."""
         phase = "comfort" if "comfortable" in text.lower() else "threshold"
+        where = "the whole cell" if self.electrode is None else f"dot {self.electrode}"
         self.query_one("#calibration-trial", Static).update(
-            f"Trial {trial} ({phase}): {level_ma:.2f} mA on the whole cell."
+            f"Trial {trial} ({phase}): {level_ma:.2f} mA on {where}."
         )
         line = self.query_one(PromptLine)
         line.show(text)
@@ -113,15 +120,23 @@ class CalibrationScreen(FingerEyeScreen):
 
     def on_setting_changed(self, message: SettingChanged) -> None:
         message.stop()
-        if message.setting_id != "calibration-method":
+        if message.setting_id not in ("calibration-method", "calibration-electrode"):
             return
         if self.fe_app.calibration_running:
-            self.fe_app.announce("the method cannot change during a run")
+            self.fe_app.announce("not during a run: cancel it first")
             return
-        i = METHODS.index(self.method)
-        self.method = METHODS[(i + (message.step or 1)) % len(METHODS)]
-        self.query_one("#calibration-method", Setting).value = self.method
-        self.fe_app.announce(f"method {self.method}")
+        step = message.step or 1
+        if message.setting_id == "calibration-method":
+            i = METHODS.index(self.method)
+            self.method = METHODS[(i + step) % len(METHODS)]
+            self.query_one("#calibration-method", Setting).value = self.method
+            self.fe_app.announce(f"method {self.method}")
+            return
+        i = ELECTRODES.index(self.electrode)
+        self.electrode = ELECTRODES[(i + step) % len(ELECTRODES)]
+        text = _electrode_text(self.electrode)
+        self.query_one("#calibration-electrode", Setting).value = text
+        self.fe_app.announce(f"electrode {text}")
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
         button = event.button.id
@@ -130,7 +145,7 @@ class CalibrationScreen(FingerEyeScreen):
         event.stop()
         app = self.fe_app
         if button == "start-calibration":
-            app.begin_calibration(self.method)
+            app.begin_calibration(self.method, self.electrode)
         elif button in ("answer-yes", "answer-no"):
             app.answer_calibration(button == "answer-yes", "key")
         elif button == "cancel-calibration":
@@ -143,3 +158,9 @@ class CalibrationScreen(FingerEyeScreen):
         # Leaving the screen (F2, F4 ...) ends the run: nobody would hear its questions.
         if self.fe_app.calibration_running:
             self.fe_app.cancel_calibration()
+
+
+def _electrode_text(electrode: int | None) -> str:
+    if electrode is None:
+        return "whole cell, stored in the profile"
+    return f"dot {electrode} alone, kept in the session log"
