@@ -232,7 +232,13 @@ class FingerEyeApp(App[int]):
         screen = self.screen
         title = screen.spoken_title() if isinstance(screen, FingerEyeScreen) else ""
         focused = spoken_for(screen.focused) if screen.focused else "nothing focused"
-        self.announce(f"{title}. {focused}. {self.backend.state().position_label}")
+        run = self.calibration
+        where = (
+            f"guided calibration running, trial {run.trial_number}"
+            if run is not None
+            else self.backend.state().position_label
+        )
+        self.announce(f"{title}. {focused}. {where}")
 
     def action_toggle_self_voicing(self) -> None:
         if self.announcer.enabled:

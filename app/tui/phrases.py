@@ -35,8 +35,10 @@ def status_phrase(state: ReadingState) -> str:
     """The state in one sentence (the plain mode's ``status`` and the Reading screen's summary)."""
     stim = "" if state.stimulation_on else ", stimulation off"
     word = f", word {state.word!r}" if state.word else ""
+    calibrating = "guided calibration running, " if state.question == "calibration" else ""
     return (
-        f"{state.tracking.value}{stim}{word}, {state.position_label}, mode {state.mode.value}, "
+        f"{calibrating}{state.tracking.value}{stim}{word}, {state.position_label}, "
+        f"mode {state.mode.value}, "
         f"{intensity_phrase(state)} of at most {milliamps(state.limit_ma)}, {speed_phrase(state)}"
         + (
             f", {milliamps(state.flowing_ma)} measured on the glove"

@@ -65,6 +65,8 @@ def test_calibrate_asks_the_pin_runs_on_the_glove_and_stores_it(tmp_path: Path) 
     first = float(child.match.group(2))
     send(child, "p")  # reading would stimulate too: refused while it runs
     child.expect_exact("the guided calibration is running: type y or n, cancel ends it")
+    send(child, "status")
+    child.expect_exact("guided calibration running, paused")
     child.sendline("n" if first < THRESHOLD_MA else "y")
     answered = participant(child)
     line = child.match.group(0)

@@ -183,6 +183,9 @@ async def test_reading_keys_are_refused_while_it_runs_and_escape_cancels() -> No
         await open_calibration(rig.app, pilot)
         await pilot.press("down", "down", "enter")  # Start, with the staircase
         await answer_until_done(rig.app, pilot, stop_after=3)
+        await pilot.press("f6")
+        await settle(rig.app, pilot)
+        assert rig.spoken[-1].endswith("guided calibration running, trial 4")
         await pilot.press("p")  # reading would stimulate too: refused
         await settle(rig.app, pilot)
         assert f"limit: {CALIBRATION_BUSY}" in rig.spoken
