@@ -172,10 +172,14 @@ class LiveSession:
     def limit_reached(self) -> ev.LimitNotice | None:
         return self.monitor.stopped if self.monitor is not None else None
 
-    def tick(self) -> tuple[bool, ev.LimitNotice | None]:
-        """Check the limits and whether a comfort rating is due: (asked now, warning given)."""
+    def tick(self, ask_comfort: bool = True) -> tuple[bool, ev.LimitNotice | None]:
+        """Check the limits and whether a comfort rating is due: (asked now, warning given).
+
+        ``ask_comfort=False`` holds a due question back (a guided calibration is asking its own);
+        it is asked at the first tick after.
+        """
         notice = self.monitor.tick() if self.monitor is not None else None
-        if self.prompter is not None and self.limit_reached() is None:
+        if ask_comfort and self.prompter is not None and self.limit_reached() is None:
             return self.prompter.tick(), notice
         return False, notice
 

@@ -337,7 +337,7 @@ class PresenterReadingBackend(CalibrationHost):
             self._go()
 
     def _tick(self, live: LiveSession) -> None:
-        asked, notice = live.tick()
+        asked, notice = live.tick(ask_comfort=self._calibration is None)
         if notice is not None and not notice.reached:
             # Spoken by the monitor already; the plain mode prints it, the TUI only redraws.
             minutes = max(1, round(notice.remaining_s / 60))
