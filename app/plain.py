@@ -7,14 +7,13 @@ id is the command word, its letter an alias).
 
 from __future__ import annotations
 
-import contextlib
-import getpass
 import threading
 from collections.abc import Callable
 from typing import TextIO
 
 from app.errors import BadInput, ExitCode
-from app.tui import keymap
+from app.plain_clinician import ClinicianCommands
+from app.tui import commands, keymap
 from app.tui.announcer import Announcer
 from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
 from app.tui.clinician import PinCheck
@@ -36,10 +35,17 @@ ARGUMENT_COMMANDS: tuple[tuple[str, str], ...] = (
     ("comfort-max", "Comfort: mark the intensity now as the comfort maximum"),
     ("save", "Comfort: save the marked values to the profile"),
     ("ceiling MA / session MINUTES", "Clinician, after the PIN: set the ceilings; lock ends"),
+    ("charts", "Clinician (PIN): the user's sessions, one summary line per chart"),
+    (
+        "calibrate [staircase|bisection] [dot N]",
+        "Comfort, clinician (PIN): guided calibration on the glove (the whole cell, stored in "
+        "the profile, or dot N alone)",
+    ),
+    ("y / n", "Calibration: answer yes or no after each stimulus; cancel ends it"),
 )
 
 
-class PlainApp:
+class PlainApp(ClinicianCommands):
     """The line-by-line interface over the same seams as the TUI."""
 
     def __init__(
@@ -65,6 +71,7 @@ class PlainApp:
         self.comfort_max_ma = profile.comfort_max_ma
         self.screen = "reading"
         self.clinician_unlocked = False
+        self.calibration = None
         self._out: TextIO | None = None
         self._in: TextIO | None = None
         self._lock = threading.Lock()
@@ -133,6 +140,7 @@ class PlainApp:
             self.backend.emergency_stop()
             code = ExitCode.INTERRUPTED
         finally:
+            self._end_calibration()
             if self.voice is not None:
                 self.voice.close()
             self._stop.set()
@@ -147,6 +155,8 @@ class PlainApp:
         if not text:
             return
         word, _, arg = text.partition(" ")
+        if self.calibration is not None and self._calibration_line(word.lower()):
+            return
         command = self._commands.get(word.lower())
         if command is None:
             self.line(f"unknown command {word!r}: type help for the list")
@@ -171,23 +181,15 @@ class PlainApp:
             "where": lambda _a: self.line(f"{self.screen} screen. {status_phrase(b.state())}"),
             "voice": lambda _a: self.toggle_voice(),
             "talk": lambda _a: self.talk(),
-            "stop": lambda _a: b.emergency_stop(),
             "back": lambda _a: self.go("reading"),
             "quit": lambda _a: self.quit(),
-            "play": lambda _a: b.pause() if b.state().playing else b.start(),
-            "repeat": lambda _a: b.repeat(),
-            "spell": lambda _a: b.spell(),
-            "next": lambda _a: b.next(),
-            "previous": lambda _a: b.previous(),
-            "line": lambda _a: b.next_line(),
-            "mode": self.mode,
-            "faster": lambda _a: b.set_speed(b.state().speed_wpm + 10),
-            "slower": lambda _a: b.set_speed(b.state().speed_wpm - 10),
-            "stronger": lambda _a: b.stronger(),
-            "weaker": lambda _a: b.weaker(),
+            # The reading commands do what the TUI's keys do: the same table.
+            **{cid: _without_value(run, b) for cid, run in commands.READING.items()},
+            "mode": self.mode,  # with a value it names the mode
+            "calibrate": self.calibrate,
         }
         table: dict[str, Callable[[str], None]] = {}
-        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS:
+        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
             handler = by_id[key.id]
             table[key.id] = handler
             for alias in key.aliases:
@@ -197,7 +199,7 @@ class PlainApp:
                 if char:
                     table[char] = handler
         for n in range(1, 11):  # the digit keys of the TUI: intensity levels
-            table[str(n % 10)] = lambda _a, n=n: self.digit(n)  # type: ignore[misc]
+            table[str(n % 10)] = lambda _a, n=n: commands.digit(b, n)  # type: ignore[misc]
         table.update(
             {
                 "go": lambda _a: b.start(),
@@ -215,6 +217,12 @@ class PlainApp:
                 "ceiling": lambda a: self.set_ceiling(intensity_ma=float(a)),
                 "session": lambda a: self.set_ceiling(minutes=int(a)),
                 "lock": lambda _a: self.lock(),
+                "charts": lambda _a: self.charts(),
+                # Only a running calibration takes these (handled before this table).
+                **dict.fromkeys(
+                    ("y", "yes", "no", "cancel"),
+                    lambda _a: self.line("no calibration is running"),
+                ),
                 "q": lambda _a: self.quit(),
             }
         )
@@ -222,7 +230,7 @@ class PlainApp:
 
     def help(self) -> None:
         self.line("Commands (word or key, then Enter):", interrupt=True)
-        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS:
+        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
             typed = [c for c in (_typed(k) for k in key.keys.split(",")) if c]
             alias = f" ({', '.join([*typed, *key.aliases])})" if typed or key.aliases else ""
             self.line(f"{key.id}{alias}: {key.description}", interrupt=False)
@@ -245,42 +253,30 @@ class PlainApp:
             self.line(
                 f"Comfort. {intensity_phrase(st)} of at most {st.limit_ma:g}. "
                 f"Threshold {_ma(self.threshold_ma)}, comfort maximum {_ma(self.comfort_max_ma)}. "
-                "stronger, weaker, threshold, comfort-max, save."
+                "stronger, weaker, threshold, comfort-max, save, calibrate."
             )
 
     def mode(self, arg: str) -> None:
         if not arg:
-            self.backend.set_mode(self.backend.state().mode.next())
+            commands.next_mode(self.backend)
             return
         try:
             self.backend.set_mode(ReadingMode(arg.lower()))
         except ValueError:
             self.line(f"mode {arg!r} is not braille, audio or both")
 
-    def digit(self, n: int) -> None:
-        """A digit key: the answer to a comfort question while one waits, else a level."""
-        st = self.backend.state()
-        answer = getattr(self.backend, "answer_comfort", None)
-        if st.question == "comfort" and n <= 5 and callable(answer) and answer(str(n), "key"):
-            return
-        self.level(n)
-
     def level(self, level: int) -> None:
         if not 1 <= level <= 10:
             self.line(f"level {level} is not between 1 and 10")
             return
-        self.backend.set_intensity(self.backend.state().limit_ma * level / 10)
+        commands.set_level(self.backend, level)
 
     def use_profile(self, arg: str) -> None:
         names = self.profiles.names()
         name = names[int(arg) - 1] if arg.isdigit() and 0 < int(arg) <= len(names) else arg
-        profile = self.profiles.get(name)
+        profile = commands.use_profile(self.profiles, name, self.backend)
         self.profile_name = profile.name
-        select = getattr(self.profiles, "select", None)
-        if callable(select):  # a store that remembers the device's profile starts with it
-            select(profile.name)
         self.threshold_ma, self.comfort_max_ma = profile.threshold_ma, profile.comfort_max_ma
-        self.backend.apply(profile.reading_settings())
 
     def mark(self, what: str) -> None:
         value = self.backend.state().intensity_ma
@@ -291,71 +287,22 @@ class PlainApp:
         self.line(f"{what} {value:g} milliamps, not yet saved")
 
     def save_comfort(self) -> None:
-        profile = self.profiles.get(self.profile_name).replace(
-            intensity_ma=self.backend.state().intensity_ma,
-            threshold_ma=self.threshold_ma,
-            comfort_max_ma=self.comfort_max_ma,
-        )
         try:
-            self.profiles.save(profile)
+            profile = commands.save_comfort(
+                self.profiles,
+                self.profile_name,
+                self.backend,
+                self.threshold_ma,
+                self.comfort_max_ma,
+            )
         except BadInput as exc:
             self.line(f"not saved: {exc}")
             return
         self.backend.apply(profile.reading_settings())
         self.line(f"saved to profile {profile.name}")
 
-    def clinician(self) -> None:
-        self.screen = "clinician"
-        check = getattr(self.pin_check, "setup_message", None)
-        setup = check() if callable(check) else None
-        if setup:  # no PIN to ask for: say how a clinician sets one instead
-            self.line(setup)
-            return
-        self.line("Clinician PIN:")
-        pin = self._read_secret()
-        result = self.pin_check.verify(pin)
-        self.clinician_unlocked = result.ok
-        self.line(result.message)
-        if result.ok:
-            p = self.profiles.get(self.profile_name)
-            self.line(
-                f"Ceilings of {p.name}: {p.max_intensity_ma:g} milliamps, "
-                f"{p.max_session_minutes} minutes. ceiling MA, session MINUTES, lock."
-            )
-
-    def _read_secret(self) -> str:
-        stream = self._in
-        if stream is not None and stream.isatty():
-            with contextlib.suppress(OSError):  # the PIN is not echoed on a real terminal
-                return getpass.getpass(prompt="", stream=self._out)
-        return (stream.readline() if stream is not None else "").strip()
-
-    def set_ceiling(self, intensity_ma: float | None = None, minutes: int | None = None) -> None:
-        if not self.clinician_unlocked:
-            self.line("ceilings need clinician access: type clinician")
-            return
-        p = self.profiles.get(self.profile_name)
-        new_max = p.max_intensity_ma if intensity_ma is None else intensity_ma
-        changes: dict[str, object] = {"max_intensity_ma": new_max}
-        if minutes is not None:
-            changes["max_session_minutes"] = minutes
-        for field in ("intensity_ma", "threshold_ma", "comfort_max_ma"):
-            value = getattr(p, field)
-            if value is not None:
-                changes[field] = min(value, new_max)
-        updated = p.replace(**changes)
-        self.profiles.save(updated, clinician=True)  # clinician_unlocked: the PIN was given
-        self.backend.apply(updated.reading_settings())
-        self.line(
-            f"saved: maximum intensity {updated.max_intensity_ma:g} milliamps, "
-            f"maximum session {updated.max_session_minutes} minutes"
-        )
-
     def talk(self) -> None:
-        if self.voice is None:
-            self.line("voice control is off in this run")
-            return
-        problem = self.voice.push_to_talk()
+        problem = commands.push_to_talk(self.voice)
         if problem:
             self.line(problem)
         # Listening: nothing is said, so the microphone hears the user rather than the app.
@@ -363,10 +310,6 @@ class PlainApp:
     def notice(self, text: str) -> None:
         """News from any thread (no microphone), printed and spoken in its turn."""
         self.line(text, interrupt=False)
-
-    def lock(self) -> None:
-        self.clinician_unlocked = False
-        self.line("clinician access locked")
 
     def toggle_voice(self) -> None:
         if self.announcer.enabled:
@@ -377,8 +320,16 @@ class PlainApp:
             self.line("self-voicing on")
 
     def quit(self) -> None:
+        self._end_calibration()
         self._quit = True
         self.line("goodbye", speak=False)
+
+
+def _without_value(
+    run: Callable[[ReadingBackend], None], backend: ReadingBackend
+) -> Callable[[str], None]:
+    """A shared reading command as a plain-mode command (it takes no value)."""
+    return lambda _arg: run(backend)
 
 
 def _typed(key: str) -> str:

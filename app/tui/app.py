@@ -18,14 +18,28 @@ from textual.widget import Widget
 from textual.widgets import Input
 
 from app.errors import BadInput
-from app.tui import keymap
+from app.tui import commands, keymap
 from app.tui.announcer import Announcer
-from app.tui.backend import EventKind, ReadingBackend, ReadingEvent
+from app.tui.backend import (
+    SPEED_STEP_WPM,
+    CalibrationHost,
+    EventKind,
+    ReadingBackend,
+    ReadingEvent,
+)
+from app.tui.calibration import CalibrationOutcome, GuidedCalibration, finish
 from app.tui.clinician import PinCheck
-from app.tui.messages import Notice, SettingChanged, StateChanged
+from app.tui.messages import (
+    CalibrationFinished,
+    CalibrationPrompt,
+    Notice,
+    SettingChanged,
+    StateChanged,
+)
 from app.tui.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
 from app.tui.profiles import ProfileSource, TuiProfile
 from app.tui.screens.base import FingerEyeScreen
+from app.tui.screens.calibration import CalibrationScreen
 from app.tui.screens.clinician import ClinicianPinScreen
 from app.tui.screens.comfort import ComfortScreen
 from app.tui.screens.help import HelpScreen
@@ -109,6 +123,8 @@ class FingerEyeApp(App[int]):
         self._spoke_title = False
         self._held_news: list[str] = []
         self._stop_reading = threading.Event()
+        self.calibration: GuidedCalibration | None = None
+        self.calibration_present_s = 0.5  # each stimulus of a guided calibration
         self._unsubscribe = backend.subscribe(self._on_backend_event)
 
     def _on_backend_event(self, event: ReadingEvent) -> None:
@@ -138,6 +154,7 @@ class FingerEyeApp(App[int]):
         self._stop_reading.set()
 
     def on_unmount(self) -> None:
+        self.cancel_calibration()
         if self.voice is not None:
             self.voice.close()
         self.stop_reading()
@@ -145,6 +162,7 @@ class FingerEyeApp(App[int]):
         self.announcer.close()
 
     def action_quit_app(self) -> None:
+        self.cancel_calibration()
         self.stop_reading()
         self.announcer.silence()
         self.exit(0)
@@ -214,7 +232,13 @@ class FingerEyeApp(App[int]):
         screen = self.screen
         title = screen.spoken_title() if isinstance(screen, FingerEyeScreen) else ""
         focused = spoken_for(screen.focused) if screen.focused else "nothing focused"
-        self.announce(f"{title}. {focused}. {self.backend.state().position_label}")
+        run = self.calibration
+        where = (
+            f"guided calibration running, trial {run.trial_number}"
+            if run is not None
+            else self.backend.state().position_label
+        )
+        self.announce(f"{title}. {focused}. {where}")
 
     def action_toggle_self_voicing(self) -> None:
         if self.announcer.enabled:
@@ -256,39 +280,15 @@ class FingerEyeApp(App[int]):
     def action_emergency_stop(self) -> None:
         self.backend.emergency_stop()
 
-    def action_toggle_play(self) -> None:
-        st = self.backend.state()
-        if st.playing:
-            self.backend.pause()
-        else:
-            self.backend.start()
-
-    def action_command(self, name: str) -> None:
-        getattr(self.backend, name)()
-
-    def action_next_mode(self, step: int = 1) -> None:
-        mode = self.backend.state().mode
-        for _ in range(step % 3):
-            mode = mode.next()
-        self.backend.set_mode(mode)
+    def action_command(self, command_id: str) -> None:
+        """A reading key: the shared command table's entry (the plain mode uses it too)."""
+        commands.READING[command_id](self.backend)
 
     def action_level(self, level: int) -> None:
-        if self.answer_comfort(str(level)):
-            return  # 1-5 answer the comfort question while it waits
-        self.backend.set_intensity(self.backend.state().limit_ma * level / 10)
-
-    def answer_comfort(self, text: str, via: str = "key") -> bool:
-        """Give a comfort rating to the backend when it asked for one (not every backend does)."""
-        if self.backend.state().question != "comfort":
-            return False
-        answer = getattr(self.backend, "answer_comfort", None)
-        return bool(callable(answer) and answer(text, via))
+        commands.digit(self.backend, level)  # 1-5 answer a waiting comfort question
 
     def action_push_to_talk(self) -> None:
-        if self.voice is None:
-            self.announce("voice control is off in this run")
-            return
-        problem = self.voice.push_to_talk()
+        problem = commands.push_to_talk(self.voice)
         if problem:
             self.announce(problem)
         # Listening: the app keeps quiet so the microphone hears the user, not the app.
@@ -308,33 +308,21 @@ class FingerEyeApp(App[int]):
         self.announce("Control C does not quit: press Control Q to quit")
         super().action_help_quit()
 
-    def action_speed(self, delta_wpm: int) -> None:
-        self.backend.set_speed(self.backend.state().speed_wpm + delta_wpm)
-
     def on_button_pressed(self, event: Any) -> None:
-        button_id = event.button.id
-        actions = {
-            "play": self.action_toggle_play,
-            "repeat": self.backend.repeat,
-            "spell": self.backend.spell,
-            "previous": self.backend.previous,
-            "next": self.backend.next,
-            "next_line": self.backend.next_line,
-            "emergency": self.action_emergency_stop,
-        }
-        if button_id in actions:
-            actions[button_id]()
+        command_id = commands.BUTTONS.get(event.button.id)
+        if command_id is not None:
+            commands.READING[command_id](self.backend)
 
     def on_setting_changed(self, message: SettingChanged) -> None:
         st = self.backend.state()
         if message.setting_id == "mode":
             if message.step:
-                self.action_next_mode(message.step)
+                commands.next_mode(self.backend, message.step)
             else:
                 self.announce(f"mode {st.mode.value}")
         elif message.setting_id == "speed":
             if message.step:
-                self.action_speed(10 * message.step)
+                commands.change_speed(self.backend, SPEED_STEP_WPM * message.step)
             else:
                 self.announce(speed_phrase(st))
         elif message.setting_id == "intensity":
@@ -375,25 +363,20 @@ class FingerEyeApp(App[int]):
         return self.profiles.get(self.profile_name)
 
     def use_profile(self, name: str) -> None:
-        profile = self.profiles.get(name)
-        self.profile_name = name
-        select = getattr(self.profiles, "select", None)
-        if callable(select):  # a store that remembers the device's profile starts with it
-            select(name)
+        profile = commands.use_profile(self.profiles, name, self.backend)
+        self.profile_name = profile.name
         self.draft_threshold_ma = profile.threshold_ma
         self.draft_comfort_max_ma = profile.comfort_max_ma
-        self.backend.apply(profile.reading_settings())  # its PROFILE event is announced
 
     def save_comfort(self) -> None:
-        profile = self.current_profile()
-        st = self.backend.state()
         try:
-            updated = profile.replace(
-                intensity_ma=st.intensity_ma,
-                threshold_ma=self.draft_threshold_ma,
-                comfort_max_ma=self.draft_comfort_max_ma,
+            updated = commands.save_comfort(
+                self.profiles,
+                self.profile_name,
+                self.backend,
+                self.draft_threshold_ma,
+                self.draft_comfort_max_ma,
             )
-            self.profiles.save(updated)
         except BadInput as exc:
             self.announce(f"not saved: {exc}")
             return
@@ -402,23 +385,103 @@ class FingerEyeApp(App[int]):
         self.announce(f"saved to profile {updated.name}")
 
     def save_ceilings(self, max_intensity_ma: float, max_session_minutes: int) -> str:
-        profile = self.current_profile()
-        lowered = {
-            k: min(v, max_intensity_ma)
-            for k, v in (
-                ("intensity_ma", profile.intensity_ma),
-                ("threshold_ma", profile.threshold_ma),
-                ("comfort_max_ma", profile.comfort_max_ma),
-            )
-            if v is not None
-        }
-        updated = profile.replace(
-            max_intensity_ma=max_intensity_ma, max_session_minutes=max_session_minutes, **lowered
+        # Only reachable after the PIN (the Clinician screen).
+        updated = commands.save_ceilings(
+            self.profiles, self.profile_name, max_intensity_ma, max_session_minutes
         )
-        self.profiles.save(updated, clinician=True)  # only reachable after the PIN
         self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
-        return (
-            f"saved: maximum intensity {max_intensity_ma:g} milliamps, "
-            f"maximum session {max_session_minutes} minutes"
+        return commands.ceilings_phrase(updated)
+
+    # -- the guided calibration (app/tui/calibration.py; its screen: screens/calibration.py) ----
+
+    @property
+    def calibration_running(self) -> bool:
+        return self.calibration is not None
+
+    def begin_calibration(self, method: str, electrode: int | None = None) -> None:
+        """Start a run for the profile in use (its screen is only reached after the PIN)."""
+        if self.calibration is not None:
+            self.announce("the calibration is running already")
+            return
+        backend = self.backend
+        if not isinstance(backend, CalibrationHost):
+            self.announce("guided calibration is not possible with this reading backend")
+            return
+
+        def prompt(text: str) -> None:  # the worker's thread: post_message is thread-safe
+            self.post_message(CalibrationPrompt(text, run.level_ma, run.trial_number))
+
+        run = GuidedCalibration(
+            backend,
+            self.current_profile(),
+            method,
+            electrode,
+            on_prompt=prompt,
+            present_s=self.calibration_present_s,
         )
+        self.calibration = run
+        screen = self._calibration_screen()
+        if screen is not None:
+            with contextlib.suppress(NoMatches):
+                screen.show_running()
+        where = "" if electrode is None else f", dot {electrode} alone"
+        self.announce(
+            f"guided calibration{where}, {method}, up to {run.ceiling_ma:g} milliamps."
+            " Feel the glove, then answer Y for yes or N for no. Escape cancels"
+        )
+        self._run_calibration(run)
+
+    @work(thread=True, name="guided-calibration", exit_on_error=False)
+    def _run_calibration(self, run: GuidedCalibration) -> None:
+        try:
+            outcome = run.run()
+        except Exception as exc:  # never leave the screen waiting on a run that died
+            log.exception("guided calibration failed")
+            outcome = CalibrationOutcome(
+                None, f"Guided calibration failed: {exc}; nothing was stored.", "error"
+            )
+        self.post_message(CalibrationFinished(outcome))
+
+    def answer_calibration(self, yes: bool, via: str = "key") -> None:
+        run = self.calibration
+        if run is None:
+            self.announce("no calibration is running: Start calibration begins one")
+        elif not run.answer(yes, via):
+            self.announce("wait for the question")
+
+    def cancel_calibration(self) -> None:
+        if self.calibration is not None:
+            self.calibration.cancel("cancel")
+
+    def _calibration_screen(self) -> CalibrationScreen | None:
+        for screen in self.screen_stack:
+            if isinstance(screen, CalibrationScreen):
+                return screen
+        return None
+
+    def on_calibration_prompt(self, message: CalibrationPrompt) -> None:
+        if self.calibration is None:
+            return  # a question of a run already over
+        screen = self._calibration_screen()
+        focused = False
+        if screen is not None:
+            with contextlib.suppress(NoMatches):
+                focused = screen.show_prompt(message.text, message.trial, message.level_ma)
+        if not focused:  # else the question is said as focus arrives on it
+            self.announce(message.text)
+        self.call_after_refresh(self.place_cursor)
+
+    def on_calibration_finished(self, message: CalibrationFinished) -> None:
+        self.calibration = None
+        text, profile = finish(message.outcome, self.profiles, self.profile_name, self.pin_check)
+        if profile is not None:
+            self.draft_threshold_ma = profile.threshold_ma
+            self.draft_comfort_max_ma = profile.comfort_max_ma
+            self._quiet_profile_events += 1  # said below, with the result
+            self.backend.apply(profile.reading_settings())
+        screen = self._calibration_screen()
+        if screen is not None:
+            with contextlib.suppress(NoMatches):
+                screen.show_result(text)
+        self.announce(text)
