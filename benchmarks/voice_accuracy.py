@@ -4,7 +4,8 @@ Four figures, each the count of utterances that gave exactly the expected result
 
 - ``recordings_session``: the 40 shared recordings decoded by one decoder, as the app would;
 - ``recordings_fresh``: each recording decoded by a new decoder (``fingereye voice --wav FILE``);
-- ``espeak_vocabulary``: every phrase of the vocabulary spoken by espeak-ng (one decoder);
+- ``espeak_vocabulary``: every phrase of the vocabulary spoken by espeak-ng (one decoder; the
+  answers "yes", "no", "cancel"... decoded as while a question waits, the rest as while reading);
 - ``espeak_out_of_vocabulary``: 24 non-command words and sentences, which must give nothing;
 - ``held_out_en_us``: the vocabulary and 30 *other* non-command phrases in espeak-ng's en-us
   voice, never used to choose a setting (a check that the settings were not fitted to the rest).
@@ -97,7 +98,7 @@ def _espeak(text: str, folder: Path, voice: str | None = None) -> np.ndarray:
 
 
 def _espeak_sets() -> dict[str, object]:
-    from app.voice.commands import PHRASES
+    from app.voice.commands import PHRASES, is_answer
     from app.voice.recognizer import CommandRecognizer, decode_audio
 
     rec = CommandRecognizer()
@@ -105,7 +106,7 @@ def _espeak_sets() -> dict[str, object]:
     with tempfile.TemporaryDirectory() as tmp:
         wrong, unsafe = [], []
         for phrase, action in PHRASES.items():
-            heard = decode_audio(_espeak(phrase, Path(tmp)), rec)
+            heard = decode_audio(_espeak(phrase, Path(tmp)), rec, answers=is_answer(action))
             if [h.action for h in heard] != [action]:
                 wrong.append(f"{phrase}: {[h.text for h in heard]}")
             if action.action == "stop" and any(_key(h) in RAISES for h in heard):
@@ -135,7 +136,11 @@ def _espeak_sets() -> dict[str, object]:
             if any(_key(h) in RAISES for h in heard):
                 raised.append(sentence)
         right = sum(
-            [h.action for h in decode_audio(_espeak(p, Path(tmp), "en-us"), rec)] == [a]
+            [
+                h.action
+                for h in decode_audio(_espeak(p, Path(tmp), "en-us"), rec, answers=is_answer(a))
+            ]
+            == [a]
             for p, a in PHRASES.items()
         )
         out["held_out_en_us"] = {

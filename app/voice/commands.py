@@ -190,6 +190,21 @@ def is_complete(text: str) -> bool:
     )
 
 
+def is_answer(action: VoiceAction | None) -> bool:
+    """An answer to a question ("yes", "no thanks", "cancel"): heard only while one is asked."""
+    return isinstance(action, Answer)
+
+
+def phrases(answers: bool) -> list[str]:
+    """The phrases one search listens for: every command, and the answers only if asked for.
+
+    While reading, no question is pending and an answer means nothing (the front ends ignore
+    it); in the grammar it only competes with real commands. Measured on the shared recordings:
+    a "left" of this speaker scored 0.03 behind "yes" and was heard as "yes" (docs/voice.md).
+    """
+    return sorted(p for p, action in PHRASES.items() if answers or not is_answer(action))
+
+
 def vocabulary() -> list[str]:
     """Every distinct word of every phrase, sorted."""
     return sorted({w for phrase in PHRASES for w in phrase.split()})

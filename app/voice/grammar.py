@@ -14,7 +14,7 @@ import functools
 import re
 from pathlib import Path
 
-from app.voice.commands import PHRASES, vocabulary
+from app.voice.commands import phrases, vocabulary
 
 # Accent variants measured on real speakers, in cmudict's phone set. "three" said as "s-ree"
 # (a common realisation for speakers whose first language has no "th") was heard as "slower" or
@@ -104,9 +104,13 @@ def garbage_words() -> tuple[str, ...]:
     return tuple(chosen)
 
 
-def jsgf() -> str:
-    """The grammar: one command phrase or one garbage word per utterance."""
-    commands = " | ".join(sorted(PHRASES))
+def jsgf(answers: bool = True) -> str:
+    """The grammar: one command phrase or one garbage word per utterance.
+
+    ``answers=False`` leaves out "yes", "no" and the other answers (the grammar while no question
+    is asked). The garbage words are the same in both, so rejection does not change with it.
+    """
+    commands = " | ".join(phrases(answers))
     garbage = " | ".join(garbage_words())
     return (
         "#JSGF V1.0;\n"

@@ -14,13 +14,19 @@ The costs of mistakes are not symmetric, and the decision says so:
   the utterance is heard as "stop": a false stop is harmless, a missed one is not. On the shared
   recordings "stop" and "go" were within 0.01 of each other on the misheard files.
 
-A fresh decoder's first utterance: pocketsphinx normalises the cepstral mean (CMN) with a
-running estimate that starts from the model's generic one, far from a real microphone's (c0 40
-against ~68 on the shared recordings), so the first utterance used to be weaker: one per process,
-3 of the 4 "stop" files were heard as "go". The first utterance is therefore decoded twice: once
-to adapt the estimate to it, then for real; later ones go on from the running estimate (priming
-every utterance was measured too: no more accurate, and it doubled the decoding time). The
-adaptation pass searches a one-word grammar: the same CMN afterwards, ~9 ms instead of ~32.
+Answers ("yes", "no", "cancel") are in the search only while the app waits for one
+(``decode(..., answers=True)``): while reading they mean nothing, and in the grammar they only
+competed with real commands (a real "left" was heard as "yes"; docs/voice.md).
+
+A fresh decoder's first utterance: the model's front end removes stationary noise
+(``-remove_noise yes`` in its feat.params) with noise statistics that persist from one utterance
+to the next and, in a new decoder, start from the utterance's first frame. (The cepstral mean is
+*batch*, computed from each utterance alone, so it carries nothing over; measured: with noise
+removal off, decoding the same audio twice gives exactly the same scores, with it on it does
+not.) A first utterance is therefore decoded twice: once so that the noise statistics follow
+its audio, then for real; later ones go on from the statistics the previous ones left. Priming
+every utterance was measured too: no more accurate, and it doubled the decoding time. The
+adaptation pass searches a one-word grammar: the same front end afterwards, ~9 ms instead of ~32.
 The dither is the same for every utterance, so a decision does not change from run to run.
 """
 
@@ -67,7 +73,10 @@ RAISE_MARGIN = -0.05
 STOP_PREFERENCE = 0.03
 NBEST = 40
 PRIMING_GRAMMAR = "#JSGF V1.0;\ngrammar prime;\npublic <word> = stop;\n"
-MAX_HMMS_PER_FRAME = 1000
+MAX_HMMS_PER_FRAME = 600
+# the two searches: the reading one, and the one while a yes/no question waits
+READING_SEARCH = "commands"
+ANSWER_SEARCH = "answers"
 # Real microphones never deliver exact zeros; digital silence (synthesised speech, a muted
 # channel) drives the log filter-bank to its floor and confuses the acoustic model.
 DITHER_RMS = 30.0
@@ -133,8 +142,9 @@ class CommandRecognizer:
                 dict=dict_path,
                 loglevel="FATAL",
                 # a cap on active HMMs per frame bounds the decoding time (a Raspberry Pi has
-                # little to spare); measured: 2,000 kept the accuracy, 74 → 48 ms each; 1,000
-                # keeps every figure of benchmarks.voice_accuracy, 62 → 45 ms CPU here
+                # little to spare, and the decode after the pause is part of the latency);
+                # measured: 2,000 kept the accuracy, 74 → 48 ms each; 1,000, 62 → 45 ms; 600
+                # keeps the 40 recordings, 45 → 40 ms CPU here (docs/voice.md)
                 maxhmmpf=MAX_HMMS_PER_FRAME,
             )
             self._decoder = Decoder(config)
@@ -143,33 +153,36 @@ class CommandRecognizer:
         finally:
             with contextlib.suppress(OSError):
                 os.remove(dict_path)
-        self._decoder.add_jsgf_string("commands", grammar.jsgf())
-        # a one-word grammar for the CMN adaptation pass: the same features, so the same CMN
-        # estimate afterwards (checked), at a quarter of the search time (9 against 32 ms here)
+        self._decoder.add_jsgf_string(READING_SEARCH, grammar.jsgf(answers=False))
+        self._decoder.add_jsgf_string(ANSWER_SEARCH, grammar.jsgf(answers=True))
+        # a one-word grammar for the adaptation pass: the same front end, so the same noise
+        # statistics afterwards (checked), at a quarter of the search time (9 against 32 ms)
         self._decoder.add_jsgf_string("prime", PRIMING_GRAMMAR)
-        self._decoder.activate_search("commands")
-        self._cmn_adapted = False
+        self._decoder.activate_search(READING_SEARCH)
+        self._noise_adapted = False  # the noise statistics have followed a first utterance
 
-    def decode(self, samples: np.ndarray) -> Decision:
+    def decode(self, samples: np.ndarray, answers: bool = False) -> Decision:
         """Decide on one whole utterance of 16 kHz int16 audio.
 
-        The utterance is decoded at once rather than streamed while it is spoken: measured on the
-        shared recordings, streaming misheard half of them. The listener hides the decoding
-        time by starting it at the first pause (see :mod:`app.voice.listener`).
+        ``answers``: a yes/no question waits, so "yes", "no" and "cancel" are listened for too.
+        The utterance is decoded at once rather than streamed while it is spoken: the model's
+        cepstral mean is per utterance (batch), and streaming (a running mean) measured worse:
+        half of the recordings with the model's initial mean, 37-39 of 40 with one measured on
+        them. The listener hides most of the decoding time by starting it at the first pause.
         """
         if not len(samples):
             return Decision(None, None, math.inf, None)
         data = self._dithered(samples)
         raw = data.tobytes()
         with self._lock:
-            if not self._cmn_adapted:
-                # the first utterance: adapt the CMN estimate to it before deciding on it
+            if not self._noise_adapted:
+                # the first utterance: let the noise statistics follow it before deciding on it
                 self._decoder.activate_search("prime")
                 self._decoder.start_utt()
                 self._decoder.process_raw(raw, False, True)
                 self._decoder.end_utt()
-                self._decoder.activate_search("commands")
-                self._cmn_adapted = True
+                self._noise_adapted = True
+            self._decoder.activate_search(ANSWER_SEARCH if answers else READING_SEARCH)
             self._decoder.start_utt()
             self._decoder.process_raw(raw, False, True)
             self._decoder.end_utt()
@@ -242,15 +255,19 @@ def decode_audio(
     recognizer: CommandRecognizer | None = None,
     endpointer: Endpointer | None = None,
     block: int = 320,
+    answers: bool = False,
 ) -> list[Heard]:
-    """Every command in a 16 kHz int16 recording, through the same path as live listening."""
+    """Every command in a 16 kHz int16 recording, through the same path as live listening.
+
+    ``answers``: decode as while a yes/no question waits ("yes", "no", "cancel" heard too).
+    """
     rec = recognizer or CommandRecognizer()
     ep = endpointer or Endpointer()
     heard: list[Heard] = []
     blocks: Iterable[np.ndarray] = (samples[i : i + block] for i in range(0, len(samples), block))
     for chunk in blocks:
-        heard.extend(_handle(ep.push(chunk), rec))
-    heard.extend(_handle(ep.flush(), rec))
+        heard.extend(_handle(ep.push(chunk), rec, answers))
+    heard.extend(_handle(ep.flush(), rec, answers))
     return heard
 
 
@@ -260,7 +277,7 @@ def utterance_audio(event: SpeechEnded) -> np.ndarray:
     return audio if event.paused_samples is None else audio[: event.paused_samples]
 
 
-def _handle(events: list[Event], rec: CommandRecognizer) -> list[Heard]:
+def _handle(events: list[Event], rec: CommandRecognizer, answers: bool) -> list[Heard]:
     out = []
     for event in events:
         if not isinstance(event, SpeechEnded):
@@ -269,7 +286,7 @@ def _handle(events: list[Event], rec: CommandRecognizer) -> list[Heard]:
         if not utt.samples:
             continue
         # the same audio the live listener decodes: up to the last pause
-        decision = rec.decode(utterance_audio(event))
+        decision = rec.decode(utterance_audio(event), answers)
         if decision.action is not None and decision.text is not None:
             out.append(
                 Heard(decision.text, decision.action, utt.start_s, utt.end_s, decision.margin)
