@@ -18,6 +18,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--wav", metavar="FILE", required=True,
         help="a WAV file (any rate, mono or stereo) or .raw (16 kHz signed 16-bit mono)",
     )  # fmt: skip
+    p.add_argument(
+        "--answers", action="store_true",
+        help="decode as while a yes/no question waits (also hear yes, no, cancel)",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(handler=run)
 
@@ -52,7 +56,7 @@ def run(args: argparse.Namespace) -> ExitCode:
         recognizer = CommandRecognizer()
     except VoiceError as exc:
         raise MissingDependency(str(exc)) from exc
-    heard = decode_audio(samples, recognizer)
+    heard = decode_audio(samples, recognizer, answers=args.answers)
     if args.json:
         emit_json({"commands": [h.as_json() for h in heard]})
     elif not heard:

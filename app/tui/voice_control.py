@@ -80,7 +80,7 @@ def act_on(backend: ReadingBackend, action: vc.VoiceAction, via: str = "voice") 
 
 
 class Recognizer(Protocol):
-    def decode(self, samples: np.ndarray) -> Decision: ...
+    def decode(self, samples: np.ndarray, answers: bool = False) -> Decision: ...
 
 
 def prepare_voice(enabled: bool = True) -> tuple[AudioSource, Recognizer | None]:

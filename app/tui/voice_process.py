@@ -35,13 +35,14 @@ def _serve(conn: Connection) -> None:
     conn.send(("ready", None))
     while True:
         try:
-            samples = conn.recv()
+            request = conn.recv()
         except (EOFError, OSError):
             return
-        if samples is None:
+        if request is None:
             return
+        samples, answers = request
         try:
-            conn.send(("ok", recognizer.decode(samples)))
+            conn.send(("ok", recognizer.decode(samples, answers)))
         except Exception as exc:  # one bad utterance must not end voice control
             conn.send(("error", str(exc)))
 
@@ -73,10 +74,10 @@ class ProcessRecognizer:
             raise RuntimeError(f"the voice recogniser could not start: {detail}")
         self._ready = True
 
-    def decode(self, samples: np.ndarray) -> Decision:
+    def decode(self, samples: np.ndarray, answers: bool = False) -> Decision:
         with self._lock:  # the listener may ask twice at once (a speculative decode)
             self._wait_ready()
-            self._conn.send(np.asarray(samples, dtype=np.int16))
+            self._conn.send((np.asarray(samples, dtype=np.int16), answers))
             status, result = self._conn.recv()
         if status != "ok":
             raise RuntimeError(f"voice decoding failed: {result}")

@@ -9,6 +9,8 @@ voice activity detector finds is a candidate command).
 It is delivered first (``on_command`` before anything else), then the speech output is silenced
 and the confirmation spoken. While the app speaks, every other command is ignored: the microphone
 hears the app's own voice, and its echo must not steer it.
+Answers ("yes", "no", "cancel") are listened for only while :meth:`VoiceListener.expect_answer`
+says a question waits; otherwise they are not in the search at all (see the recogniser).
 No Textual here; the TUI passes callbacks that post its messages.
 """
 
@@ -19,6 +21,9 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
 
 from app.voice.commands import VoiceAction, is_complete
 from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechPaused, SpeechStarted
@@ -29,6 +34,28 @@ from drivers.speech.base import SpeechOutput
 log = logging.getLogger(__name__)
 
 CommandCallback = Callable[[Heard], None]
+
+
+@dataclass(frozen=True)
+class DecodeTiming:
+    """When the decode behind a delivered command ran (monotonic s) and its CPU time here.
+
+    ``cpu_ms`` is this process's thread CPU time: with a recogniser in another process
+    (:class:`app.tui.voice_process.ProcessRecognizer`) it is only the waiting on the pipe.
+    """
+
+    started_at: float
+    finished_at: float
+    cpu_ms: float
+
+
+def _timed(
+    decode: Callable[[np.ndarray, bool], Decision], audio: np.ndarray, answers: bool
+) -> tuple[Decision, DecodeTiming]:
+    started, cpu = time.monotonic(), time.thread_time()
+    decision = decode(audio, answers)
+    timing = DecodeTiming(started, time.monotonic(), (time.thread_time() - cpu) * 1000)
+    return decision, timing
 
 
 class VoiceListener:
@@ -57,6 +84,8 @@ class VoiceListener:
         self.heard: list[Heard] = []  # every command delivered, for logs and tests
         self.ignored: list[Heard] = []  # recognised but not acted on (echo, key not pressed)
         self.delivered_at: list[float] = []  # monotonic time of each on_command call
+        self.decode_timings: list[DecodeTiming] = []  # the decode behind each delivered command
+        self.answers_expected = False
         self._window_until = 0.0
         self._cut = threading.Event()
         self._stop = threading.Event()
@@ -64,7 +93,7 @@ class VoiceListener:
         # Decoding starts at a pause, on this worker, while the end-of-speech hang-over runs;
         # when the pause turns out to be the end, the answer is (nearly) ready.
         self._decoder_pool = ThreadPoolExecutor(1, thread_name_prefix="voice-decode")
-        self._speculation: tuple[int, Future[Decision]] | None = None
+        self._speculation: tuple[int, Future[tuple[Decision, DecodeTiming]]] | None = None
         # a pause this long ends the utterance when the decode at the pause is a complete
         # command ("stop", "next", "five"); anything else waits for the endpointer's hang-over,
         # so "go ... up" and "braille ... and audio" are not cut after their first word
@@ -100,6 +129,10 @@ class VoiceListener:
 
     def set_always_listening(self, on: bool) -> None:
         self.always_listening = on
+
+    def expect_answer(self, on: bool = True) -> None:
+        """A yes/no question waits (on) or is answered (off): "yes", "no", "cancel" are heard."""
+        self.answers_expected = on
 
     @property
     def window_open(self) -> bool:
@@ -142,7 +175,7 @@ class VoiceListener:
         future = self._speculation[1]
         if future.cancelled():  # closing
             return
-        decision = future.result()
+        decision, _ = future.result()
         if decision.action is not None and decision.text and is_complete(decision.text):
             self._events(ep.end_pause())
 
@@ -161,7 +194,8 @@ class VoiceListener:
                 if self._speculation is not None:
                     self._speculation[1].cancel()
                 audio = event.audio
-                self._speculation = (len(audio), self._decoder_pool.submit(rec.decode, audio))
+                job = self._decoder_pool.submit(_timed, rec.decode, audio, self.answers_expected)
+                self._speculation = (len(audio), job)
                 self._judged = False
             else:
                 utt = event.utterance
@@ -170,19 +204,18 @@ class VoiceListener:
                     continue
                 audio = utterance_audio(event)
                 if speculation is not None and speculation[0] == len(audio):
-                    decision = speculation[1].result()
+                    decision, timing = speculation[1].result()
                 else:  # speech resumed after the pause, or the utterance was cut
-                    decision = rec.decode(audio)
+                    decision, timing = _timed(rec.decode, audio, self.answers_expected)
                 if decision.action is None or decision.text is None:
                     continue
-                self._deliver(
-                    Heard(decision.text, decision.action, utt.start_s, utt.end_s, decision.margin)
-                )
+                heard = Heard(decision.text, decision.action, utt.start_s, utt.end_s, decision.margin)
+                self._deliver(heard, timing)
 
     def _speaking(self) -> bool:
         return self.speech is not None and not self.speech.wait(0)
 
-    def _deliver(self, heard: Heard) -> None:
+    def _deliver(self, heard: Heard, timing: DecodeTiming) -> None:
         action = heard.action
         if not action.priority and (self._speaking() or not self.window_open):
             self.ignored.append(heard)
@@ -191,6 +224,7 @@ class VoiceListener:
             self._window_until = 0.0  # one utterance per press
         self.heard.append(heard)
         self.delivered_at.append(time.monotonic())
+        self.decode_timings.append(timing)
         self.on_command(heard)  # first: an emergency stop reaches the glove before anything
         if self.speech is not None:
             if action.priority:

@@ -88,3 +88,17 @@ def test_ending_at_the_pause_gives_the_utterance_the_hang_over_would() -> None:
     assert cut.paused_samples == full.paused_samples
     assert not ep.in_speech and ep.silence_s == 0.0
     assert ep.end_pause() == []  # nothing to end outside an utterance
+
+
+def test_answers_are_only_in_the_grammar_asked_for() -> None:
+    from app.voice.commands import is_answer, phrases
+
+    answers = {p for p, a in PHRASES.items() if is_answer(a)}
+    assert answers == {"yes", "yes please", "no", "no thanks", "cancel"}
+    assert set(phrases(answers=True)) == set(PHRASES)
+    assert set(phrases(answers=False)) == set(PHRASES) - answers
+    reading = grammar.jsgf(answers=False).split("<command> =")[1].split(";")[0]
+    assert "yes" not in reading and "cancel" not in reading and "| no |" not in f"| {reading} |"
+    assert "left" in reading and "stop" in reading
+    # the garbage words are the same in both, so rejection does not move with the question
+    assert grammar.jsgf(answers=False).split("<garbage>")[1] == grammar.jsgf().split("<garbage>")[1]

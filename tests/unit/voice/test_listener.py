@@ -149,7 +149,7 @@ class FixedRecognizer(CommandRecognizer):
         self.text = text
         self.decoded: list[int] = []
 
-    def decode(self, samples: np.ndarray) -> Decision:
+    def decode(self, samples: np.ndarray, answers: bool = False) -> Decision:
         self.decoded.append(len(samples))
         return Decision(self.text, action_for(self.text), -1.0, None)
 

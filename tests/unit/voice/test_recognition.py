@@ -9,12 +9,14 @@ import pytest
 
 from app.voice.commands import (
     PHRASES,
+    Answer,
     EmergencyStop,
     IntensityLevel,
     IntensityStep,
     Navigate,
     Resume,
     SetOutputMode,
+    is_answer,
 )
 from app.voice.recognizer import CommandRecognizer, decode_audio, raises_or_resumes
 from tests.conftest import DATA
@@ -23,10 +25,9 @@ from tests.unit.voice.conftest import read_wav
 COMMANDS = DATA / "speech" / "commands"
 RECORDINGS = sorted(COMMANDS.glob("*/*.wav"))
 # Measured misrecognitions of this accented, clipped speaker (docs/voice.md). Strict: if one
-# starts passing, the test says so and the entry must go.
-KNOWN_MISSES = {
-    "left/audio_05-09-12-47-14-469bjhey9vx.wav": "heard as 'yes'",
-}
+# starts passing, the test says so and the entry must go. (Empty since answers left the reading
+# grammar: "left/...469bjhey9vx" had been heard as "yes".)
+KNOWN_MISSES: dict[str, str] = {}
 STOPS = sorted((COMMANDS / "stop").glob("*.wav"))
 EXPECTED = {
     "stop": EmergencyStop(),
@@ -63,12 +64,37 @@ def test_each_real_recording_decodes_to_its_word(path: Path, recognizer: Command
     assert 0.0 <= heard[0].start_s < heard[0].end_s <= len(read_wav(path)) / 16000 + 0.01
 
 
-@pytest.mark.parametrize("path", STOPS, ids=[p.name for p in STOPS])
-def test_a_fresh_decoder_hears_stop_as_stop(path: Path) -> None:
-    # as `fingereye voice --wav FILE` does: a new decoder for the one utterance (3 of these 4
-    # were heard as "go" before the first utterance adapted the decoder's CMN to itself)
+@pytest.mark.parametrize("path", [_param(p) for p in RECORDINGS])
+def test_a_fresh_decoder_hears_each_real_recording(path: Path) -> None:
+    # as `fingereye voice --wav FILE` does: a new decoder for the one utterance (3 of the 4
+    # "stop" files were heard as "go" before a first utterance primed the noise statistics,
+    # and two "left" as "yes" while answers were in the reading grammar)
     heard = decode_audio(read_wav(path), CommandRecognizer())
+    assert [(h.text, h.action) for h in heard] == [(path.parent.name, EXPECTED[path.parent.name])]
+
+
+def test_answers_are_heard_only_while_a_question_waits(
+    espeak,
+    tts_recognizer: CommandRecognizer,  # type: ignore[no-untyped-def]
+) -> None:
+    for phrase, yes in (("yes", True), ("no", False), ("cancel", False)):
+        audio = espeak(phrase)
+        asked = decode_audio(audio, tts_recognizer, answers=True)
+        assert [h.action for h in asked] == [Answer(yes)], (phrase, asked)
+        reading = decode_audio(audio, tts_recognizer)
+        assert not any(isinstance(h.action, Answer) for h in reading), (phrase, reading)
+    # and the commands stay heard while a question waits
+    heard = decode_audio(espeak("stop"), tts_recognizer, answers=True)
     assert [h.action for h in heard] == [EmergencyStop()]
+
+
+def test_a_real_left_is_not_taken_for_an_answer_while_reading(
+    recognizer: CommandRecognizer,
+) -> None:
+    # the recording that was heard as "yes" (0.03 behind it in the n-best) is "left" while
+    # reading; with a question waiting "yes" is in the search again and may still win there
+    path = COMMANDS / "left" / "audio_05-09-12-47-14-469bjhey9vx.wav"
+    assert [h.text for h in decode_audio(read_wav(path), recognizer)] == ["left"]
 
 
 def test_a_decision_is_the_same_every_time(recognizer: CommandRecognizer) -> None:
@@ -108,8 +134,6 @@ def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
                 strict=True, reason="espeak-ng's 'up' misses the stricter margin for raising"
             ),
         ),
-        ("no", PHRASES["no"]),
-        ("yes", PHRASES["yes"]),
         ("weaker", IntensityStep(-1)),
         ("stronger", IntensityStep(+1)),
         ("braille", SetOutputMode("braille")),
@@ -141,7 +165,7 @@ def test_most_of_the_vocabulary_is_understood_from_espeak(
     tts_recognizer: CommandRecognizer,  # type: ignore[no-untyped-def]
 ) -> None:
     right = sum(
-        [h.action for h in decode_audio(espeak(p), tts_recognizer)] == [a]
+        [h.action for h in decode_audio(espeak(p), tts_recognizer, answers=is_answer(a))] == [a]
         for p, a in PHRASES.items()
     )
     # measured 79 of 102 (docs/voice.md; 85 before the stricter margin for raising commands);
