@@ -52,7 +52,7 @@ def _espeak(text: str, folder: Path) -> np.ndarray:
     return _read(path)
 
 
-def _measure(clips: list[np.ndarray], exact: bool) -> dict[str, object]:
+def _measure(clips: list[np.ndarray], exact: bool, answers: bool = False) -> dict[str, object]:
     from app.voice.listener import VoiceListener
     from drivers.audio_in import ArraySource
 
@@ -74,11 +74,13 @@ def _measure(clips: list[np.ndarray], exact: bool) -> dict[str, object]:
         heard_at_sample.append(source.position)
 
     listener = VoiceListener(source, on_command, always_listening=True)
+    listener.expect_answer(answers)  # "yes" and "no" are only heard while a question waits
     listener.start()
     listener.join(len(stream) / 16000 + 10)
     listener.close()
     assert source.started_at is not None
-    latencies, waits = [], []
+    timings = listener.decode_timings  # one per delivered command, in order
+    latencies, waits, after_ms, after_cpu_ms = [], [], [], []
     for i, end in enumerate(ends):
         t_end = source.started_at + end / 16000
         t_next = source.started_at + (ends[i + 1] if i + 1 < len(ends) else len(stream)) / 16000
@@ -86,6 +88,13 @@ def _measure(clips: list[np.ndarray], exact: bool) -> dict[str, object]:
         if hits:
             latencies.append((called[hits[0]][0] - t_end) * 1000)
             waits.append((heard_at_sample[hits[0]] - end) / 16)
+            timing = timings[hits[0]]
+            # the decode's wall time after the end of speech, and its CPU time scaled to that
+            # share of its run (the decode runs on one thread, so CPU <= wall)
+            wall = max(1e-9, timing.finished_at - timing.started_at)
+            after = max(0.0, timing.finished_at - max(timing.started_at, t_end))
+            after_ms.append(after * 1000)
+            after_cpu_ms.append(timing.cpu_ms * after / wall)
     lat = np.array(latencies) if latencies else np.array([np.nan])
     return {
         "commands": len(clips),
@@ -99,6 +108,15 @@ def _measure(clips: list[np.ndarray], exact: bool) -> dict[str, object]:
         # and block granularity, 20 ms): the part of the latency that does not depend on load
         "audio_waited_median_ms": round(float(np.median(waits)), 1) if waits else None,
         "audio_waited_ms": [round(v, 1) for v in waits],
+        # the decode behind each command: its wall time after the end of speech, and the CPU
+        # share of it (load inflates the wall time, not the CPU time)
+        "decode_after_end_median_ms": round(float(np.median(after_ms)), 1) if after_ms else None,
+        "decode_cpu_after_end_median_ms": (
+            round(float(np.median(after_cpu_ms)), 1) if after_cpu_ms else None
+        ),
+        "decode_cpu_median_ms": (
+            round(float(np.median([t.cpu_ms for t in timings])), 1) if timings else None
+        ),
         "heard": [text for _, text in called],
     }
 
@@ -111,7 +129,7 @@ def main() -> dict:
     if shutil.which("espeak-ng"):
         with tempfile.TemporaryDirectory() as tmp:
             clips = [_espeak(p, Path(tmp)) for p in PHRASES]
-        result["espeak"] = _measure(clips, True)
+        result["espeak"] = _measure(clips, True, answers=True)
     return result
 
 
