@@ -209,7 +209,9 @@ class VoiceListener:
                     decision, timing = _timed(rec.decode, audio, self.answers_expected)
                 if decision.action is None or decision.text is None:
                     continue
-                heard = Heard(decision.text, decision.action, utt.start_s, utt.end_s, decision.margin)
+                heard = Heard(
+                    decision.text, decision.action, utt.start_s, utt.end_s, decision.margin
+                )
                 self._deliver(heard, timing)
 
     def _speaking(self) -> bool:

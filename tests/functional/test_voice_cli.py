@@ -1,5 +1,10 @@
 from __future__ import annotations
 
+import shutil
+import subprocess
+
+import pytest
+
 from tests.cli_helpers import fingereye
 from tests.conftest import DATA
 
@@ -28,3 +33,18 @@ def test_voice_bad_input_is_one_line(tmp_path) -> None:  # type: ignore[no-untyp
     r = fingereye("voice", "--wav", str(bad))
     assert r.code == 5 and r.err.startswith("fingereye: ") and "Traceback" not in r.err
     assert fingereye("voice", "--wav", str(tmp_path / "missing.wav")).code == 5
+
+
+def test_voice_answers_only_when_asked_for(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    if shutil.which("espeak-ng") is None:
+        pytest.skip("espeak-ng is not installed")
+    wav = tmp_path / "yes.wav"
+    subprocess.run(["espeak-ng", "-w", str(wav), "yes"], check=True, timeout=30)
+    asked = fingereye("voice", "--wav", str(wav), "--answers", "--json")
+    assert asked.code == 0, asked.err
+    assert [(c["text"], c["command"], c["args"]) for c in asked.json()["commands"]] == [
+        ("yes", "answer", {"yes": True})
+    ]
+    reading = fingereye("voice", "--wav", str(wav), "--json")
+    assert reading.code == 0, reading.err
+    assert all(c["command"] != "answer" for c in reading.json()["commands"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 
@@ -148,9 +149,11 @@ class FixedRecognizer(CommandRecognizer):
     def __init__(self, text: str) -> None:
         self.text = text
         self.decoded: list[int] = []
+        self.answers: list[bool] = []
 
     def decode(self, samples: np.ndarray, answers: bool = False) -> Decision:
         self.decoded.append(len(samples))
+        self.answers.append(answers)
         return Decision(self.text, action_for(self.text), -1.0, None)
 
 
@@ -168,3 +171,52 @@ def test_a_command_that_starts_a_longer_phrase_waits_for_the_whole_hang_over() -
     # "go" may be the start of "go up" or "go back": the same 90 ms pause does not end it
     got, _, _ = run(_two_words_90_ms_apart(), FixedRecognizer("go"), always_listening=True)
     assert [h.text for h in got] == ["go"]
+
+
+def test_answers_are_listened_for_only_while_a_question_waits(
+    espeak,
+    tts_recognizer: CommandRecognizer,  # type: ignore[no-untyped-def]
+) -> None:
+    from app.voice.commands import Answer
+
+    yes = espeak("yes")
+    got, _, listener = run(yes, tts_recognizer, always_listening=True)
+    assert not any(isinstance(h.action, Answer) for h in got)
+    asked: list[Heard] = []
+    listener = VoiceListener(
+        ArraySource(yes, realtime=False), asked.append, recognizer=tts_recognizer,
+        always_listening=True,
+    )  # fmt: skip
+    listener.expect_answer()
+    listener.start()
+    listener.join(30)
+    listener.close()
+    assert [h.action for h in asked] == [Answer(True)]
+    assert listener.answers_expected
+
+
+def test_each_decode_is_asked_for_the_current_question_state() -> None:
+    fixed = FixedRecognizer("next")
+    listener = VoiceListener(
+        ArraySource(_two_words_90_ms_apart(), realtime=False), lambda h: None,
+        recognizer=fixed, always_listening=True,
+    )  # fmt: skip
+    listener.expect_answer(True)
+    listener.start()
+    listener.join(30)
+    listener.close()
+    assert fixed.answers and all(fixed.answers)
+    fixed = FixedRecognizer("next")
+    run(_two_words_90_ms_apart(), fixed, always_listening=True)
+    assert fixed.answers and not any(fixed.answers)
+
+
+def test_each_delivered_command_has_the_timing_of_its_decode(
+    recognizer: CommandRecognizer,
+) -> None:
+    before = time.monotonic()
+    got, _, listener = run(np.concatenate([RIGHT, GAP, FIVE]), recognizer, always_listening=True)
+    assert len(got) == 2 and len(listener.decode_timings) == 2
+    for timing, delivered in zip(listener.decode_timings, listener.delivered_at, strict=True):
+        assert before <= timing.started_at <= timing.finished_at <= delivered
+        assert 0.0 < timing.cpu_ms < 2000.0  # a real decode ran on the worker (not zero)

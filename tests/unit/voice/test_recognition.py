@@ -131,7 +131,8 @@ def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
             "up",
             IntensityStep(+1),
             marks=pytest.mark.xfail(
-                strict=True, reason="espeak-ng's 'up' misses the stricter margin for raising"
+                strict=True,
+                reason="espeak-ng's 'up' misses the stricter margin for raising (or is 'both')",
             ),
         ),
         ("weaker", IntensityStep(-1)),
