@@ -102,3 +102,32 @@ def test_answers_are_only_in_the_grammar_asked_for() -> None:
     assert "left" in reading and "stop" in reading
     # the garbage words are the same in both, so rejection does not move with the question
     assert grammar.jsgf(answers=False).split("<garbage>")[1] == grammar.jsgf().split("<garbage>")[1]
+
+
+def _room_noise(like: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Noise with the spectrum and level of a recording's first 200 ms (before the speaker)."""
+    lead = like[:3200].astype(np.float64)
+    lead -= lead.mean()
+    shape = np.abs(np.fft.rfft(lead * np.hanning(len(lead))))
+    white = np.fft.rfft(rng.normal(0, 1, n))
+    bins = np.interp(np.linspace(0, 1, len(white)), np.linspace(0, 1, len(shape)), shape)
+    noise = np.fft.irfft(white * bins, n)
+    return noise * (lead.std() / max(noise.std(), 1e-9))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known limit (docs/voice.md): in a loud room the detector takes the noise for speech "
+    "and a floor learnt from its non-speech frames never reaches the room, so the utterance "
+    "runs on to the 4 s limit",
+)
+def test_in_a_loud_room_an_utterance_ends_soon_after_the_word() -> None:
+    # the recording's own room noise (~20 dB below the speech) before and after it, as in a
+    # room whose noise goes on between commands
+    word = read_wav(DATA / "speech" / "commands" / "two" / "audio_05-08-23-05-01-055em72yk1x.wav")
+    rng = np.random.default_rng(0)
+    samples = np.concatenate([_room_noise(word, 16000, rng), word, _room_noise(word, 32000, rng)])
+    events = _events(np.clip(samples, -32768, 32767).astype(np.int16))
+    ended = [e for e in events if isinstance(e, SpeechEnded) and e.utterance.samples]
+    assert ended, "no utterance"
+    assert ended[0].utterance.end_s <= (16000 + len(word)) / 16000 + 0.5
