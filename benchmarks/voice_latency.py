@@ -4,7 +4,13 @@ Recordings are played through the microphone's simulated twin in real time (20 m
 sound card delivers them) into the always-listening :class:`VoiceListener`; the clock starts at
 the moment the last speech sample was captured and stops when ``on_command`` runs. Target:
 <= 150 ms. Two sets: the shared real recordings (end of speech: the last 10 ms frame within 25 dB
-of the loudest) and espeak-ng phrases (exact: the last non-silent sample).
+of the loudest) and espeak-ng phrases (exact: the last non-silent sample; the listener expects
+an answer, as the set holds "yes" and "no").
+
+Besides the wall-clock latency, which load inflates, each set reports parts that do not depend
+on it: ``audio_waited_*`` (audio captured after the end before the command came: hang-over and
+block size) and ``decode_cpu_*`` (the CPU time of the decode behind each command; it starts
+40 ms into the pause, so ``decode_cpu_after_end_median_ms`` is all of it).
 
 usage: python -m benchmarks.voice_latency
 """
