@@ -4,6 +4,12 @@
 goes straight to the backend's emergency stop from the listener's thread. Every other command
 does what its key does. Push-to-talk opens a window for the next command (F8, or ``talk`` in the
 plain mode); with no microphone, voice control says so once and the app works by keyboard.
+
+The listener does not take a command other than "stop" while the app is speaking (so that it
+never acts on its own voice), so push-to-talk during reading aloud holds the reading: it pauses
+until the command has been acted on, or until the window closes with nothing heard, then reads
+on (unless the command was pause or stop). While a guided calibration waits, the listener is
+told that yes/no answers are expected (they are out of its search otherwise).
 """
 
 from __future__ import annotations
@@ -15,7 +21,7 @@ from typing import Protocol, cast
 
 import numpy as np
 
-from app.tui.backend import ReadingBackend, ReadingMode
+from app.tui.backend import CALIBRATION_QUESTION, ReadingBackend, ReadingEvent, ReadingMode
 from app.tui.voice_process import ProcessRecognizer
 from app.voice import commands as vc
 from app.voice.listener import VoiceListener
@@ -130,6 +136,9 @@ class VoiceControl:
         self._ready = threading.Event()
         self._closed = False
         self._lock = threading.Lock()
+        self._held = False  # push-to-talk paused the reading; resume it after the command
+        self._hold_timer: threading.Timer | None = None
+        self._unsubscribe: Callable[[], None] | None = None
 
     def start(self, notify: Callable[[str], None]) -> None:
         self.notify = notify
@@ -155,6 +164,8 @@ class VoiceControl:
                     source.close()
                     return
                 self.listener = listener
+                self._unsubscribe = self.backend.subscribe(self._on_state)
+            self._expect_answers(self.backend.state().question)
             listener.start()
         except Exception as exc:  # voice is an extra: the keyboard still does everything
             log.exception("voice control could not start")
@@ -168,20 +179,70 @@ class VoiceControl:
 
     def _on_command(self, heard: Heard) -> None:
         act_on(self.backend, heard.action)
+        self._release_hold(heard.action)
+
+    def _on_state(self, event: ReadingEvent) -> None:
+        self._expect_answers(event.state.question)
+        st = event.state
+        if self._held and (st.playing or not st.stimulation_on):
+            # reading was resumed (a key) or stopped meanwhile: nothing is held any more
+            with self._lock:
+                self._held = False
+
+    def _expect_answers(self, question: str) -> None:
+        listener = self.listener
+        want = question == CALIBRATION_QUESTION
+        if listener is not None and listener.answers_expected != want:
+            listener.expect_answer(want)
 
     def push_to_talk(self) -> str | None:
         """Listen for the next command; returns what to tell the user when it cannot."""
         if not self._ready.is_set():
             return "voice control is still starting"
-        if not self.available or self.listener is None:
+        listener = self.listener
+        if not self.available or listener is None:
             return NO_MICROPHONE
-        self.listener.push_to_talk()
+        self._hold_reading(listener.window_s)
+        listener.push_to_talk()
         return None
+
+    def _hold_reading(self, window_s: float) -> None:
+        """Pause reading aloud while the user speaks, for at most the listening window."""
+        st = self.backend.state()
+        if not st.playing or st.mode is ReadingMode.BRAILLE:
+            return  # braille alone does not talk over the user
+        self.backend.pause()
+        timer = threading.Timer(window_s + 0.5, self._release_hold)
+        timer.daemon = True
+        with self._lock:
+            old, self._hold_timer, self._held = self._hold_timer, timer, True
+        if old is not None:
+            old.cancel()
+        timer.start()
+
+    def _release_hold(self, action: vc.VoiceAction | None = None) -> None:
+        """Read on after a held push-to-talk, unless the command itself stopped the reading."""
+        with self._lock:
+            held, self._held = self._held, False
+            timer, self._hold_timer = self._hold_timer, None
+        if timer is not None:
+            timer.cancel()
+        if not held or isinstance(action, (vc.Pause, vc.EmergencyStop, vc.Resume)):
+            return
+        st = self.backend.state()
+        if st.stimulation_on and not st.playing and st.question != CALIBRATION_QUESTION:
+            self.backend.resume()
 
     def close(self) -> None:
         with self._lock:
             self._closed = True
             listener, self.listener = self.listener, None
+            unsubscribe, self._unsubscribe = self._unsubscribe, None
+            timer, self._hold_timer = self._hold_timer, None
+        if unsubscribe is not None:
+            unsubscribe()
+        if timer is not None:
+            timer.cancel()
         if listener is not None:
             listener.close()
         close = getattr(self.recognizer, "close", None)

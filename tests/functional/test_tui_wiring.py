@@ -3,6 +3,7 @@ speech, and voice commands acting on the real backend."""
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from collections.abc import Iterator
@@ -13,6 +14,7 @@ import pytest
 
 from app import paths
 from app.errors import BadInput
+from app.sessions.stimulator import QueuedAnswers
 from app.tui.app import FingerEyeApp
 from app.tui.assemble import default_seams
 from app.tui.backend import ReadingMode
@@ -23,6 +25,7 @@ from app.tui.store_profiles import StoreProfiles
 from app.tui.voice_control import NO_MICROPHONE, VoiceControl, act_on
 from app.tui.voice_process import ProcessRecognizer
 from app.voice import commands as vc
+from app.voice.listener import VoiceListener
 from drivers.audio_in import ArraySource, NullSource
 from drivers.glove import GloveDriver
 from drivers.speech.base import RecordingSpeech
@@ -224,6 +227,91 @@ def test_spoken_stop_zeroes_the_glove_without_the_key(tmp_path: Path) -> None:
         assert [h.action for h in voice.listener.heard] == [vc.EmergencyStop()]
         assert [h.action for h in voice.listener.ignored] == [vc.IntensityLevel(5)]
         assert "Stimulation off." in [u.text for u in rig.speech.utterances]
+    finally:
+        voice.close()
+        rig.close()
+
+
+def _room(seconds: float) -> np.ndarray:
+    """A quiet room as a microphone hears it (never digital zeros)."""
+    return np.random.default_rng(3).normal(0.0, 20.0, int(16000 * seconds)).astype(np.int16)
+
+
+def test_push_to_talk_holds_reading_aloud_until_the_command_then_reads_on(
+    tmp_path: Path,
+) -> None:
+    five = read_wav(COMMANDS / "five" / "audio_05-08-23-27-46-575qw_raep5.wav")
+    rig = Rig(tmp_path, dataclasses.replace(SETTINGS, mode=ReadingMode.BOTH))
+    rig.backend.start()
+    rig.wait_for(lambda: len(rig.words_presented()) >= 1)
+    source = ArraySource(np.concatenate([_room(2.5), five, _room(2.0)]), realtime=True)
+    voice = VoiceControl(rig.backend, rig.speech, source=source, recognizer=ProcessRecognizer())
+    try:
+        voice.start(lambda _text: None)
+        assert voice.wait_ready(10.0)
+        assert voice.push_to_talk() is None  # before "five" is said
+        assert not rig.backend.state().playing  # reading aloud holds while the user speaks
+        held_at = len(rig.words_presented())
+        rig.wait_for(lambda: rig.backend.state().intensity_ma == 1.5, timeout_s=30.0)
+        rig.wait_for(lambda: rig.backend.state().playing, timeout_s=5.0)  # and reads on
+        rig.wait_for(lambda: len(rig.words_presented()) > held_at, timeout_s=10.0)
+        assert "Level 5." in [u.text for u in rig.speech.utterances]
+    finally:
+        voice.close()
+        rig.close()
+
+
+def test_push_to_talk_with_nothing_said_reads_on_when_the_window_closes(tmp_path: Path) -> None:
+    rig = Rig(tmp_path, dataclasses.replace(SETTINGS, mode=ReadingMode.AUDIO))
+    rig.backend.start()
+    rig.wait_for(lambda: len(rig.words_presented()) >= 1)
+    voice = VoiceControl(
+        rig.backend,
+        rig.speech,
+        source=ArraySource(_room(6.0), realtime=True),
+        recognizer=ProcessRecognizer(),
+        listener_factory=lambda *a, **k: VoiceListener(*a, window_s=0.5, **k),
+    )
+    try:
+        voice.start(lambda _text: None)
+        assert voice.wait_ready(10.0)
+        voice.push_to_talk()
+        assert not rig.backend.state().playing
+        rig.wait_for(lambda: rig.backend.state().playing, timeout_s=5.0)
+    finally:
+        voice.close()
+        rig.close()
+
+
+def test_push_to_talk_in_braille_alone_does_not_pause(tmp_path: Path) -> None:
+    rig = Rig(tmp_path, SETTINGS)  # braille: nothing talks over the user
+    rig.backend.start()
+    voice = VoiceControl(
+        rig.backend, rig.speech, source=ArraySource(_room(3.0)), recognizer=ProcessRecognizer()
+    )
+    try:
+        voice.start(lambda _text: None)
+        assert voice.wait_ready(10.0)
+        voice.push_to_talk()
+        assert rig.backend.state().playing
+    finally:
+        voice.close()
+        rig.close()
+
+
+def test_yes_and_no_are_listened_for_only_while_a_calibration_asks(tmp_path: Path) -> None:
+    rig = Rig(tmp_path, SETTINGS)
+    voice = VoiceControl(
+        rig.backend, rig.speech, source=ArraySource(_room(5.0)), recognizer=ProcessRecognizer()
+    )
+    try:
+        voice.start(lambda _text: None)
+        assert voice.wait_ready(10.0)
+        listener = voice.listener
+        assert listener is not None and not listener.answers_expected
+        with rig.backend.calibrating(2.0, QueuedAnswers()):
+            assert listener.answers_expected
+        assert not listener.answers_expected
     finally:
         voice.close()
         rig.close()
