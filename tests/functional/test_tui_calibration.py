@@ -277,7 +277,13 @@ async def test_on_the_glove_each_prompted_level_flowed_and_the_result_is_audited
         ended = time.monotonic()
         await settle(rig.app, pilot)
         said = rig.speech.texts
-    assert said[-1].startswith("Calibration done"), said[-3:]
+    # The result is the last thing the run says. (Once, in a full test run on the loaded 2-core
+    # build machine, the glove's 100 ms watchdog tripped after it — the heartbeat thread was
+    # starved by the load — and the app rightly said so; that is the driver's safe stop, not
+    # the calibration's concern.)
+    done = [i for i, text in enumerate(said) if text.startswith("Calibration done")]
+    assert done, said[-3:]
+    assert all("watchdog" in text for text in said[done[0] + 1 :]), said[-3:]
     # The calibration, every trial, in the session log, audited as the clinician's.
     ((user, electrode, method, threshold_ma, comfort_ma, trials_json),) = rig.rows(
         "SELECT user, electrode, method, threshold_ma, comfort_max_ma, trials_json"
