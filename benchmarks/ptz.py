@@ -1,7 +1,8 @@
 """The PTZ rapid-OCR figures (the paper's Fig. 10 and 11): word accuracy and run time of our
 pipeline, Tesseract on the zoom-0 image and OpenCV stitching, on the dev pages.
 
-usage: python -m benchmarks.ptz [--lighting all] [--pages ...]   (prints one JSON document)
+usage: python -m benchmarks.ptz [--lighting all] [--pages ...] [--layout fitted|grid]
+(prints one JSON document).
 The default (every dev page, even light) takes about a minute; ``--lighting all`` the six.
 """
 
@@ -12,6 +13,7 @@ import json
 import sys
 
 from app.bench.ptz import bench
+from vision.ptz.calibrate import LAYOUTS
 
 
 def main(argv: list[str] | None = None) -> dict[str, object]:
@@ -20,8 +22,9 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     p.add_argument("--lighting", nargs="+", default=["even"])
     p.add_argument("--no-stitch", action="store_true")
     p.add_argument("--compare-engines", action="store_true")
+    p.add_argument("--layout", choices=LAYOUTS, default="fitted")
     args = p.parse_args(argv or [])
-    return bench(args.pages, args.lighting, not args.no_stitch, args.compare_engines)
+    return bench(args.pages, args.lighting, not args.no_stitch, args.compare_engines, args.layout)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from app.output import emit_json, say
 from drivers.ptz.virtual import VirtualPtzCamera
 from vision.ocr import best_engine
 from vision.ocr.base import OcrEngine, PageSegMode
-from vision.ptz.calibrate import Calibration, calibrate
+from vision.ptz.calibrate import LAYOUTS, Calibration, calibrate
 from vision.ptz.frames import capture_views
 from vision.ptz.pipeline import read_ptz
 from vision.ptz.scene import LIGHTINGS, Scene
@@ -64,6 +64,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--compare-engines",
         action="store_true",
         help="also time our OCR step with pytesseract (subprocess) against tesserocr",
+    )
+    p.add_argument(
+        "--layout",
+        choices=LAYOUTS,
+        default="fitted",
+        help="how the 18 views are laid out over the board (grid: the first 3 x 6 version)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(handler=run)
@@ -212,6 +218,7 @@ def bench(
     lightings: list[str] | None = None,
     stitch: bool = True,
     compare_engines: bool = False,
+    layout: str = "fitted",
 ) -> dict[str, Any]:
     """The whole benchmark as one dictionary (what `python -m benchmarks.ptz` prints)."""
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
@@ -225,7 +232,7 @@ def bench(
             raise BadInput(f"unknown lighting {light!r}; choose from {', '.join(LIGHTINGS)}")
     resolved = [resolve_page(n) for n in names]
     scene = Scene()
-    calib, _frames = calibrate(VirtualPtzCamera(scene), scene.home_pose())
+    calib, _frames = calibrate(VirtualPtzCamera(scene), scene.home_pose(), layout=layout)
     engine = best_engine()
     other = None
     if compare_engines:
@@ -249,6 +256,8 @@ def bench(
         },
         "engine": engine.name,
         "calibration_s": round(calib.duration_s, 2),
+        "layout": calib.layout,
+        "view_zooms": [round(v.zoom, 2) for v in calib.views],
         "lightings": lights,
         "runs": runs,
         **summarise(runs),
@@ -256,11 +265,14 @@ def bench(
 
 
 def run(args: argparse.Namespace) -> ExitCode:
-    doc = bench(args.pages, args.lighting, not args.no_stitch, args.compare_engines)
+    doc = bench(args.pages, args.lighting, not args.no_stitch, args.compare_engines, args.layout)
     if args.json:
         emit_json(doc)
         return ExitCode.OK
-    say(f"PTZ benchmark ({doc['engine']}), calibration {doc['calibration_s']} s (not counted)")
+    say(
+        f"PTZ benchmark ({doc['engine']}, {doc['layout']} layout), "
+        f"calibration {doc['calibration_s']} s (not counted)"
+    )
     for r in doc["runs"]:
         parts = [f"{r['page']:>12} {r['lighting']:>9}"]
         for m in ("ours", "zoom0_tesseract", "stitching"):

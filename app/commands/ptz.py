@@ -19,9 +19,10 @@ from drivers.cells import dots_of
 from drivers.ptz.base import PtzCamera
 from vision.ocr import best_engine
 from vision.ptz.annotate import demo_view
-from vision.ptz.calibrate import Calibration, calibrate, calibrate_frames
+from vision.ptz.calibrate import LAYOUTS, Calibration, calibrate, calibrate_frames
 from vision.ptz.frames import capture_views, load_frames, save_frames
 from vision.ptz.homography import CalibrationError
+from vision.ptz.pictures import view_px_per_mm
 from vision.ptz.pipeline import PtzReading, read_ptz
 from vision.ptz.scene import LIGHTINGS, Scene
 
@@ -42,6 +43,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--no-refine",
         action="store_true",
         help="keep the paper's H1 (SIFT) and H2 (four vertices) without refitting on the grid",
+    )
+    c.add_argument(
+        "--layout",
+        choices=LAYOUTS,
+        default="fitted",
+        help="views fitted to the frame and the perspective (default), or the first 3 x 6 grid",
     )
     _camera_options(c)
     c.add_argument("--json", action="store_true", help="print one JSON document")
@@ -115,7 +122,11 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
             if not poses:
                 raise BadInput(f"{args.images} has no poses.json: the views' poses are needed")
             calib = calibrate_frames(
-                zoom0, list(zip(poses, views, strict=True)), home, refine=not args.no_refine
+                zoom0,
+                list(zip(poses, views, strict=True)),
+                home,
+                refine=not args.no_refine,
+                layout=args.layout,
             )
             frames = [zoom0, *views]
         else:
@@ -128,7 +139,7 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
             else:
                 cam = _open_camera(args, stack)
                 home = _home_pose(args)
-            calib, frames = calibrate(cam, home, refine=not args.no_refine)
+            calib, frames = calibrate(cam, home, refine=not args.no_refine, layout=args.layout)
     try:
         calib.save(args.out)
     except OSError as exc:
@@ -142,7 +153,7 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
     else:
         say(
             f"Calibration written to {args.out} "
-            f"({len(calib.views)} views, {calib.duration_s:.1f} s)."
+            f"({len(calib.views)} views, {calib.layout} layout, {calib.duration_s:.1f} s)."
         )
         say(
             f"Board at {calib.board_distance_mm:.0f} mm, tilted {calib.board_tilt_deg:.1f} deg; "
@@ -152,7 +163,7 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
         for i, v in enumerate(rows):
             say(
                 f"view {i + 1:2d}: pan {v['pan_deg']:7.2f} tilt {v['tilt_deg']:6.2f} "
-                f"zoom {v['zoom']:5.2f}  H1 {v['h1_error_px']:.2f} px "
+                f"zoom {v['zoom']:5.2f} ({v['px_per_mm']:.1f} px/mm)  H1 {v['h1_error_px']:.2f} px "
                 f"(SIFT {v['sift_error_px']:.2f} px, {v['h1_inliers']} inliers)  "
                 f"H2 {v['h2_error_px']:.2f} px"
             )
@@ -170,11 +181,14 @@ def calibration_report(calib: Calibration, out: str) -> dict[str, object]:
             "h0_error_px": round(calib.h0_error_px, 3),
         },
         "frame_px_per_mm": calib.frame_px_per_mm,
+        "layout": calib.layout,
         "views": [
             {
                 "pan_deg": round(v.pan_deg, 3),
                 "tilt_deg": round(v.tilt_deg, 3),
                 "zoom": round(v.zoom, 3),
+                # What the view resolves on the table at its centre, from H2.
+                "px_per_mm": round(view_px_per_mm(v.h2, calib.frame_px_per_mm), 2),
                 "h1_error_px": round(v.h1_error_px, 3),
                 "sift_error_px": round(v.sift_error_px, 3),
                 "h1_inliers": v.h1_inliers,

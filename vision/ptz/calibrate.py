@@ -23,6 +23,7 @@ from vision.ptz.homography import (
     match_homography,
     sift_features,
 )
+from vision.ptz.plan import DEFAULT_VIEWS, plan_views
 from vision.ptz.scene import Board
 
 CALIBRATION_VERSION = 1
@@ -71,6 +72,7 @@ class Calibration:
     board_tilt_deg: float
     views: list[ViewCalibration] = field(default_factory=list)
     duration_s: float = 0.0
+    layout: str = "fitted"  # how the views were laid out over the board (see anchor_poses)
 
     def board_mm_to_frame(self) -> np.ndarray:
         return g.scaling(self.frame_px_per_mm)
@@ -87,6 +89,7 @@ class Calibration:
             "board_distance_mm": self.board_distance_mm,
             "board_tilt_deg": self.board_tilt_deg,
             "duration_s": self.duration_s,
+            "layout": self.layout,
             "views": [
                 {
                     "pan_deg": v.pan_deg,
@@ -150,6 +153,8 @@ class Calibration:
                 float(doc["board_tilt_deg"]),
                 views,
                 float(doc.get("duration_s", 0.0)),
+                # Files written before the fitted layout came from the grid.
+                str(doc.get("layout", "grid")),
             )
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise CalibrationError(f"{p} is not a calibration file: bad field {exc}") from exc
@@ -189,15 +194,40 @@ def find_board(gray: np.ndarray, board: Board) -> tuple[np.ndarray, np.ndarray]:
     return grid.reshape(-1, 2), mm
 
 
+LAYOUTS = ("fitted", "grid")
+
+
 def anchor_poses(
+    h0: np.ndarray,
+    home: tuple[float, float],
+    board: Board,
+    layout: str = "fitted",
+    n_views: int = DEFAULT_VIEWS,
+) -> list[tuple[float, float, float]]:
+    """Pan, tilt and zoom of the anchored views, the board's far edge first.
+
+    ``fitted`` (the default): rows of views matched to the 4:3 frame and the perspective
+    (``vision.ptz.plan``). ``grid``: the first version's 3 x 6 grid of equal cells, each view
+    zoomed until its cell and a 30 % margin fit; kept to measure the difference."""
+    if layout == "grid":
+        if n_views != 18:
+            raise ValueError("the grid layout has 3 x 6 = 18 views")
+        return grid_poses(h0, home, board)
+    if layout != "fitted":
+        raise ValueError(f"unknown view layout {layout!r}; choose from {', '.join(LAYOUTS)}")
+    plan = plan_views(h0, home, (board.width_mm, board.height_mm), n_views)
+    return [(v.pan_deg, v.tilt_deg, round(v.zoom, 3)) for v in plan.views]
+
+
+def grid_poses(
     h0: np.ndarray,
     home: tuple[float, float],
     board: Board,
     grid: tuple[int, int] = (3, 6),
     overlap: float = 1.3,
 ) -> list[tuple[float, float, float]]:
-    """Pan, tilt and zoom of the anchored views: one per grid cell, each seeing its cell and a
-    margin of ``overlap`` around it, zoomed in as far as that allows."""
+    """One view per grid cell, each seeing its cell and a margin of ``overlap`` around it,
+    zoomed in as far as that allows."""
     k0, r0 = g.intrinsics(1.0), g.rotation(*home)
     cols, rows = grid
     cw, ch = board.width_mm / cols, board.height_mm / rows
@@ -342,9 +372,8 @@ def calibrate(
     home: tuple[float, float],
     board: Board | None = None,
     frame_px_per_mm: float = FRAME_PX_PER_MM,
-    grid: tuple[int, int] = (3, 6),
-    overlap: float = 1.3,
     refine: bool = True,
+    layout: str = "fitted",
 ) -> tuple[Calibration, list[np.ndarray]]:
     """The whole calibration with a camera: zoom-0 image, board pose, the anchored views aimed
     and taken, H1 and H2 for each. Returns the calibration and the frames it used."""
@@ -352,10 +381,10 @@ def calibrate(
     board = board or Board()
     zoom0 = source.capture_at(home[0], home[1], 1.0)
     h0, _ = board_homography(to_gray(zoom0), board)
-    poses = anchor_poses(h0, home, board, grid, overlap)
+    poses = anchor_poses(h0, home, board, layout)
     frames = [source.capture_at(*pose) for pose in poses]
     calib = calibrate_frames(
-        zoom0, list(zip(poses, frames, strict=True)), home, board, frame_px_per_mm, refine
+        zoom0, list(zip(poses, frames, strict=True)), home, board, frame_px_per_mm, refine, layout
     )
     calib.duration_s = time.perf_counter() - t0
     return calib, [zoom0, *frames]
@@ -375,8 +404,10 @@ def calibrate_frames(
     board: Board | None = None,
     frame_px_per_mm: float = FRAME_PX_PER_MM,
     refine: bool = True,
+    layout: str = "fitted",
 ) -> Calibration:
-    """Calibration from frames already taken: the zoom-0 frame and each view with its pose."""
+    """Calibration from frames already taken: the zoom-0 frame and each view with its pose
+    (``layout`` only records how those poses were chosen)."""
     t0 = time.perf_counter()
     board = board or Board()
     gray0 = to_gray(zoom0)
@@ -410,4 +441,5 @@ def calibrate_frames(
         tilt_deg,
         calibrated,
         time.perf_counter() - t0,
+        layout,
     )

@@ -28,12 +28,12 @@ def intrinsics(zoom: float, width: int = FRAME_W, height: int = FRAME_H) -> np.n
 def rotation(pan_deg: float, tilt_deg: float) -> np.ndarray:
     """World-to-camera rotation for a pan (right positive) and tilt (up positive)."""
     pan, tilt = math.radians(pan_deg), math.radians(tilt_deg)
-    forward = np.array(
-        [math.sin(pan) * math.cos(tilt), math.cos(pan) * math.cos(tilt), math.sin(tilt)]
+    sp, cp, st, ct = math.sin(pan), math.cos(pan), math.sin(tilt), math.cos(tilt)
+    # Rows: right, down (= forward x right), forward; written out, as the view planner calls
+    # this thousands of times.
+    return np.array(
+        [[cp, -sp, 0.0], [st * sp, st * cp, -ct], [sp * ct, cp * ct, st]], dtype=np.float64
     )
-    right = np.array([math.cos(pan), -math.sin(pan), 0.0])
-    down = np.cross(forward, right)
-    return np.stack([right, down, forward])
 
 
 def aim_at(direction: np.ndarray) -> tuple[float, float]:

@@ -21,7 +21,8 @@ from vision.ptz.pictures import mask_pictures, picture_map
 
 BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
 CUT_PAD_PX = 6  # frame pixels around each cut
-MAX_SPLITS = 10
+MAX_SPLITS = 16  # smaller, closer views need more halvings of the page-edge box
+BOARD_MARGIN_MM = 2.0  # boxes are clipped this far beyond the board (the views reach 4 mm)
 PICTURE_WINDOW_MM = 6.0
 PICTURE_INK_SHARE = 0.5
 MAX_LETTER_MM = 15.0  # a 40-point capital; anything larger is not a letter
@@ -78,8 +79,27 @@ def find_word_boxes(zoom0_gray: np.ndarray, calib: Calibration) -> tuple[list[Bo
         if 0 <= cx <= b.width_mm and 0 <= cy <= b.height_mm:
             x, y = max(0, box.x - BOX_PAD_PX), max(0, box.y - BOX_PAD_PX)
             x2, y2 = min(w, box.x2 + BOX_PAD_PX), min(h, box.y2 + BOX_PAD_PX)
-            kept.append(Box(x, y, x2 - x, y2 - y))
+            clipped = clip_to_board(Box(x, y, x2 - x, y2 - y), calib)
+            if clipped is not None:
+                kept.append(clipped)
     return kept, ink
+
+
+def clip_to_board(box: Box, calib: Calibration) -> Box | None:
+    """The box without what lies beyond the board (and a small margin): the views cover the
+    board and no more, so a box reaching past it (the page's own edge, where the page ends at
+    the board's) would never be held by a view. A box is a rectangle in zoom-0 pixels and the
+    board a trapezoid there, so large boxes are clipped again as they are split."""
+    b = calib.board
+    lo = np.array([-BOARD_MARGIN_MM, -BOARD_MARGIN_MM])
+    hi = np.array([b.width_mm + BOARD_MARGIN_MM, b.height_mm + BOARD_MARGIN_MM])
+    mm = g.apply_h(np.linalg.inv(calib.h0), g.rect_corners(box.x, box.y, box.w, box.h))
+    if not (np.any(mm < lo) or np.any(mm > hi)):
+        return box
+    px = g.apply_h(calib.h0, np.clip(mm, lo, hi))
+    x, y = max(box.x, int(np.floor(px[:, 0].min()))), max(box.y, int(np.floor(px[:, 1].min())))
+    x2, y2 = min(box.x2, int(np.ceil(px[:, 0].max()))), min(box.y2, int(np.ceil(px[:, 1].max())))
+    return Box(x, y, x2 - x, y2 - y) if x2 > x and y2 > y else None
 
 
 def zoom0_settings(gray: np.ndarray) -> PreprocessSettings:
@@ -148,7 +168,12 @@ def assign_views(
         if view is not None:
             placed.append((box, view))
         elif depth < MAX_SPLITS and min(box.w, box.h) >= 2:
-            pending += [(half, depth + 1) for half in split_box(box, ink)]
+            # No piece is dropped for holding no zoom-0 ink: small print in shadow or glare
+            # is often below the wide view's threshold, and such a piece may hold words.
+            for half in split_box(box, ink):
+                part = clip_to_board(half, calib)
+                if part is not None:
+                    pending.append((part, depth + 1))
         else:
             unplaced += 1
     placed.sort(key=lambda bv: (bv[0].y, bv[0].x))

@@ -55,7 +55,9 @@ def test_h1_and_h2_match_the_true_geometry(board_scene: Scene, calibration: Cali
         ).max()
         assert err_h1 < 6.0, (i, err_h1)  # view pixels
         assert err_h2 < 3.0, (i, err_h2)  # frame pixels (0.3 mm)
-        assert v.h2_error_px < 1.0 and v.h1_inliers >= 15
+        # The closest views share fewer SIFT features with the wide view (13 or more seen);
+        # the grid refit, checked above against the true geometry, is what pins H1 down.
+        assert v.h2_error_px < 1.0 and v.h1_inliers >= 10
 
 
 def test_the_board_pose_is_the_scenes(board_scene: Scene, calibration: Calibration) -> None:
@@ -88,13 +90,20 @@ def test_missing_board_is_reported() -> None:
         find_board(np.full((480, 640), 120, np.uint8), Board())
 
 
-def test_closer_views_calibrate_too(board_scene: Scene) -> None:
-    # Zoomed further in, the board's repeating symbols once fooled RANSAC into a wrong H1;
-    # the commanded pose now guides the matching.
+def test_the_first_versions_grid_still_calibrates(board_scene: Scene) -> None:
+    # The 3 x 6 grid of equal cells is kept to measure the fitted layout against.
     from drivers.ptz.virtual import VirtualPtzCamera
     from vision.ptz.calibrate import calibrate
 
-    calib, _ = calibrate(VirtualPtzCamera(board_scene), board_scene.home_pose(), overlap=1.15)
-    assert len(calib.views) == 18
+    calib, _ = calibrate(VirtualPtzCamera(board_scene), board_scene.home_pose(), layout="grid")
+    assert len(calib.views) == 18 and calib.layout == "grid"
     assert max(v.h2_error_px for v in calib.views) < 1.0
-    assert min(v.zoom for v in calib.views) > 4.5
+    assert max(v.zoom for v in calib.views) < 5.5  # the grid's cells let it zoom less
+
+
+def test_an_unknown_layout_is_refused(board_scene: Scene) -> None:
+    from drivers.ptz.virtual import VirtualPtzCamera
+    from vision.ptz.calibrate import calibrate
+
+    with pytest.raises(ValueError, match="layout"):
+        calibrate(VirtualPtzCamera(board_scene), board_scene.home_pose(), layout="spiral")
