@@ -55,7 +55,15 @@ def test_calibrate_then_read_a_page_with_the_virtual_camera(tmp_path: Path) -> N
     assert doc["braille"].strip() and all(
         0x2800 <= ord(c) < 0x2900 for c in doc["braille"] if not c.isspace()
     )
-    assert set(doc["timings_ms"]) == {"segment", "assign", "cut", "pictures", "layout", "ocr"}
+    assert set(doc["timings_ms"]) == {
+        "segment",
+        "assign",
+        "cut",
+        "pictures",
+        "layout",
+        "ocr",
+        "order",
+    }
     pictures = sorted(annotate.glob("word_*.png"))
     assert len(pictures) == len(doc["words"]) == doc["annotated"]
     first = cv2.imread(str(pictures[0]))

@@ -17,6 +17,7 @@ from vision.ocr.base import OcrEngine, PageSegMode
 from vision.preprocess import PreprocessSettings, binarize, word_boxes
 from vision.ptz import geometry as g
 from vision.ptz.calibrate import Calibration
+from vision.ptz.order import restore_column_order
 from vision.ptz.pictures import mask_pictures, picture_map
 
 BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
@@ -311,9 +312,12 @@ def read_ptz(
     dpi = round(calib.frame_px_per_mm * 25.4)
     result = engine.recognize(layout, PageSegMode.AUTO, dpi=dpi)
     lap("ocr")
+    # Not in the paper: a column Tesseract read out of turn is put back (vision/ptz/order.py).
+    ocr_words, ocr_boxes = restore_column_order(result.words, [w.box for w in result.words])
+    lap("order")
     back = calib.h0 @ g.scaling(1 / calib.frame_px_per_mm) @ g.translation(*origin)
     words = []
-    for w in result.words:
+    for w in ocr_words:
         c = g.apply_h(back, g.rect_corners(w.box.x, w.box.y, w.box.w, w.box.h))
         lo, hi = c.min(axis=0), c.max(axis=0)
         box0 = Box(int(lo[0]), int(lo[1]), max(1, int(hi[0] - lo[0])), max(1, int(hi[1] - lo[1])))
@@ -327,6 +331,6 @@ def read_ptz(
         mean_enl,
         len(boxes),
         unplaced,
-        [w.box for w in result.words],
+        ocr_boxes,
         timings,
     )

@@ -37,7 +37,15 @@ def test_phototest_is_read_through_the_zoomed_views(
     # Plain Tesseract on the same zoom-0 frame reads next to nothing: the views did the work.
     assert wordscore.accuracy(truth, engine.recognize(zoom0).text) < 0.3
     assert reading.mean_enlargement > 4
-    assert set(reading.timings_ms) == {"segment", "assign", "cut", "pictures", "layout", "ocr"}
+    assert set(reading.timings_ms) == {
+        "segment",
+        "assign",
+        "cut",
+        "pictures",
+        "layout",
+        "ocr",
+        "order",
+    }
     # Words come back in zoom-0 coordinates, on the page.
     xs = [w.box.cx for w in reading.words]
     assert min(xs) > 200 and max(xs) < 440

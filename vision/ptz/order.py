@@ -1,0 +1,173 @@
+"""Reading order after the one Tesseract call: a column's continuation put back after its start.
+
+Tesseract's layout analysis sometimes cuts a column in two at something between the columns
+(8087_054.3B's caption in small capitals beside its photograph) and then reads the column's
+lower part after the next column: every word is found, but a reader hears them out of order.
+The words carry their lines and each line its box in the layout, so the fault shows: a block of
+lines that begins right under another block, just as wide and at the same place across, but
+does not follow it. Such a block is moved to follow it. Nothing else is reordered: where
+Tesseract's order holds together (each block follows the one above it, or nothing is right
+above it) it is kept, and a block wider or narrower than the one above it (a headline across
+columns, a caption) is never taken for its continuation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from itertools import pairwise
+from statistics import median
+
+from vision.boxes import Box, Word
+
+MAX_GAP_PITCHES = 1.0  # a continuation starts within a line pitch of the block above
+MIN_GAP_PITCHES = -0.5  # line boxes overlap a little (ascenders and descenders)
+MIN_OVERLAP = 0.6  # share of the wider block's width the two share across
+INDENT_PITCHES = 1.5  # a paragraph's first line is indented by about a line pitch
+MIN_BLOCK_LINES = 3  # a line or two out of place (a page number, a stray word) is left
+MIN_LINES_BETWEEN = 1  # something else was read between the block and its continuation
+
+
+@dataclass
+class _Line:
+    index: int
+    items: list[tuple[Word, Box]]
+    x0: int
+    y0: int
+    x1: int
+    y1: int
+
+
+@dataclass
+class _Block:
+    lines: list[_Line] = field(default_factory=list)
+
+    @property
+    def x0(self) -> int:
+        return min(ln.x0 for ln in self.lines)
+
+    @property
+    def x1(self) -> int:
+        return max(ln.x1 for ln in self.lines)
+
+    @property
+    def y0(self) -> int:
+        return min(ln.y0 for ln in self.lines)
+
+    @property
+    def y1(self) -> int:
+        return max(ln.y1 for ln in self.lines)
+
+
+def _lines(words: list[Word], boxes: list[Box]) -> list[_Line]:
+    out: list[_Line] = []
+    for w, b in zip(words, boxes, strict=True):
+        if out and out[-1].index == w.line:
+            ln = out[-1]
+            ln.items.append((w, b))
+            ln.x0, ln.y0 = min(ln.x0, b.x), min(ln.y0, b.y)
+            ln.x1, ln.y1 = max(ln.x1, b.x2), max(ln.y1, b.y2)
+        else:
+            out.append(_Line(w.line, [(w, b)], b.x, b.y, b.x2, b.y2))
+    return out
+
+
+def _across(a: _Block | _Line, b: _Block | _Line) -> float:
+    """How much two blocks share across, as a share of the wider one."""
+    shared = min(a.x1, b.x1) - max(a.x0, b.x0)
+    return shared / max(1, max(a.x1 - a.x0, b.x1 - b.x0))
+
+
+def _aligned(a: _Block | _Line, b: _Block | _Line, pitch: float) -> bool:
+    """Same left edge (give or take an indent) and mostly the same stretch across."""
+    shared = min(a.x1, b.x1) - max(a.x0, b.x0)
+    narrower = max(1, min(a.x1 - a.x0, b.x1 - b.x0))
+    return abs(a.x0 - b.x0) <= INDENT_PITCHES * pitch and shared > 0.5 * narrower
+
+
+def _blocks(lines: list[_Line], pitch: float) -> list[_Block]:
+    """Tesseract's lines grouped, in its order, into runs that read down one column."""
+    blocks: list[_Block] = []
+    for ln in lines:
+        if blocks:
+            last = blocks[-1].lines[-1]
+            below = MIN_GAP_PITCHES * pitch <= ln.y0 - last.y1 <= MAX_GAP_PITCHES * pitch
+            # A paragraph's last line is short and its first indented: a column's lines share
+            # their left edge, near enough.
+            if below and _aligned(ln, blocks[-1], pitch):
+                blocks[-1].lines.append(ln)
+                continue
+        blocks.append(_Block([ln]))
+    return blocks
+
+
+def restore_column_order(words: list[Word], boxes: list[Box]) -> tuple[list[Word], list[Box]]:
+    """The words (and their layout boxes) with every displaced column continuation moved back
+    after the block it continues (what Tesseract read straight on below it goes along); the
+    lines are numbered again in the new order."""
+    if len(words) != len(boxes) or not words:
+        return words, boxes
+    lines = _lines(words, boxes)
+    pitches = [b.y0 - a.y0 for a, b in pairwise(lines) if b.y0 > a.y0]
+    heights = [ln.y1 - ln.y0 for ln in lines]
+    pitch = float(median(pitches)) if pitches else float(median(heights)) * 1.5
+    pitch = min(pitch, 2.0 * float(median(heights)))  # a jump between columns is not a pitch
+    order = _blocks(lines, pitch)
+    moved = True
+    guard = len(order) ** 2 + 1
+    while moved and guard > 0:
+        moved = False
+        guard -= 1
+        for k, blk in enumerate(order):
+            if len(blk.lines) < MIN_BLOCK_LINES:
+                continue
+            for j, above in enumerate(order[: k - 1]):
+                if not _follows(blk, above, pitch):
+                    continue
+                if not _read_elsewhere(order[j + 1 : k], above, blk, pitch):
+                    continue
+                # Whatever Tesseract read straight on below it goes with it.
+                end = k + 1
+                while end < len(order) and _straight_below(order[end], order[end - 1], pitch):
+                    end += 1
+                run = order[k:end]
+                del order[k:end]
+                order[j + 1 : j + 1] = run
+                moved = True
+                break
+            if moved:
+                break
+    out_words: list[Word] = []
+    out_boxes: list[Box] = []
+    for n, ln in enumerate(ln for blk in order for ln in blk.lines):
+        for w, b in ln.items:
+            out_words.append(Word(w.text, w.box, w.conf, n))
+            out_boxes.append(b)
+    return out_words, out_boxes
+
+
+def _follows(blk: _Block, above: _Block, pitch: float) -> bool:
+    gap = blk.y0 - above.y1
+    within = MIN_GAP_PITCHES * pitch <= gap <= MAX_GAP_PITCHES * pitch
+    return within and _aligned(blk, above, pitch) and _across(blk, above) >= MIN_OVERLAP
+
+
+def _read_elsewhere(between: list[_Block], above: _Block, blk: _Block, pitch: float) -> bool:
+    """Whether what Tesseract read between a block and its continuation lies elsewhere: if any
+    of it is in this column's stretch, the order there is Tesseract's own small muddle (a
+    paragraph's last line read late), not a column read out of turn, and it is left."""
+    if sum(len(o.lines) for o in between) < MIN_LINES_BETWEEN:
+        return False
+    for o in between:
+        same_column = _across(o, above) > 0.3 or _aligned(o, above, pitch)
+        # ...and in the gap between the two: a stray bit from inside the block above (a line
+        # Tesseract split) says nothing about the order below it.
+        if same_column and o.y1 > above.y1 - pitch and o.y0 < blk.y0 + pitch:
+            return False
+    return True
+
+
+def _straight_below(blk: _Block, above: _Block, pitch: float) -> bool:
+    gap = blk.y0 - above.y1
+    shared = min(blk.x1, above.x1) - max(blk.x0, above.x0)
+    narrower = max(1, min(blk.x1 - blk.x0, above.x1 - above.x0))
+    return MIN_GAP_PITCHES * pitch <= gap <= MAX_GAP_PITCHES * pitch and shared > 0.5 * narrower
