@@ -86,6 +86,19 @@ def find_word_boxes(zoom0_gray: np.ndarray, calib: Calibration) -> tuple[list[Bo
     return kept, ink
 
 
+def with_text_area(boxes: list[Box]) -> list[Box]:
+    """The boxes and one more around them all (split down like any other box too large for a
+    view). Small print in shadow or in the dark half of a gradient is often below the wide
+    view's threshold and forms no box; on a dark table the page's edge used to give such a
+    box by chance, but only where the edge itself stood out. Cuts are pasted darkest-wins at
+    their board position, so covering a place twice changes nothing there."""
+    if not boxes:
+        return boxes
+    x0, y0 = min(b.x for b in boxes), min(b.y for b in boxes)
+    x1, y1 = max(b.x2 for b in boxes), max(b.y2 for b in boxes)
+    return [*boxes, Box(x0, y0, x1 - x0, y1 - y0)]
+
+
 def clip_to_board(box: Box, calib: Calibration) -> Box | None:
     """The box without what lies beyond the board (and a small margin): the views cover the
     board and no more, so a box reaching past it (the page's own edge, where the page ends at
@@ -292,6 +305,7 @@ def read_ptz(
 
     gray0 = to_gray(zoom0)
     boxes, ink = find_word_boxes(gray0, calib)
+    boxes = with_text_area(boxes)
     lap("segment")
     placed, unplaced = assign_views(boxes, ink, calib)
     lap("assign")

@@ -89,3 +89,32 @@ def test_layout_places_each_cut_at_its_frame_position() -> None:
         y, x = c.frame_box.y - oy, c.frame_box.x - ox
         assert (canvas[y + 2 : y + 8, x + 2 : x + 18] == 0).all()
     assert canvas.mean() > 240
+
+
+def test_a_box_reaching_past_the_board_keeps_its_part_on_it(calibration: Calibration) -> None:
+    from vision.ptz import geometry as g
+    from vision.ptz.pipeline import BOARD_MARGIN_MM, clip_to_board
+
+    b = calibration.board
+    # A box over the board's whole far edge and 25 mm beyond it (a page's edge, say).
+    corners_mm = np.array([[20.0, -25.0], [b.width_mm - 20, -25.0], [b.width_mm - 20, 30.0]])
+    px = g.apply_h(calibration.h0, corners_mm)
+    x0, y0 = int(px[:, 0].min()), int(px[:, 1].min())
+    box = Box(x0, y0, int(px[:, 0].max()) - x0, int(px[:, 1].max()) - y0)
+    clipped = clip_to_board(box, calibration)
+    assert clipped is not None and clipped.y > box.y and clipped.y2 == box.y2
+    top_mm = g.apply_h(np.linalg.inv(calibration.h0), np.array([[clipped.cx, clipped.y]]))[0]
+    assert -BOARD_MARGIN_MM - 1.5 < top_mm[1] < 0.5
+    # A box wholly on the board is left as it is; one wholly off it is gone.
+    inner = Box(300, 250, 20, 10)
+    assert clip_to_board(inner, calibration) == inner
+    assert clip_to_board(Box(0, 0, 30, 20), calibration) is None
+
+
+def test_the_text_area_is_covered_even_where_no_word_box_was_found() -> None:
+    from vision.ptz.pipeline import with_text_area
+
+    boxes = [Box(200, 150, 30, 6), Box(400, 380, 25, 6)]
+    out = with_text_area(boxes)
+    assert out[:2] == boxes and out[2] == Box(200, 150, 225, 236)
+    assert with_text_area([]) == []
