@@ -25,8 +25,12 @@ CUT_PAD_PX = 6  # frame pixels around each cut
 MAX_SPLITS = 16  # smaller, closer views need more halvings of the page-edge box
 BOARD_MARGIN_MM = 2.0  # boxes are clipped this far beyond the board (the views reach 4 mm)
 PICTURE_WINDOW_MM = 6.0
-PICTURE_INK_SHARE = 0.5
-MAX_LETTER_MM = 15.0  # a 40-point capital; anything larger is not a letter
+# More than a bold headline's letters cover (at 0.5 the middles of its a's and o's went).
+PICTURE_INK_SHARE = 0.7
+MAX_LETTER_MM = 15.0  # a 40-point capital; anything larger is not a letter...
+MAX_LETTERS_MM = 40.0  # ...unless it is a few bold letters run together, compact and solid
+MAX_RULE_MM = 2.0  # thinner than this and longer than a letter: a rule or the page's edge
+MIN_LETTERS_FILL = 0.15  # letters fill their box more than a frame does
 MIN_DOT_MM = 0.2  # a full stop in 8-point print is larger
 
 
@@ -250,14 +254,23 @@ def _local_scale(h: np.ndarray, point: np.ndarray) -> float:
 
 
 def drop_non_text(canvas: np.ndarray, frame_px_per_mm: float) -> np.ndarray:
-    """White out ink bigger than any letter (the page's edge, rules, photographs' frames, which
-    Tesseract's layout analysis would take for columns or tables) and specks smaller than a dot."""
+    """White out ink that is no letter: the page's edge, rules and photographs' frames (which
+    Tesseract's layout analysis would take for columns or tables) and specks smaller than a
+    dot."""
     ink = (canvas < 128).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(ink, connectivity=8)
     if n <= 1:
         return canvas
-    big = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT])
+    w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
+    big = np.maximum(w, h)
     drop = big > MAX_LETTER_MM * frame_px_per_mm
+    # A bold headline's letters touch: two of them ("Wh") are wider than any one letter, but
+    # they make a compact blob, while a rule is thin and a frame or the page's edge hollow or
+    # far larger.
+    thin = np.minimum(w, h) < MAX_RULE_MM * frame_px_per_mm
+    hollow = stats[:, cv2.CC_STAT_AREA] < MIN_LETTERS_FILL * w * h
+    huge = big > MAX_LETTERS_MM * frame_px_per_mm
+    drop &= thin | hollow | huge
     drop |= stats[:, cv2.CC_STAT_AREA] < (MIN_DOT_MM * frame_px_per_mm) ** 2  # sensor speckle
     drop[0] = False
     out = canvas.copy()

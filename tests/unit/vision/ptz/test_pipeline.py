@@ -118,3 +118,21 @@ def test_the_text_area_is_covered_even_where_no_word_box_was_found() -> None:
     out = with_text_area(boxes)
     assert out[:2] == boxes and out[2] == Box(200, 150, 225, 236)
     assert with_text_area([]) == []
+
+
+def test_what_is_no_letter_is_whited_out_and_a_headline_stays() -> None:
+    from vision.ptz.pipeline import drop_non_text
+
+    s = 10.0  # px per mm
+    canvas = np.full((600, 900), 255, np.uint8)
+    canvas[50:150, 50:250] = 0  # two bold 10 mm letters run together: 20 x 10 mm, solid
+    canvas[200:205, 50:450] = 0  # a rule, 40 x 0.5 mm
+    canvas[300:560, 500:820] = 0  # a photograph's frame, 32 x 26 mm, hollow
+    canvas[310:550, 510:810] = 255
+    canvas[400:403, 100:103] = 0  # a speck of 0.3 x 0.3 mm... is a dot, kept
+    canvas[450, 100] = 0  # a speck of one pixel is not
+    out = drop_non_text(canvas, s)
+    assert (out[50:150, 50:250] == 0).all()
+    assert (out[200:205, 50:450] == 255).all()
+    assert (out[300:560, 500:820] == 255).all()
+    assert (out[400:403, 100:103] == 0).all() and out[450, 100] == 255
