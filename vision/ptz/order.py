@@ -23,6 +23,7 @@ MAX_GAP_PITCHES = 1.0  # a continuation starts within a line pitch of the block 
 MIN_GAP_PITCHES = -0.5  # line boxes overlap a little (ascenders and descenders)
 MIN_OVERLAP = 0.6  # share of the wider block's width the two share across
 INDENT_PITCHES = 1.5  # a paragraph's first line is indented by about a line pitch
+RUN_GAP_HEIGHTS = 1.5  # word spaces are a third of a line height, column gaps two or more
 MIN_BLOCK_LINES = 3  # a line or two out of place (a page number, a stray word) is left
 MIN_LINES_BETWEEN = 1  # something else was read between the block and its continuation
 
@@ -59,16 +60,34 @@ class _Block:
 
 
 def _lines(words: list[Word], boxes: list[Box]) -> list[_Line]:
-    out: list[_Line] = []
+    groups: list[tuple[int, list[tuple[Word, Box]]]] = []
     for w, b in zip(words, boxes, strict=True):
-        if out and out[-1].index == w.line:
-            ln = out[-1]
-            ln.items.append((w, b))
-            ln.x0, ln.y0 = min(ln.x0, b.x), min(ln.y0, b.y)
-            ln.x1, ln.y1 = max(ln.x1, b.x2), max(ln.y1, b.y2)
+        if groups and groups[-1][0] == w.line:
+            groups[-1][1].append((w, b))
         else:
-            out.append(_Line(w.line, [(w, b)], b.x, b.y, b.x2, b.y2))
+            groups.append((w.line, [(w, b)]))
+    out = []
+    for index, items in groups:
+        x0, x1 = _main_run([b for _, b in items])
+        y0, y1 = min(b.y for _, b in items), max(b.y2 for _, b in items)
+        out.append(_Line(index, items, x0, y0, x1, y1))
     return out
+
+
+def _main_run(boxes: list[Box]) -> tuple[int, int]:
+    """A line's extent across, from its widest run of words: a gap of more than
+    RUN_GAP_HEIGHTS line heights is no word space (a speck beside the column that Tesseract
+    joined to the line, or the next column)."""
+    height = max(1, int(median([b.h for b in boxes])))
+    ordered = sorted(boxes, key=lambda b: b.x)
+    runs = [[ordered[0]]]
+    for b in ordered[1:]:
+        if b.x - max(r.x2 for r in runs[-1]) > RUN_GAP_HEIGHTS * height:
+            runs.append([b])
+        else:
+            runs[-1].append(b)
+    widest = max(runs, key=lambda r: max(b.x2 for b in r) - min(b.x for b in r))
+    return min(b.x for b in widest), max(b.x2 for b in widest)
 
 
 def _across(a: _Block | _Line, b: _Block | _Line) -> float:

@@ -92,3 +92,28 @@ def test_a_headline_across_the_columns_is_not_taken_for_a_continuation() -> None
 
 def test_no_words() -> None:
     assert restore_column_order([], []) == ([], [])
+
+
+def test_a_speck_joined_to_a_line_does_not_hide_the_column() -> None:
+    # Tesseract read two lines of column 1, the whole of column 2, then the rest of column 1;
+    # the second line begins with a speck from the table far to its left.
+    head = _column("L", 830, 1780, 0, 2)
+    speck = ("es", Box(217, 700 + PITCH, 40, 40))
+    head = [*head[:2], speck, *head[2:]]
+    rest = _column("L", 830, 1780, 2, 40)
+    right = _column("R", 1860, 2810, 0, 42)
+    words, boxes = [], []
+    line = 0
+    for run in (head[:2], head[2:], *[right[i : i + 2] for i in range(0, len(right), 2)]):
+        for text, box in run:
+            words.append(Word(text, box, 90.0, line))
+            boxes.append(box)
+        line += 1
+    for i in range(0, len(rest), 2):
+        for text, box in rest[i : i + 2]:
+            words.append(Word(text, box, 90.0, line))
+            boxes.append(box)
+        line += 1
+    lines = _lines(restore_column_order(words, boxes)[0])
+    assert lines[1] == "es L1a L1b" and lines[2] == "L2a L2b"
+    assert lines[42] == "R0a R0b"
