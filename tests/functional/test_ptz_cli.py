@@ -30,6 +30,10 @@ def test_calibrate_then_read_a_page_with_the_virtual_camera(tmp_path: Path) -> N
     assert len(doc["views"]) == 18 and calib.exists()
     assert all(v["h1_error_px"] < 1.0 and v["h2_error_px"] < 1.0 for v in doc["views"])
     assert doc["board"]["h0_error_px"] < 1.0
+    # The fitted layout: every view sees the table at 5 px/mm or more, far rows zoomed most.
+    assert doc["layout"] == "fitted"
+    assert min(v["px_per_mm"] for v in doc["views"]) > 5.0
+    assert doc["views"][0]["zoom"] > doc["views"][-1]["zoom"] + 1.5
 
     annotate = tmp_path / "demo"
     run = fingereye(
@@ -98,6 +102,13 @@ def test_bad_calibration_file_is_one_line_and_exit_5(tmp_path: Path) -> None:
     assert "Traceback" not in run.err and len(run.err.strip().splitlines()) == 1
 
 
+def test_an_unknown_layout_is_a_usage_error(tmp_path: Path) -> None:
+    run = fingereye(
+        "ptz", "calibrate", "--simulate", "--out", str(tmp_path / "c.json"), "--layout", "spiral"
+    )
+    assert run.code == 2 and "--layout" in run.err and not (tmp_path / "c.json").exists()
+
+
 def test_source_is_required() -> None:
     run = fingereye("ptz", "read", "--calib", "x.json")
     assert run.code == 2 and "one of the arguments" in run.err
@@ -112,11 +123,14 @@ def test_bench_ptz_json_on_phototest() -> None:
         "--lighting",
         "dim",
         "--no-stitch",
+        "--layout",
+        "grid",
         "--json",
         timeout=300,
     )
     assert run.code == 0, run.err
     doc = run.json()
+    assert doc["layout"] == "grid" and max(doc["view_zooms"]) < 5.5  # the first version's views
     (r,) = doc["runs"]
     assert r["lighting"] == "dim" and r["ours"]["accuracy"] >= 0.9
     assert r["zoom0_tesseract"]["accuracy"] < r["ours"]["accuracy"]
