@@ -1,4 +1,5 @@
-"""Reading order after the one Tesseract call: a column's continuation put back after its start.
+"""After the one Tesseract call: a column's continuation put back after its start, and the
+pronoun "I" that came out as a bar.
 
 Tesseract's layout analysis sometimes cuts a column in two at something between the columns
 (8087_054.3B's caption in small capitals beside its photograph) and then reads the column's
@@ -190,3 +191,20 @@ def _straight_below(blk: _Block, above: _Block, pitch: float) -> bool:
     shared = min(blk.x1, above.x1) - max(blk.x0, above.x0)
     narrower = max(1, min(blk.x1 - blk.x0, above.x1 - above.x0))
     return MIN_GAP_PITCHES * pitch <= gap <= MAX_GAP_PITCHES * pitch and shared > 0.5 * narrower
+
+
+# The capital I of a serif face, binarized from a view that saw it at a few pixels, loses its
+# serifs and comes out as a bar: "One question | asked every official | met".
+_BARS = frozenset({"|", "[", "]"})
+
+
+def mend_capital_i(words: list[Word]) -> list[Word]:
+    """A bar standing as a word between two words of the same line, the next one in lower
+    case, is the pronoun I (a bar at a line's end, or before a capital, is left alone)."""
+    out = list(words)
+    for i in range(1, len(words) - 1):
+        w, before, after = words[i], words[i - 1], words[i + 1]
+        same_line = before.line == w.line == after.line
+        if w.text in _BARS and same_line and after.text[:1].islower():
+            out[i] = Word("I", w.box, w.conf, w.line)
+    return out

@@ -17,7 +17,7 @@ from vision.ocr.base import OcrEngine, PageSegMode
 from vision.preprocess import PreprocessSettings, binarize, word_boxes
 from vision.ptz import geometry as g
 from vision.ptz.calibrate import Calibration
-from vision.ptz.order import restore_column_order
+from vision.ptz.order import mend_capital_i, restore_column_order
 from vision.ptz.pictures import mask_pictures, picture_map
 
 BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
@@ -341,6 +341,7 @@ def read_ptz(
     lap("ocr")
     # Not in the paper: a column Tesseract read out of turn is put back (vision/ptz/order.py).
     ocr_words, ocr_boxes = restore_column_order(result.words, [w.box for w in result.words])
+    ocr_words = mend_capital_i(ocr_words)
     lap("order")
     back = calib.h0 @ g.scaling(1 / calib.frame_px_per_mm) @ g.translation(*origin)
     words = []

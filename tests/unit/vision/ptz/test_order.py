@@ -117,3 +117,22 @@ def test_a_speck_joined_to_a_line_does_not_hide_the_column() -> None:
     lines = _lines(restore_column_order(words, boxes)[0])
     assert lines[1] == "es L1a L1b" and lines[2] == "L2a L2b"
     assert lines[42] == "R0a R0b"
+
+
+def test_a_bar_between_words_is_the_pronoun_i() -> None:
+    from vision.ptz.order import mend_capital_i
+
+    def line(n: int, *texts: str) -> list[Word]:
+        return [Word(t, Box(100 * i, 50 * n, 80, 40), 80.0, n) for i, t in enumerate(texts)]
+
+    words = [
+        *line(0, "One", "question", "|", "asked", "every", "official", "[", "met"),
+        *line(1, "the", "lazy", "dog", "|"),  # a bar at a line's end: a mark, not a word
+        *line(2, "jumped", "|", "The", "fox"),  # before a capital: left alone
+    ]
+    text = text_of(mend_capital_i(words)).splitlines()
+    assert text == [
+        "One question I asked every official I met",
+        "the lazy dog |",
+        "jumped | The fox",
+    ]
