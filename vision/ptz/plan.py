@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vision.ptz import geometry as g
+from vision.ptz.homography import CalibrationError
 
 # How much neighbouring views share (mm): across, the longest words of 10-point print
 # (~30 mm, "then-four-year-old") less the 2 mm of padding each zoom-0 box already has on both
@@ -131,7 +132,8 @@ class ViewGeometry:
         step = self._offsets(rot, np.concatenate(steps, axis=1))
         along_x = np.linalg.norm(step[:, 4:8] - step[:, :4], axis=-1).min(axis=1)
         along_y = np.linalg.norm(step[:, 8:] - step[:, :4], axis=-1).min(axis=1)
-        res = zoom * np.minimum(along_x, along_y)
+        # An area wider than the widest view cannot be held at all.
+        res = np.where(zoom >= 1.0, zoom * np.minimum(along_x, along_y), 0.0)
         return np.degrees(pan), np.degrees(tilt), zoom, res
 
 
@@ -259,7 +261,7 @@ def plan_views(
         if got is not None and (best is None or got[0] > best[0]):
             best = (got[0], pattern, got[1])
     if best is None:
-        raise ValueError(f"no layout of {n_views} views covers the board")
+        raise CalibrationError(f"no layout of {n_views} zoomed views covers the board")
     _, pattern, cuts = best
     used = pattern[: len(cuts) - 1]
     return ViewPlan(used, tuple(planner.views(used, cuts)))

@@ -153,3 +153,13 @@ def test_batched_rotations_are_the_geometrys(scene: Scene, h0: np.ndarray) -> No
         g.apply_h(_board_to_view(scene, pose), np.array([[10.0, 20.0], [200.0, 250.0]])),
         atol=1e-6,
     )
+
+
+def test_a_board_too_large_for_the_views_is_a_calibration_error(
+    scene: Scene, h0: np.ndarray
+) -> None:
+    from vision.ptz.homography import CalibrationError
+
+    # Two views for a board 4 m across: even the widest view holds less than a row's cell.
+    with pytest.raises(CalibrationError, match="covers the board"):
+        plan_views(h0, scene.home_pose(), (4000.0, 4000.0), n_views=2)
