@@ -17,14 +17,20 @@ from vision.ocr.base import OcrEngine, PageSegMode
 from vision.preprocess import PreprocessSettings, binarize, word_boxes
 from vision.ptz import geometry as g
 from vision.ptz.calibrate import Calibration
+from vision.ptz.order import mend_capital_i, restore_column_order
 from vision.ptz.pictures import mask_pictures, picture_map
 
 BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
 CUT_PAD_PX = 6  # frame pixels around each cut
-MAX_SPLITS = 10
+MAX_SPLITS = 16  # smaller, closer views need more halvings of the page-edge box
+BOARD_MARGIN_MM = 2.0  # boxes are clipped this far beyond the board (the views reach 4 mm)
 PICTURE_WINDOW_MM = 6.0
-PICTURE_INK_SHARE = 0.5
-MAX_LETTER_MM = 15.0  # a 40-point capital; anything larger is not a letter
+# More than a bold headline's letters cover (at 0.5 the middles of its a's and o's went).
+PICTURE_INK_SHARE = 0.7
+MAX_LETTER_MM = 15.0  # a 40-point capital; anything larger is not a letter...
+MAX_LETTERS_MM = 40.0  # ...unless it is a few bold letters run together, compact and solid
+MAX_RULE_MM = 2.0  # thinner than this and longer than a letter: a rule or the page's edge
+MIN_LETTERS_FILL = 0.15  # letters fill their box more than a frame does
 MIN_DOT_MM = 0.2  # a full stop in 8-point print is larger
 
 
@@ -78,8 +84,40 @@ def find_word_boxes(zoom0_gray: np.ndarray, calib: Calibration) -> tuple[list[Bo
         if 0 <= cx <= b.width_mm and 0 <= cy <= b.height_mm:
             x, y = max(0, box.x - BOX_PAD_PX), max(0, box.y - BOX_PAD_PX)
             x2, y2 = min(w, box.x2 + BOX_PAD_PX), min(h, box.y2 + BOX_PAD_PX)
-            kept.append(Box(x, y, x2 - x, y2 - y))
+            clipped = clip_to_board(Box(x, y, x2 - x, y2 - y), calib)
+            if clipped is not None:
+                kept.append(clipped)
     return kept, ink
+
+
+def with_text_area(boxes: list[Box]) -> list[Box]:
+    """The boxes and one more around them all (split down like any other box too large for a
+    view). Small print in shadow or in the dark half of a gradient is often below the wide
+    view's threshold and forms no box; on a dark table the page's edge used to give such a
+    box by chance, but only where the edge itself stood out. Cuts are pasted darkest-wins at
+    their board position, so covering a place twice changes nothing there."""
+    if not boxes:
+        return boxes
+    x0, y0 = min(b.x for b in boxes), min(b.y for b in boxes)
+    x1, y1 = max(b.x2 for b in boxes), max(b.y2 for b in boxes)
+    return [*boxes, Box(x0, y0, x1 - x0, y1 - y0)]
+
+
+def clip_to_board(box: Box, calib: Calibration) -> Box | None:
+    """The box without what lies beyond the board (and a small margin): the views cover the
+    board and no more, so a box reaching past it (the page's own edge, where the page ends at
+    the board's) would never be held by a view. A box is a rectangle in zoom-0 pixels and the
+    board a trapezoid there, so large boxes are clipped again as they are split."""
+    b = calib.board
+    lo = np.array([-BOARD_MARGIN_MM, -BOARD_MARGIN_MM])
+    hi = np.array([b.width_mm + BOARD_MARGIN_MM, b.height_mm + BOARD_MARGIN_MM])
+    mm = g.apply_h(np.linalg.inv(calib.h0), g.rect_corners(box.x, box.y, box.w, box.h))
+    if not (np.any(mm < lo) or np.any(mm > hi)):
+        return box
+    px = g.apply_h(calib.h0, np.clip(mm, lo, hi))
+    x, y = max(box.x, int(np.floor(px[:, 0].min()))), max(box.y, int(np.floor(px[:, 1].min())))
+    x2, y2 = min(box.x2, int(np.ceil(px[:, 0].max()))), min(box.y2, int(np.ceil(px[:, 1].max())))
+    return Box(x, y, x2 - x, y2 - y) if x2 > x and y2 > y else None
 
 
 def zoom0_settings(gray: np.ndarray) -> PreprocessSettings:
@@ -148,7 +186,12 @@ def assign_views(
         if view is not None:
             placed.append((box, view))
         elif depth < MAX_SPLITS and min(box.w, box.h) >= 2:
-            pending += [(half, depth + 1) for half in split_box(box, ink)]
+            # No piece is dropped for holding no zoom-0 ink: small print in shadow or glare
+            # is often below the wide view's threshold, and such a piece may hold words.
+            for half in split_box(box, ink):
+                part = clip_to_board(half, calib)
+                if part is not None:
+                    pending.append((part, depth + 1))
         else:
             unplaced += 1
     placed.sort(key=lambda bv: (bv[0].y, bv[0].x))
@@ -211,14 +254,23 @@ def _local_scale(h: np.ndarray, point: np.ndarray) -> float:
 
 
 def drop_non_text(canvas: np.ndarray, frame_px_per_mm: float) -> np.ndarray:
-    """White out ink bigger than any letter (the page's edge, rules, photographs' frames, which
-    Tesseract's layout analysis would take for columns or tables) and specks smaller than a dot."""
+    """White out ink that is no letter: the page's edge, rules and photographs' frames (which
+    Tesseract's layout analysis would take for columns or tables) and specks smaller than a
+    dot."""
     ink = (canvas < 128).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(ink, connectivity=8)
     if n <= 1:
         return canvas
-    big = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT])
+    w, h = stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]
+    big = np.maximum(w, h)
     drop = big > MAX_LETTER_MM * frame_px_per_mm
+    # A bold headline's letters touch: two of them ("Wh") are wider than any one letter, but
+    # they make a compact blob, while a rule is thin and a frame or the page's edge hollow or
+    # far larger.
+    thin = np.minimum(w, h) < MAX_RULE_MM * frame_px_per_mm
+    hollow = stats[:, cv2.CC_STAT_AREA] < MIN_LETTERS_FILL * w * h
+    huge = big > MAX_LETTERS_MM * frame_px_per_mm
+    drop &= thin | hollow | huge
     drop |= stats[:, cv2.CC_STAT_AREA] < (MIN_DOT_MM * frame_px_per_mm) ** 2  # sensor speckle
     drop[0] = False
     out = canvas.copy()
@@ -266,6 +318,7 @@ def read_ptz(
 
     gray0 = to_gray(zoom0)
     boxes, ink = find_word_boxes(gray0, calib)
+    boxes = with_text_area(boxes)
     lap("segment")
     placed, unplaced = assign_views(boxes, ink, calib)
     lap("assign")
@@ -286,9 +339,13 @@ def read_ptz(
     dpi = round(calib.frame_px_per_mm * 25.4)
     result = engine.recognize(layout, PageSegMode.AUTO, dpi=dpi)
     lap("ocr")
+    # Not in the paper: a column Tesseract read out of turn is put back (vision/ptz/order.py).
+    ocr_words, ocr_boxes = restore_column_order(result.words, [w.box for w in result.words])
+    ocr_words = mend_capital_i(ocr_words)
+    lap("order")
     back = calib.h0 @ g.scaling(1 / calib.frame_px_per_mm) @ g.translation(*origin)
     words = []
-    for w in result.words:
+    for w in ocr_words:
         c = g.apply_h(back, g.rect_corners(w.box.x, w.box.y, w.box.w, w.box.h))
         lo, hi = c.min(axis=0), c.max(axis=0)
         box0 = Box(int(lo[0]), int(lo[1]), max(1, int(hi[0] - lo[0])), max(1, int(hi[1] - lo[1])))
@@ -302,6 +359,6 @@ def read_ptz(
         mean_enl,
         len(boxes),
         unplaced,
-        [w.box for w in result.words],
+        ocr_boxes,
         timings,
     )
