@@ -87,6 +87,16 @@ def _sample(pid: int) -> dict[str, tuple[float, float]]:
     return out
 
 
+def _heartbeat_gap_ms(log: Path) -> float | None:
+    """The simulated glove's longest heartbeat gap, as the app logged it when it closed."""
+    import re
+
+    if not log.exists():
+        return None
+    found = re.findall(r"longest heartbeat gap while armed ([0-9.]+) ms", log.read_text())
+    return max(float(x) for x in found) if found else None
+
+
 def main(read_s: float = 20.0) -> dict[str, object]:
     import pexpect
 
@@ -137,10 +147,15 @@ def main(read_s: float = 20.0) -> dict[str, object]:
                 child.terminate(force=True)
             child.close()
         said = speech_log.read_text(encoding="utf-8") if speech_log.exists() else ""
+        gap_ms = _heartbeat_gap_ms(Path(tmp) / "logs" / "fingereye.log")
     return {
         "peak_pss_mb": round(peak_pss, 1),
         "peak_rss_sum_mb": round(peak_rss, 1),
         "peak_rss_mb_by_process": {k: round(v, 1) for k, v in sorted(peaks.items())},
+        # the same run's glove margin: the board's 100 ms watchdog against the longest time
+        # between the driver's heartbeats while armed, with TUI, speech and voice all running
+        "longest_heartbeat_gap_ms": gap_ms,
+        "watchdog_ms": 100,
         "commands_played": spoken,
         "speech_log_lines": len(said.splitlines()),
         "speech_log_tail": said.splitlines()[-12:],

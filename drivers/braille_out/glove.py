@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 
 from drivers.braille_out.base import BrailleOutput
@@ -10,6 +11,8 @@ from drivers.cells import Cell, check_cell
 from drivers.glove.driver import GloveDriver
 from drivers.glove.settings import StimulationSettings
 from drivers.glove.simulator import GloveSimulator
+
+log = logging.getLogger(__name__)
 
 
 class GloveBraille(BrailleOutput):
@@ -73,5 +76,11 @@ class GloveBraille(BrailleOutput):
                 self.driver.blank()
         finally:
             if self._bus is not None:
+                if isinstance(self._bus, GloveSimulator):
+                    # the margin left to the board's 100 ms watchdog on this machine
+                    log.info(
+                        "simulated glove: longest heartbeat gap while armed %.1f ms",
+                        self._bus.max_heartbeat_gap_us / 1000,
+                    )
                 self._bus.close()
                 self._bus = None

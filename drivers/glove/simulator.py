@@ -106,6 +106,9 @@ class GloveSimulator:
         self.fault_time_s: float | None = None
         self._last_heartbeat_us = self._t0_us
         self._last_heartbeat_value: int | None = None
+        # the longest time between heartbeats while armed: the margin left to the 100 ms
+        # watchdog, as the board sees it (benchmarks report it)
+        self.max_heartbeat_gap_us = 0
         self.phase_width_us = 100
         self.pulse_rate_hz = 350
         self.burst_pulses = 6
@@ -334,6 +337,9 @@ class GloveSimulator:
         value = reg.decode(payload)[0]
         if reg is R.HEARTBEAT:
             if value != self._last_heartbeat_value and not self._active("watchdog", now):
+                if self.armed:
+                    gap_us = now - self._last_heartbeat_us
+                    self.max_heartbeat_gap_us = max(self.max_heartbeat_gap_us, gap_us)
                 self._last_heartbeat_value = value
                 self._last_heartbeat_us = now
         elif reg is R.ARM:

@@ -78,6 +78,19 @@ def test_watchdog_expires_100_ms_after_the_last_heartbeat() -> None:
     assert not np.any(trace.current_ma) and not np.any(trace.voltage_v)
 
 
+def test_the_longest_heartbeat_gap_while_armed_is_kept() -> None:
+    sim, link, clock = board()
+    clock.advance(0.5)  # disarmed: no heartbeat is due, so this is no gap
+    start_pulsing(link, 0b1)
+    for gap_s, value in ((0.02, 1), (0.07, 2), (0.03, 3)):
+        clock.advance(gap_s)
+        link.write(R.HEARTBEAT, value)
+    clock.advance(0.05)
+    link.write(R.HEARTBEAT, 3)  # the same value is no heartbeat
+    assert sim.max_heartbeat_gap_us == pytest.approx(70_000, abs=50)
+    assert status(link).status & R.Status.ARMED
+
+
 def test_pulse_train_is_bursts_of_pulses_multiplexed_over_electrodes() -> None:
     sim, link, clock = board()
     start_pulsing(link, 0b101)
