@@ -33,26 +33,18 @@ SPOKEN = ("right", "three", "back", "two")
 
 def _microphone_wav(path: Path, seconds: float) -> int:
     """Spoken commands, 3 s apart, for ``seconds``: the demo's microphone. Returns how many."""
-    import wave
-
     import numpy as np
 
-    rate, parts, n, total = 16000, [], 0, 0.0
-    # a quiet room (-64 dBFS), as a real microphone hears between words: never digital zeros
-    gap = np.random.default_rng(7).normal(0.0, 20.0, 3 * rate).round().astype(np.int16)
+    from drivers.audio_in import SAMPLE_RATE, quiet_room, read_recording, write_recording
+
+    parts, n, total = [], 0, 0.0
+    gap = quiet_room(3.0)  # a real microphone hears the room between words, never zeros
     while total < seconds:
-        word = SPOKEN[n % len(SPOKEN)]
-        with wave.open(str(sorted((COMMANDS / word).glob("*.wav"))[0]), "rb") as w:
-            assert w.getframerate() == rate and w.getnchannels() == 1
-            clip = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
+        clip = read_recording(sorted((COMMANDS / SPOKEN[n % len(SPOKEN)]).glob("*.wav"))[0])
         parts += [gap, clip]
-        total += (len(gap) + len(clip)) / rate
+        total += (len(gap) + len(clip)) / SAMPLE_RATE
         n += 1
-    with wave.open(str(path), "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(rate)
-        w.writeframes(np.concatenate(parts).tobytes())
+    write_recording(path, np.concatenate(parts))
     return n
 
 
@@ -100,6 +92,8 @@ def _heartbeat_gap_ms(log: Path) -> float | None:
 def main(read_s: float = 20.0) -> dict[str, object]:
     import pexpect
 
+    from benchmarks._pty import quit_app
+
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
     with tempfile.TemporaryDirectory(prefix="fe-demo-mem-") as tmp:
         env = {**os.environ, "FINGEREYE_HOME": tmp, "TERM": "xterm-256color"}
@@ -140,12 +134,7 @@ def main(read_s: float = 20.0) -> dict[str, object]:
                     peaks[name] = max(peaks.get(name, 0.0), rss)
                 samples += 1
         finally:
-            child.sendcontrol("q")
-            try:
-                child.expect(pexpect.EOF, timeout=10)
-            except pexpect.TIMEOUT:
-                child.terminate(force=True)
-            child.close()
+            quit_app(child)
         said = speech_log.read_text(encoding="utf-8") if speech_log.exists() else ""
         gap_ms = _heartbeat_gap_ms(Path(tmp) / "logs" / "fingereye.log")
     return {

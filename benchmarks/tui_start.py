@@ -27,6 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def one_start(timeout_s: float = 30.0) -> tuple[float, str]:
     import pexpect
 
+    from benchmarks._pty import quit_app
+
     with tempfile.TemporaryDirectory(prefix="fe-tui-start-") as tmp:
         log = Path(tmp) / "speech.jsonl"
         env = {**os.environ, "FINGEREYE_HOME": tmp, "TERM": "xterm-256color"}
@@ -48,12 +50,7 @@ def one_start(timeout_s: float = 30.0) -> tuple[float, str]:
                     child.read_nonblocking(65536, timeout=0.005)
             first = json.loads(log.read_text(encoding="utf-8").splitlines()[0])
         finally:
-            child.sendcontrol("q")
-            try:
-                child.expect(pexpect.EOF, timeout=10)
-            except pexpect.TIMEOUT:
-                child.terminate(force=True)
-            child.close()
+            quit_app(child)
     return float(first["t_s"]) - t0, str(first["text"])
 
 

@@ -22,7 +22,6 @@ import shutil
 import subprocess
 import tempfile
 import time
-import wave
 from pathlib import Path
 
 import numpy as np
@@ -34,12 +33,9 @@ TARGET_MS = 150.0
 
 
 def _read(path: Path) -> np.ndarray:
-    from drivers.audio_in import resample
+    from drivers.audio_in import read_recording
 
-    with wave.open(str(path), "rb") as w:
-        rate = w.getframerate()
-        data = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
-    return resample(data, rate)
+    return read_recording(path)
 
 
 def _speech_end(samples: np.ndarray, exact: bool) -> int:

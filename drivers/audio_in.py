@@ -10,14 +10,16 @@ in real time, the microphone's simulated twin for tests, benchmarks and the demo
 from __future__ import annotations
 
 import logging
+import os
 import queue
 import threading
 import time
+import wave
 from abc import ABC, abstractmethod
 
 import numpy as np
 
-from drivers.errors import MissingDriverDependency
+from drivers.errors import DriverError, MissingDriverDependency
 
 log = logging.getLogger(__name__)
 
@@ -32,6 +34,54 @@ def resample(samples: np.ndarray, from_rate: int, to_rate: int = SAMPLE_RATE) ->
 
     out = soxr.resample(np.asarray(samples, dtype=np.float32), from_rate, to_rate, quality="HQ")
     return np.clip(np.round(out), -32768, 32767).astype(np.int16)
+
+
+class RecordingError(DriverError):
+    """A recording that cannot be read (not 16-bit PCM WAV, truncated, missing)."""
+
+
+def read_recording(path: str | os.PathLike[str]) -> np.ndarray:
+    """A recording as 16 kHz mono int16: 16-bit PCM WAV at any rate (resampled with soxr,
+    channels averaged), or raw 16 kHz signed 16-bit little-endian (``.raw``)."""
+    path = os.fspath(path)
+    if path.lower().endswith(".raw"):
+        try:
+            return np.fromfile(path, dtype="<i2")
+        except OSError as exc:
+            raise RecordingError(f"{path}: {exc.strerror or exc}") from exc
+    try:
+        with wave.open(path, "rb") as w:
+            if w.getsampwidth() != 2:
+                raise RecordingError(f"{path}: only 16-bit PCM WAV is supported")
+            rate, channels = w.getframerate(), w.getnchannels()
+            data = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
+    except OSError as exc:
+        raise RecordingError(f"{path}: {exc.strerror or exc}") from exc
+    except (wave.Error, EOFError) as exc:
+        raise RecordingError(f"{path} is not a WAV file: {exc}") from exc
+    if channels > 1:
+        data = data.reshape(-1, channels).mean(axis=1).astype(np.int16)
+    return resample(data, rate)
+
+
+def write_recording(
+    path: str | os.PathLike[str], samples: np.ndarray, rate: int = SAMPLE_RATE
+) -> None:
+    """Mono int16 samples as a 16-bit PCM WAV file."""
+    with wave.open(os.fspath(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes(np.asarray(samples, dtype="<i2").tobytes())
+
+
+def quiet_room(seconds: float, rms: float = 20.0, seed: int = 7) -> np.ndarray:
+    """A quiet room (-64 dBFS at the default) as a microphone hears it between words.
+
+    For recordings played as a microphone: a real one never gives digital zeros, and speech
+    after zeros was measured to be misheard ("three" as "two")."""
+    noise = np.random.default_rng(seed).normal(0.0, rms, round(SAMPLE_RATE * seconds))
+    return noise.round().astype(np.int16)
 
 
 class AudioSource(ABC):

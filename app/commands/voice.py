@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import wave
 from pathlib import Path
 
 import numpy as np
@@ -28,24 +27,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def load_recording(path: str) -> np.ndarray:
     """A recording as 16 kHz mono int16 (resampled with soxr when needed)."""
-    from drivers.audio_in import resample
+    from drivers.audio_in import RecordingError, read_recording
 
-    p = Path(path)
-    if not p.is_file():
+    if not Path(path).is_file():
         raise BadInput(f"no such file: {path}")
-    if p.suffix.lower() == ".raw":
-        return np.fromfile(p, dtype="<i2")
     try:
-        with wave.open(str(p), "rb") as w:
-            if w.getsampwidth() != 2:
-                raise BadInput(f"{path}: only 16-bit PCM WAV is supported")
-            rate, channels = w.getframerate(), w.getnchannels()
-            data = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
-    except (wave.Error, EOFError) as exc:
-        raise BadInput(f"{path} is not a WAV file: {exc}") from exc
-    if channels > 1:
-        data = data.reshape(-1, channels).mean(axis=1).astype(np.int16)
-    return resample(data, rate)
+        return read_recording(path)
+    except RecordingError as exc:
+        raise BadInput(str(exc)) from exc
 
 
 def run(args: argparse.Namespace) -> ExitCode:

@@ -154,11 +154,14 @@ def default_seams(
         from app.tui.voice_control import prepare_voice
 
         if microphone_wav is not None:
-            from app.commands.voice import load_recording
             from app.tui.voice_process import ProcessRecognizer
-            from drivers.audio_in import ArraySource
+            from drivers.audio_in import ArraySource, RecordingError, read_recording
 
-            voice_parts = (ArraySource(load_recording(str(microphone_wav))), ProcessRecognizer())
+            try:
+                samples = read_recording(microphone_wav)
+            except RecordingError as exc:
+                raise BadInput(str(exc)) from None
+            voice_parts = (ArraySource(samples), ProcessRecognizer())
         else:
             voice_parts = prepare_voice()  # its recogniser loads in a process of its own
     speech = open_speech(speech_enabled, speech_log)

@@ -13,33 +13,21 @@ import json
 import os
 import sys
 import time
-import wave
 from pathlib import Path
 
 import numpy as np
 import pexpect
 
+from drivers.audio_in import quiet_room, read_recording, write_recording
 from tests.conftest import DATA
 
 ROOT = Path(__file__).resolve().parents[2]
 THREE = sorted((DATA / "speech" / "commands" / "three").glob("*.wav"))[0]
 
 
-def room_noise(n: int, rms: float = 20.0) -> np.ndarray:
-    """A quiet room as a microphone hears it (-64 dBFS), never digital zeros."""
-    return np.random.default_rng(7).normal(0.0, rms, n).round().astype(np.int16)
-
-
 def _said_every(src: Path, dst: Path, seconds: float, times: int) -> None:
     """``src`` said ``times`` times, ``seconds`` of quiet room before each."""
-    with wave.open(str(src), "rb") as w:
-        rate = w.getframerate()
-        clip = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
-    with wave.open(str(dst), "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(rate)
-        w.writeframes(np.concatenate([room_noise(int(rate * seconds)), clip] * times).tobytes())
+    write_recording(dst, np.concatenate([quiet_room(seconds), read_recording(src)] * times))
 
 
 def _spoken(log: Path) -> list[str]:

@@ -26,7 +26,7 @@ from app.tui.voice_control import NO_MICROPHONE, VoiceControl, act_on
 from app.tui.voice_process import ProcessRecognizer
 from app.voice import commands as vc
 from app.voice.listener import VoiceListener
-from drivers.audio_in import ArraySource, NullSource
+from drivers.audio_in import ArraySource, NullSource, quiet_room
 from drivers.glove import GloveDriver
 from drivers.speech.base import RecordingSpeech
 from profiles.model import Profile
@@ -232,11 +232,6 @@ def test_spoken_stop_zeroes_the_glove_without_the_key(tmp_path: Path) -> None:
         rig.close()
 
 
-def _room(seconds: float) -> np.ndarray:
-    """A quiet room as a microphone hears it (never digital zeros)."""
-    return np.random.default_rng(3).normal(0.0, 20.0, int(16000 * seconds)).astype(np.int16)
-
-
 def test_push_to_talk_holds_reading_aloud_until_the_command_then_reads_on(
     tmp_path: Path,
 ) -> None:
@@ -244,7 +239,7 @@ def test_push_to_talk_holds_reading_aloud_until_the_command_then_reads_on(
     rig = Rig(tmp_path, dataclasses.replace(SETTINGS, mode=ReadingMode.BOTH))
     rig.backend.start()
     rig.wait_for(lambda: len(rig.words_presented()) >= 1)
-    source = ArraySource(np.concatenate([_room(2.5), five, _room(2.0)]), realtime=True)
+    source = ArraySource(np.concatenate([quiet_room(2.5), five, quiet_room(2.0)]), realtime=True)
     voice = VoiceControl(rig.backend, rig.speech, source=source, recognizer=ProcessRecognizer())
     try:
         voice.start(lambda _text: None)
@@ -268,7 +263,7 @@ def test_push_to_talk_with_nothing_said_reads_on_when_the_window_closes(tmp_path
     voice = VoiceControl(
         rig.backend,
         rig.speech,
-        source=ArraySource(_room(6.0), realtime=True),
+        source=ArraySource(quiet_room(6.0), realtime=True),
         recognizer=ProcessRecognizer(),
         listener_factory=lambda *a, **k: VoiceListener(*a, window_s=0.5, **k),
     )
@@ -287,7 +282,7 @@ def test_push_to_talk_in_braille_alone_does_not_pause(tmp_path: Path) -> None:
     rig = Rig(tmp_path, SETTINGS)  # braille: nothing talks over the user
     rig.backend.start()
     voice = VoiceControl(
-        rig.backend, rig.speech, source=ArraySource(_room(3.0)), recognizer=ProcessRecognizer()
+        rig.backend, rig.speech, source=ArraySource(quiet_room(3.0)), recognizer=ProcessRecognizer()
     )
     try:
         voice.start(lambda _text: None)
@@ -302,7 +297,7 @@ def test_push_to_talk_in_braille_alone_does_not_pause(tmp_path: Path) -> None:
 def test_yes_and_no_are_listened_for_only_while_a_calibration_asks(tmp_path: Path) -> None:
     rig = Rig(tmp_path, SETTINGS)
     voice = VoiceControl(
-        rig.backend, rig.speech, source=ArraySource(_room(5.0)), recognizer=ProcessRecognizer()
+        rig.backend, rig.speech, source=ArraySource(quiet_room(5.0)), recognizer=ProcessRecognizer()
     )
     try:
         voice.start(lambda _text: None)

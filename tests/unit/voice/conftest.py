@@ -2,14 +2,13 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import wave
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from app.voice.recognizer import CommandRecognizer
-from drivers.audio_in import resample
+from drivers.audio_in import read_recording
 
 
 @pytest.fixture(scope="session")
@@ -26,10 +25,7 @@ def tts_recognizer() -> CommandRecognizer:
 
 
 def read_wav(path: Path) -> np.ndarray:
-    with wave.open(str(path), "rb") as w:
-        rate = w.getframerate()
-        data = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
-    return resample(data, rate)
+    return read_recording(path)
 
 
 @pytest.fixture(scope="session")
