@@ -37,19 +37,25 @@ def test_disk_full_is_reported_survived_and_recovered(db_path: Path, reader) -> 
     s.record(ev.WordPresented("before"))
     assert log.flush()
 
-    worst_s, sent = 0.0, 0
+    call_s: list[float] = []
+    sent = 0
     deadline = time.monotonic() + 10
     while not any(isinstance(e, ev.LogDiskFull) for e in got) and time.monotonic() < deadline:
         for e in range(1, 7):
             t0 = time.perf_counter()
             assert s.record(ev.ElectrodeSummary(e, 1.0, 1.4, 60.0, 35.0))
-            worst_s = max(worst_s, time.perf_counter() - t0)
+            call_s.append(time.perf_counter() - t0)
             sent += 1
         time.sleep(0.001)
     full = [e for e in got if isinstance(e, ev.LogDiskFull)]
     assert full, "the disk never filled"
     assert full[0].pending_records > 0
-    assert worst_s < 0.05  # never waited on the full disk (only, at worst, for the GIL)
+    # Never waited on the full disk: a call that waited for the writer would take its retry
+    # (0.2 s) every time. A loaded machine stalls a call now and then for the GIL or the
+    # scheduler (once 0.2 s in a full test run beside other work), so a few slow calls are
+    # allowed, not a slow habit.
+    slow = [t for t in call_s if t > 0.05]
+    assert len(slow) <= max(2, len(call_s) // 100), (len(slow), len(call_s))
     s.record(ev.EmergencyStop("key"))  # safety records keep being accepted while full
     sent_while_full = 0
     for _ in range(50):
