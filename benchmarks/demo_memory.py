@@ -23,11 +23,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks._data import DATA
+
 TARGET_MB = 250.0
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
-COMMANDS = ROOT.parent / "shared" / "data" / "speech" / "commands"
+COMMANDS = DATA / "speech" / "commands"
 SPOKEN = ("right", "three", "back", "two")
 
 

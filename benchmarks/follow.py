@@ -15,10 +15,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
-if not SHARED.is_dir():  # a git worktree: the team's data stays in the main checkout's sibling
-    SHARED = Path(os.environ.get("FINGEREYE_SHARED", "/work/shared"))
-DATA = SHARED / "data" / "ocr"
+DATA = ROOT / "tests" / "data" / "ocr"
 KEYS = ("hit_rate", "false_word_rate", "median_ms", "p95_ms", "speedup", "peak_rss_mb")
 
 

@@ -8,21 +8,14 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
-SCANS = SHARED / "data" / "ocr" / "scans"
-PHOTOS = SHARED / "data" / "ocr" / "photos"
-OWN_TRUTH = ROOT / "benchmarks" / "data"
+from benchmarks import wordscore
+from benchmarks._data import OWN_TRUTH, PHOTOS, SCANS
 
 
 def _wordscore():  # type: ignore[no-untyped-def]
-    sys.path.insert(0, str(SHARED / "tools"))
-    import wordscore
-
     return wordscore
 
 

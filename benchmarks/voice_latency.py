@@ -26,8 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks._data import DATA
+
 ROOT = Path(__file__).resolve().parents[1]
-COMMANDS = ROOT.parent / "shared" / "data" / "speech" / "commands"
+COMMANDS = DATA / "speech" / "commands"
 PHRASES = ["stop", "up", "no", "yes", "braille", "intensity up", "level five", "next"]
 TARGET_MS = 150.0
 

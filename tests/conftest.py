@@ -3,21 +3,15 @@
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-# ../shared from the project root; a git worktree elsewhere finds it through FINGEREYE_SHARED.
-SHARED = ROOT.parent / "shared"
-if not SHARED.is_dir():
-    SHARED = Path(os.environ.get("FINGEREYE_SHARED", "/work/shared"))
-DATA = SHARED / "data"
+# The real test data lives in the repository (tests/data/README.md: sources and licences).
+DATA = ROOT / "tests" / "data"
 SCANS = DATA / "ocr" / "scans"
 PHOTOS = DATA / "ocr" / "photos"
-
-sys.path.insert(0, str(SHARED / "tools"))
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -51,6 +45,6 @@ def fe_home(_isolated_home: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def wordscore():  # type: ignore[no-untyped-def]
-    import wordscore as ws
+    from benchmarks import wordscore as ws
 
     return ws

@@ -188,8 +188,8 @@ def _presenter_for(args: argparse.Namespace) -> Presenter:
     if args.dry_run:
         return PrintPresenter(args.mode, sys.stderr if args.json else sys.stdout)
     from app.commands.glove import open_glove
-    from app.follow_presenter import LivePresenter
     from app.presenter import PresenterSettings
+    from app.presenter.follow import LivePresenter
     from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
     glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains

@@ -216,8 +216,8 @@ def profile_stimulation(name: str) -> tuple[StimulationSettings, float]:
     The same mapping as the reading app's (limits, timing, electrode gains), so a profile
     stimulates the same way from every command.
     """
-    from app.tui.presenter_backend import glove_settings
-    from app.tui.store_profiles import StoreProfiles
+    from app.reading.presenter_backend import glove_settings
+    from app.reading.store_profiles import StoreProfiles
 
     profiles = StoreProfiles(paths.database_path())
     try:

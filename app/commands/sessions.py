@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app import paths
+from app.commands.sessions_trials import register_trials
 from app.errors import BadInput, ExitCode, UsageError
 from app.output import emit_json, say
 from app.sessions.access import ClinicianAccess
-from app.sessions.cli_trials import register_trials
 from app.sessions.errors import AccessDenied
 from app.sessions.events import ADVERSE_KINDS, AdverseEvent
 from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list

@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> ExitCode:
 def run_interface(args: argparse.Namespace) -> ExitCode:
     """Start the TUI (or the plain mode) on the default seams; returns when the user quits."""
     # Imported here so `fingereye --help` and the other commands do not pay for Textual.
-    from app.tui.assemble import default_seams
+    from app.reading.assemble import default_seams
 
     if args.comfort_minutes is not None and args.comfort_minutes < 0:
         raise BadInput("--comfort-minutes must be 0 (never) or more")
@@ -87,7 +87,7 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
     )
     try:
         if args.plain:
-            from app.plain import PlainApp
+            from app.plain.app import PlainApp
 
             plain = PlainApp(
                 seams.backend,

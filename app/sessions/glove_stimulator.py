@@ -27,7 +27,7 @@ def calibration_settings(
     if phase_width_us is not None:
         stim = dataclasses.replace(stim, phase_width_us=int(phase_width_us))
     if pulse_rate_hz is not None:
-        # As for reading (app/tui/presenter_backend.py): a slow rate gets fewer pulses per burst
+        # As for reading (app/reading/presenter_backend.py): a slow rate gets fewer pulses per burst
         # so that a burst still fits in its period.
         rate_hz = max(1, round(pulse_rate_hz))
         pulses = max(1, min(stim.burst_pulses, rate_hz // stim.burst_rate_hz))

@@ -18,17 +18,20 @@ from textual.widget import Widget
 from textual.widgets import Input
 
 from app.errors import BadInput
-from app.tui import commands, keymap
-from app.tui.announcer import Announcer
-from app.tui.backend import (
+from app.reading import commands
+from app.reading.announcer import Announcer
+from app.reading.backend import (
     SPEED_STEP_WPM,
     CalibrationHost,
     EventKind,
     ReadingBackend,
     ReadingEvent,
 )
-from app.tui.calibration import CalibrationOutcome, GuidedCalibration, finish
-from app.tui.clinician import PinCheck
+from app.reading.calibration import CalibrationOutcome, GuidedCalibration, finish
+from app.reading.clinician import PinCheck
+from app.reading.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
+from app.reading.profiles import ProfileSource, TuiProfile
+from app.tui import keymap
 from app.tui.messages import (
     CalibrationFinished,
     CalibrationPrompt,
@@ -36,8 +39,6 @@ from app.tui.messages import (
     SettingChanged,
     StateChanged,
 )
-from app.tui.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
-from app.tui.profiles import ProfileSource, TuiProfile
 from app.tui.screens.base import FingerEyeScreen
 from app.tui.screens.calibration import CalibrationScreen
 from app.tui.screens.clinician import ClinicianPinScreen
@@ -45,8 +46,8 @@ from app.tui.screens.comfort import ComfortScreen
 from app.tui.screens.help import HelpScreen
 from app.tui.screens.profiles import ProfilesScreen
 from app.tui.screens.reading import ReadingScreen
-from app.tui.voice_seam import VoiceSeam
 from app.tui.widgets.controls import spoken_for
+from app.voice.seam import VoiceSeam
 from drivers.speech.base import SpeechOutput
 
 log = logging.getLogger(__name__)
@@ -393,7 +394,7 @@ class FingerEyeApp(App[int]):
         self.backend.apply(updated.reading_settings())
         return commands.ceilings_phrase(updated)
 
-    # -- the guided calibration (app/tui/calibration.py; its screen: screens/calibration.py) ----
+    # -- the guided calibration (app/reading/calibration.py; its screen: screens/calibration.py)
 
     @property
     def calibration_running(self) -> bool:

@@ -6,10 +6,10 @@ from typing import TYPE_CHECKING
 
 from textual.message import Message
 
-from app.tui.backend import ReadingEvent
+from app.reading.backend import ReadingEvent
 
 if TYPE_CHECKING:
-    from app.tui.calibration import CalibrationOutcome
+    from app.reading.calibration import CalibrationOutcome
 
 
 class StateChanged(Message):

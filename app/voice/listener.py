@@ -41,7 +41,7 @@ class DecodeTiming:
     """When the decode behind a delivered command ran (monotonic s) and its CPU time here.
 
     ``cpu_ms`` is this process's thread CPU time: with a recogniser in another process
-    (:class:`app.tui.voice_process.ProcessRecognizer`) it is only the waiting on the pipe.
+    (:class:`app.voice.process.ProcessRecognizer`) it is only the waiting on the pipe.
     """
 
     started_at: float

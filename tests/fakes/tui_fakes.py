@@ -10,11 +10,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from app.demo import DemoWord
+from app.reading.backend import ReadingMode
+from app.reading.clinician import InMemoryPin
+from app.reading.demo_backend import DemoReadingBackend
+from app.reading.profiles import InMemoryProfiles, TuiProfile
 from app.tui.app import FingerEyeApp
-from app.tui.backend import ReadingMode
-from app.tui.clinician import InMemoryPin
-from app.tui.demo_backend import DemoReadingBackend
-from app.tui.profiles import InMemoryProfiles, TuiProfile
 from drivers.braille_out.base import RecordingBraille
 from drivers.speech.base import RecordingSpeech, Utterance
 

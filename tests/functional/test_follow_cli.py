@@ -61,8 +61,8 @@ def test_followed_words_reach_the_braille_output_and_speech() -> None:
     import time
 
     from app.commands.follow import present_events
-    from app.follow_presenter import LivePresenter
     from app.presenter import PresenterSettings
+    from app.presenter.follow import LivePresenter
     from drivers.braille_out.base import RecordingBraille
     from drivers.speech.base import RecordingSpeech
     from vision.follow import Follower, FollowSettings
@@ -159,8 +159,8 @@ def test_a_folder_of_frames_is_followed(tmp_path: Path) -> None:
 
 
 def test_guidance_cues_are_heard_as_earcons() -> None:
-    from app.follow_presenter import LivePresenter
     from app.presenter import PresenterSettings
+    from app.presenter.follow import LivePresenter
     from drivers.braille_out.base import RecordingBraille
     from drivers.speech.base import RecordingSpeech
     from drivers.speech.earcons import earcon

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from app.tui.backend import ReadingMode, ReadingSettings
+from app.reading.backend import ReadingMode, ReadingSettings
 from drivers.glove.trace import render_trace
 from tests.functional.test_tui_real_backend import Rig
 from tests.unit.drivers.glove.trace_checks import DENSE_HZ

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import pexpect
 
+from app.reading.session_charts import charts_for
 from app.sessions import events as ev
 from app.sessions.access import ClinicianAccess
 from app.sessions.schema import open_database
 from app.sessions.store import SessionStore, Viewer
 from app.sessions.writer import SessionLog
-from app.tui.session_charts import charts_for
 from profiles.store import ProfileStore
 from tests.functional.test_plain import PIN, send, spawn, spoken
 

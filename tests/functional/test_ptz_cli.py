@@ -6,8 +6,9 @@ from pathlib import Path
 
 import cv2
 
-from app.bench.ptz import SCANS, load_wordscore
+from benchmarks.ptz import load_wordscore
 from tests.cli_helpers import fingereye
+from tests.conftest import SCANS
 
 PHOTOTEST = SCANS / "phototest.tif"
 

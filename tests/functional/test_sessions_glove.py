@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from app import cli, paths
-from app.sessions import cli_trials
+from app.commands import sessions_trials as cli_trials
 from app.sessions.access import ClinicianAccess
 from app.sessions.glove_stimulator import GloveStimulator, calibration_settings
 from app.sessions.recognition import CELL_LETTERS

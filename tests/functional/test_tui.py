@@ -7,8 +7,8 @@ import time
 
 import pytest
 
+from app.reading.backend import Tracking
 from app.tui import keymap
-from app.tui.backend import Tracking
 from app.tui.screens.clinician import ClinicianPinScreen, ClinicianScreen
 from app.tui.screens.comfort import ComfortScreen
 from app.tui.screens.help import HelpScreen

@@ -10,10 +10,16 @@ from collections.abc import Iterator
 import pytest
 
 from app.braille import BrailleTranslator
-from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode, ReadingSettings
-from app.tui.clinician import InMemoryPin
-from app.tui.demo_backend import DemoReadingBackend
-from app.tui.profiles import InMemoryProfiles, ProfileRangeError, ProfileSource, TuiProfile
+from app.reading.backend import (
+    EventKind,
+    ReadingBackend,
+    ReadingEvent,
+    ReadingMode,
+    ReadingSettings,
+)
+from app.reading.clinician import InMemoryPin
+from app.reading.demo_backend import DemoReadingBackend
+from app.reading.profiles import InMemoryProfiles, ProfileRangeError, ProfileSource, TuiProfile
 from drivers.braille_out.base import RecordingBraille
 from drivers.speech.base import RecordingSpeech
 from tests.fakes.tui_fakes import WORDS
@@ -163,7 +169,7 @@ def test_pin_lockout_uses_the_clock() -> None:
 
 
 def test_announcements_interrupt_each_other_but_news_waits_its_turn() -> None:
-    from app.tui.announcer import Announcer
+    from app.reading.announcer import Announcer
     from tests.fakes.tui_fakes import SlowSpeech
 
     speech = SlowSpeech(render_s=0.3)
@@ -185,8 +191,8 @@ def test_announcements_interrupt_each_other_but_news_waits_its_turn() -> None:
 
 
 def test_every_event_kind_but_words_has_something_to_say() -> None:
-    from app.tui.backend import ReadingState, Tracking
-    from app.tui.phrases import event_phrase
+    from app.reading.backend import ReadingState, Tracking
+    from app.reading.phrases import event_phrase
 
     st = ReadingState(tracking=Tracking.LOST, word_count=3, intensity_ma=4.5)
     # The word itself is presented; STATUS only redraws (the current measured each second).

@@ -20,19 +20,19 @@ from typing import Any
 
 import pytest
 
+from app.reading.backend import CALIBRATION_BUSY, ReadingMode, ReadingSettings
+from app.reading.calibration import GuidedCalibration
+from app.reading.clinician import StoredPin
+from app.reading.presenter_backend import PresenterReadingBackend
+from app.reading.store_profiles import StoreProfiles
 from app.sessions.access import ClinicianAccess
 from app.sessions.calibration import COMFORT_PROMPT, FELT_PROMPT, FULL_CELL
 from app.sessions.schema import open_database
 from app.tui.app import FingerEyeApp
-from app.tui.backend import CALIBRATION_BUSY, ReadingMode, ReadingSettings
-from app.tui.calibration import GuidedCalibration
-from app.tui.clinician import StoredPin
-from app.tui.presenter_backend import PresenterReadingBackend
 from app.tui.screens.calibration import CalibrationPinScreen, CalibrationScreen, PromptLine
 from app.tui.screens.comfort import ComfortScreen
-from app.tui.store_profiles import StoreProfiles
-from app.tui.voice_control import act_on
 from app.voice import commands as vc
+from app.voice.control import act_on
 from drivers.glove.events import CellPresented
 from drivers.speech.base import RecordingSpeech
 from profiles.model import Profile

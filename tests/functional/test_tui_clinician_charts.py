@@ -7,13 +7,13 @@ from pathlib import Path
 
 from textual_plotext import PlotextPlot
 
+from app.reading.clinician import StoredPin
+from app.reading.session_charts import charts_for, summarise
 from app.sessions import events as ev
 from app.sessions.access import ClinicianAccess
 from app.sessions.schema import open_database
 from app.sessions.writer import SessionLog
-from app.tui.clinician import StoredPin
 from app.tui.screens.clinician import ClinicianScreen
-from app.tui.session_charts import charts_for, summarise
 from app.tui.widgets.charts import ChartSummary, SessionChart
 from tests.fakes.tui_fakes import PIN, make_rig, run_async, settle
 

@@ -17,14 +17,20 @@ import pytest
 
 from app.braille import BrailleTranslator
 from app.demo import DemoWord
+from app.reading.backend import (
+    EventKind,
+    ReadingBackend,
+    ReadingEvent,
+    ReadingMode,
+    ReadingSettings,
+)
+from app.reading.clinician import NO_PIN_MESSAGE, StoredPin
+from app.reading.live_session import SessionConfig
+from app.reading.presenter_backend import PresenterReadingBackend
+from app.reading.profiles import InMemoryProfiles, TuiProfile
 from app.sessions.access import ClinicianAccess
 from app.sessions.schema import open_database
 from app.tui.app import FingerEyeApp
-from app.tui.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode, ReadingSettings
-from app.tui.clinician import NO_PIN_MESSAGE, StoredPin
-from app.tui.live_session import SessionConfig
-from app.tui.presenter_backend import PresenterReadingBackend
-from app.tui.profiles import InMemoryProfiles, TuiProfile
 from drivers.braille_out.glove import GloveBraille
 from drivers.glove import GloveDriver, GloveSimulator
 from drivers.speech.base import RecordingSpeech

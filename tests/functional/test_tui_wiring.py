@@ -14,18 +14,18 @@ import pytest
 
 from app import paths
 from app.errors import BadInput
+from app.reading.assemble import default_seams
+from app.reading.backend import ReadingMode
+from app.reading.clinician import StoredPin
+from app.reading.presenter_backend import PresenterReadingBackend
+from app.reading.store_profiles import StoreProfiles
 from app.sessions.stimulator import QueuedAnswers
 from app.tui.app import FingerEyeApp
-from app.tui.assemble import default_seams
-from app.tui.backend import ReadingMode
-from app.tui.clinician import StoredPin
-from app.tui.presenter_backend import PresenterReadingBackend
 from app.tui.screens.profiles import ProfilesScreen
-from app.tui.store_profiles import StoreProfiles
-from app.tui.voice_control import NO_MICROPHONE, VoiceControl, act_on
-from app.tui.voice_process import ProcessRecognizer
 from app.voice import commands as vc
+from app.voice.control import NO_MICROPHONE, VoiceControl, act_on
 from app.voice.listener import VoiceListener
+from app.voice.process import ProcessRecognizer
 from drivers.audio_in import ArraySource, NullSource, quiet_room
 from drivers.glove import GloveDriver
 from drivers.speech.base import RecordingSpeech

@@ -1,8 +1,8 @@
 """The guided calibration screen: behind the clinician PIN, reached from the Comfort screen.
 
-The run itself is :class:`app.tui.calibration.GuidedCalibration` in a worker (the app starts it);
-this screen shows and says where it is: the question waiting (a focusable line, so the cursor and
-a braille display sit on it), the trial and its current for the clinician, Yes and No buttons
+The run itself is :class:`app.reading.calibration.GuidedCalibration` in a worker (the app starts
+it); this screen shows and says where it is: the question waiting (a focusable line, so the cursor
+and a braille display sit on it), the trial and its current for the clinician, Yes and No buttons
 (Y and N too, and the voice's "yes" and "no"), Cancel (Escape) and the emergency stop.
 """
 
@@ -14,8 +14,8 @@ from textual.app import ComposeResult
 from textual.binding import BindingType
 from textual.widgets import Button, Header, Static
 
+from app.reading.calibration import METHODS
 from app.tui import keymap
-from app.tui.calibration import METHODS
 from app.tui.messages import SettingChanged
 from app.tui.screens.base import FingerEyeScreen
 from app.tui.screens.clinician import ClinicianPinScreen

@@ -7,10 +7,10 @@ from textual.app import ComposeResult
 from textual.widgets import Button, Header, Input, Static
 
 from app.errors import BadInput
-from app.tui.backend import HARDWARE_MAX_MA, INTENSITY_STEP_MA
+from app.reading.backend import HARDWARE_MAX_MA, INTENSITY_STEP_MA
+from app.reading.session_charts import Chart, charts_for
 from app.tui.messages import SettingChanged
 from app.tui.screens.base import FingerEyeScreen
-from app.tui.session_charts import Chart, charts_for
 from app.tui.widgets.charts import SessionChart
 from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 

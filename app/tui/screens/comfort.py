@@ -13,8 +13,8 @@ from textual.app import ComposeResult
 from textual.binding import BindingType
 from textual.widgets import Button, Header, Static
 
+from app.reading.backend import ReadingState
 from app.tui import keymap
-from app.tui.backend import ReadingState
 from app.tui.screens.base import FingerEyeScreen
 from app.tui.screens.calibration import CalibrationPinScreen
 from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting

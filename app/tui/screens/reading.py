@@ -6,7 +6,7 @@ from textual.app import ComposeResult
 from textual.containers import Horizontal
 from textual.widgets import Header, Static
 
-from app.tui.backend import ReadingState
+from app.reading.backend import ReadingState
 from app.tui.screens.base import FingerEyeScreen
 from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 from app.tui.widgets.dot_diagram import DotDiagram

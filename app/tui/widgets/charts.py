@@ -10,7 +10,7 @@ from textual.app import ComposeResult
 from textual.containers import Vertical
 from textual_plotext import PlotextPlot
 
-from app.tui.session_charts import Chart
+from app.reading.session_charts import Chart
 from app.tui.widgets.controls import HelpLine
 
 

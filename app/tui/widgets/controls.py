@@ -14,9 +14,9 @@ from textual.reactive import reactive
 from textual.widget import Widget
 from textual.widgets import Button, Input, Static
 
+from app.reading.phrases import speakable
 from app.tui import keymap
 from app.tui.messages import SettingChanged
-from app.tui.phrases import speakable
 
 
 class ActionButton(Button):

@@ -1,6 +1,6 @@
 """liblouis 3.24's own braille test specs (YAML), run through the one wrapper, app.braille.
 
-The specs are liblouis' tests/braille-specs (see ../shared/data/README.md). They are read the way
+The specs are liblouis' tests/braille-specs (see tests/data/README.md). They are read the way
 liblouis' lou_checkyaml reads them: in document order, so a later ``flags:`` or ``tests:`` key
 does not overwrite an earlier one, and ``flags`` hold for the next ``tests`` block only;
 strings use liblouis' backslash escapes; ``xfail`` cases are the ones liblouis itself expects
@@ -21,16 +21,7 @@ from app.braille import EMPHASIS, BrailleTranslator
 from drivers.cells import to_unicode
 from tests.conftest import DATA
 
-
-def _specs_dir() -> Path:
-    # ../shared/data beside the project root; a git worktree sits one level deeper.
-    for base in (DATA, *(p / "shared" / "data" for p in Path(__file__).resolve().parents)):
-        if (base / "braille").is_dir():
-            return base / "braille"
-    raise FileNotFoundError("liblouis braille specs not found in ../shared/data/braille")
-
-
-SPECS = _specs_dir()
+SPECS = DATA / "braille"
 
 # The table each spec asks for (its __assert-match) -> the wrapper's (code, grade).
 # en_US.tbl is en-us-g2.ctb plus the braille-patterns fallback (EBAE grade 2).

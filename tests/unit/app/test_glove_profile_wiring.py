@@ -9,9 +9,9 @@ import pytest
 from app import paths
 from app.commands.glove import open_glove, profile_stimulation
 from app.errors import BadInput
-from app.tui.backend import ReadingMode, ReadingSettings
-from app.tui.presenter_backend import glove_settings
-from app.tui.store_profiles import StoreProfiles, to_tui
+from app.reading.backend import ReadingMode, ReadingSettings
+from app.reading.presenter_backend import glove_settings
+from app.reading.store_profiles import StoreProfiles, to_tui
 from drivers.glove.settings import StimulationSettings
 from profiles.model import Profile
 from profiles.store import ProfileStore

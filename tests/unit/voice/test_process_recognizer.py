@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from app.tui.voice_process import ProcessRecognizer
 from app.voice.commands import Answer, Navigate
+from app.voice.process import ProcessRecognizer
 from tests.conftest import DATA
 from tests.unit.voice.conftest import read_wav
 

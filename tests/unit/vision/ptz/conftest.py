@@ -23,6 +23,6 @@ def calibration(board_scene: Scene) -> Calibration:
 @pytest.fixture(scope="session")
 def wordscore():  # type: ignore[no-untyped-def]
     """The team's word scorer, found beside the checkout or beside its worktree."""
-    from app.bench.ptz import load_wordscore
+    from benchmarks.ptz import load_wordscore
 
     return load_wordscore()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from app.bench.ptz import summarise
+from benchmarks.ptz import summarise
 
 
 def _run(page: str, light: str, ours: float, stitch: float, ours_ms: float) -> dict:  # type: ignore[type-arg]

@@ -4,8 +4,8 @@ import cv2
 import numpy as np
 import pytest
 
-from app.bench.ptz import SCANS
 from drivers.ptz.virtual import VirtualPtzCamera
+from tests.conftest import SCANS
 from vision.ocr import best_engine
 from vision.ptz import geometry as g
 from vision.ptz.calibrate import Calibration

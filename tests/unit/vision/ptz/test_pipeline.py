@@ -3,8 +3,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.bench.ptz import SCANS
 from drivers.ptz.virtual import VirtualPtzCamera
+from tests.conftest import SCANS
 from vision.boxes import Box
 from vision.errors import BadImage
 from vision.ocr import best_engine

@@ -3,7 +3,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.bench.ptz import SCANS
+from tests.conftest import SCANS
 from vision.image_io import to_gray
 from vision.ptz.scene import LIGHTINGS, Scene
 

@@ -1,1 +1,0 @@
-"""Benchmarks run by `fingereye bench NAME`; one module each with ``register(subparsers)``."""

@@ -1,0 +1,345 @@
+"""`fingereye tui --plain`: the TUI's commands, one line in and lines out, no screen redraws.
+
+For screen readers and braille displays that read a terminal line by line: nothing is ever
+redrawn or moved, every change is one new line, and the commands are the TUI's key map (the key's
+id is the command word, its letter an alias).
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from typing import TextIO
+
+from app.errors import BadInput, ExitCode
+from app.plain.clinician import ClinicianCommands
+from app.reading import commands
+from app.reading.announcer import Announcer
+from app.reading.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
+from app.reading.clinician import PinCheck
+from app.reading.phrases import NEWS, event_phrase, intensity_phrase, status_phrase
+from app.reading.profiles import ProfileSource
+from app.tui import keymap
+from app.voice.seam import VoiceSeam
+from drivers.cells import to_unicode
+from drivers.speech.base import SpeechOutput
+
+#: Commands that take a value, beyond the key map (said by ``help``).
+ARGUMENT_COMMANDS: tuple[tuple[str, str], ...] = (
+    ("mode braille|audio|both", "Choose the output mode"),
+    ("speed WPM", "Set the reading speed in words per minute"),
+    ("intensity MA", "Set the intensity in milliamps (never above the ceiling)"),
+    ("level 1-10", "Set the intensity to that tenth of the ceiling (keys 1 to 9 and 0)"),
+    ("profile NAME|NUMBER", "Use a profile"),
+    ("status", "Say where reading is and every setting"),
+    ("threshold", "Comfort: mark the intensity now as the perception threshold"),
+    ("comfort-max", "Comfort: mark the intensity now as the comfort maximum"),
+    ("save", "Comfort: save the marked values to the profile"),
+    ("ceiling MA / session MINUTES", "Clinician, after the PIN: set the ceilings; lock ends"),
+    ("charts", "Clinician (PIN): the user's sessions, one summary line per chart"),
+    (
+        "calibrate [staircase|bisection] [dot N]",
+        "Comfort, clinician (PIN): guided calibration on the glove (the whole cell, stored in "
+        "the profile, or dot N alone)",
+    ),
+    ("y / n", "Calibration: answer yes or no after each stimulus; cancel ends it"),
+)
+
+
+class PlainApp(ClinicianCommands):
+    """The line-by-line interface over the same seams as the TUI."""
+
+    def __init__(
+        self,
+        backend: ReadingBackend,
+        profiles: ProfileSource,
+        pin_check: PinCheck,
+        speech: SpeechOutput,
+        *,
+        profile_name: str | None = None,
+        self_voicing: bool = True,
+        voice: VoiceSeam | None = None,
+    ) -> None:
+        self.voice = voice
+        self.backend = backend
+        self.profiles = profiles
+        self.pin_check = pin_check
+        self.announcer = Announcer(speech, enabled=self_voicing)
+        self.profile_name = profile_name or profiles.default_name()
+        profile = profiles.get(self.profile_name)
+        backend.apply(profile.reading_settings())
+        self.threshold_ma = profile.threshold_ma
+        self.comfort_max_ma = profile.comfort_max_ma
+        self.screen = "reading"
+        self.clinician_unlocked = False
+        self.calibration = None
+        self._out: TextIO | None = None
+        self._in: TextIO | None = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._quit = False
+        self._commands = self._command_table()
+
+    # -- output --------------------------------------------------------------------------------
+
+    def line(self, text: str, speak: bool = True, interrupt: bool = True) -> None:
+        """Print one line (and speak it when self-voicing)."""
+        with self._lock:
+            if self._out is not None:
+                self._out.write(text + "\n")
+                self._out.flush()
+        if speak:
+            self.announcer.say(text, interrupt=interrupt)
+
+    def _on_event(self, event: ReadingEvent) -> None:
+        if event.kind is EventKind.WORD and event.detail:
+            st = event.state
+            # The word is presented by the backend (braille, speech); the line is for the display.
+            self.line(f"word: {st.word}  {to_unicode(st.cells)}", speak=False)
+            return
+        if event.kind is EventKind.SPELL:
+            self.line(f"spelling: {event.detail}", speak=False)
+            return
+        if event.kind is EventKind.STATUS:
+            # Spoken by the session's prompter and limit monitor themselves: printed only.
+            if event.detail == "comfort question":
+                self.line("comfort: how comfortable is the stimulation? Type 1 to 5", speak=False)
+            elif event.detail.startswith("reading time:"):
+                self.line(event.detail, speak=False)
+            return
+        phrase = event_phrase(event)
+        if phrase:
+            self.line(phrase, interrupt=event.kind not in NEWS)
+
+    # -- the loop ------------------------------------------------------------------------------
+
+    def run(self, stdin: TextIO, stdout: TextIO) -> int:
+        self._in, self._out = stdin, stdout
+        unsubscribe = self.backend.subscribe(self._on_event)
+        workers = [
+            threading.Thread(target=self.backend.load, name="load-page", daemon=True),
+            threading.Thread(
+                target=self.backend.run, args=(self._stop,), name="present-words", daemon=True
+            ),
+        ]
+        for w in workers:
+            w.start()
+        self.line(
+            "Finger-Eye, plain mode. Reading. Type a command and Enter: p reads, "
+            "help lists every command, quit ends."
+        )
+        if self.voice is not None:
+            self.voice.start(self.notice)
+        code = ExitCode.OK
+        try:
+            while not self._quit:
+                raw = stdin.readline()
+                if not raw:  # end of input: leave as if the user typed quit
+                    break
+                self.handle(raw.strip())
+        except KeyboardInterrupt:
+            self.backend.emergency_stop()
+            code = ExitCode.INTERRUPTED
+        finally:
+            self._end_calibration()
+            if self.voice is not None:
+                self.voice.close()
+            self._stop.set()
+            unsubscribe()
+            for w in workers:
+                w.join(timeout=2.0)
+            self.announcer.close()
+        return int(code)
+
+    def handle(self, text: str) -> None:
+        """Run one typed command."""
+        if not text:
+            return
+        word, _, arg = text.partition(" ")
+        if self.calibration is not None and self._calibration_line(word.lower()):
+            return
+        command = self._commands.get(word.lower())
+        if command is None:
+            self.line(f"unknown command {word!r}: type help for the list")
+            return
+        try:
+            command(arg.strip())
+        except BadInput as exc:
+            self.line(str(exc))
+        except ValueError:
+            self.line(f"{word} needs a number, for example: {word} 5")
+
+    # -- commands ------------------------------------------------------------------------------
+
+    def _command_table(self) -> dict[str, Callable[[str], None]]:
+        b = self.backend
+        by_id: dict[str, Callable[[str], None]] = {
+            "help": lambda _a: self.help(),
+            "reading": lambda _a: self.go("reading"),
+            "profiles": lambda _a: self.go("profiles"),
+            "comfort": lambda _a: self.go("comfort"),
+            "clinician": lambda _a: self.clinician(),
+            "where": lambda _a: self.line(f"{self.screen} screen. {status_phrase(b.state())}"),
+            "voice": lambda _a: self.toggle_voice(),
+            "talk": lambda _a: self.talk(),
+            "back": lambda _a: self.go("reading"),
+            "quit": lambda _a: self.quit(),
+            # The reading commands do what the TUI's keys do: the same table.
+            **{cid: _without_value(run, b) for cid, run in commands.READING.items()},
+            "mode": self.mode,  # with a value it names the mode
+            "calibrate": self.calibrate,
+        }
+        table: dict[str, Callable[[str], None]] = {}
+        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
+            handler = by_id[key.id]
+            table[key.id] = handler
+            for alias in key.aliases:
+                table[alias] = handler
+            for k in key.keys.split(","):
+                char = _typed(k)
+                if char:
+                    table[char] = handler
+        for n in range(1, 11):  # the digit keys of the TUI: intensity levels
+            table[str(n % 10)] = lambda _a, n=n: commands.digit(b, n)  # type: ignore[misc]
+        table.update(
+            {
+                "go": lambda _a: b.start(),
+                "start": lambda _a: b.start(),
+                "resume": lambda _a: b.resume(),
+                "pause": lambda _a: b.pause(),
+                "speed": lambda a: b.set_speed(int(a)),
+                "intensity": lambda a: b.set_intensity(float(a)),
+                "level": lambda a: self.level(int(a)),
+                "profile": self.use_profile,
+                "status": lambda _a: self.line(status_phrase(b.state())),
+                "threshold": lambda _a: self.mark("threshold"),
+                "comfort-max": lambda _a: self.mark("comfort maximum"),
+                "save": lambda _a: self.save_comfort(),
+                "ceiling": lambda a: self.set_ceiling(intensity_ma=float(a)),
+                "session": lambda a: self.set_ceiling(minutes=int(a)),
+                "lock": lambda _a: self.lock(),
+                "charts": lambda _a: self.charts(),
+                # Only a running calibration takes these (handled before this table).
+                **dict.fromkeys(
+                    ("y", "yes", "no", "cancel"),
+                    lambda _a: self.line("no calibration is running"),
+                ),
+                "q": lambda _a: self.quit(),
+            }
+        )
+        return table
+
+    def help(self) -> None:
+        self.line("Commands (word or key, then Enter):", interrupt=True)
+        for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
+            typed = [c for c in (_typed(k) for k in key.keys.split(",")) if c]
+            alias = f" ({', '.join([*typed, *key.aliases])})" if typed or key.aliases else ""
+            self.line(f"{key.id}{alias}: {key.description}", interrupt=False)
+        for usage, what in ARGUMENT_COMMANDS:
+            self.line(f"{usage}: {what}", interrupt=False)
+
+    def go(self, screen: str) -> None:
+        self.screen = screen
+        if screen == "reading":
+            self.line(f"Reading. {status_phrase(self.backend.state())}")
+        elif screen == "profiles":
+            names = self.profiles.names()
+            self.line(f"Profiles: {len(names)}. Type profile and a name or number.")
+            for i, name in enumerate(names, start=1):
+                in_use = ", in use" if name == self.profile_name else ""
+                summary = self.profiles.get(name).summary()
+                self.line(f"{i}. {name}{in_use}: {summary}", interrupt=False)
+        elif screen == "comfort":
+            st = self.backend.state()
+            self.line(
+                f"Comfort. {intensity_phrase(st)} of at most {st.limit_ma:g}. "
+                f"Threshold {_ma(self.threshold_ma)}, comfort maximum {_ma(self.comfort_max_ma)}. "
+                "stronger, weaker, threshold, comfort-max, save, calibrate."
+            )
+
+    def mode(self, arg: str) -> None:
+        if not arg:
+            commands.next_mode(self.backend)
+            return
+        try:
+            self.backend.set_mode(ReadingMode(arg.lower()))
+        except ValueError:
+            self.line(f"mode {arg!r} is not braille, audio or both")
+
+    def level(self, level: int) -> None:
+        if not 1 <= level <= 10:
+            self.line(f"level {level} is not between 1 and 10")
+            return
+        commands.set_level(self.backend, level)
+
+    def use_profile(self, arg: str) -> None:
+        names = self.profiles.names()
+        name = names[int(arg) - 1] if arg.isdigit() and 0 < int(arg) <= len(names) else arg
+        profile = commands.use_profile(self.profiles, name, self.backend)
+        self.profile_name = profile.name
+        self.threshold_ma, self.comfort_max_ma = profile.threshold_ma, profile.comfort_max_ma
+
+    def mark(self, what: str) -> None:
+        value = self.backend.state().intensity_ma
+        if what == "threshold":
+            self.threshold_ma = value
+        else:
+            self.comfort_max_ma = value
+        self.line(f"{what} {value:g} milliamps, not yet saved")
+
+    def save_comfort(self) -> None:
+        try:
+            profile = commands.save_comfort(
+                self.profiles,
+                self.profile_name,
+                self.backend,
+                self.threshold_ma,
+                self.comfort_max_ma,
+            )
+        except BadInput as exc:
+            self.line(f"not saved: {exc}")
+            return
+        self.backend.apply(profile.reading_settings())
+        self.line(f"saved to profile {profile.name}")
+
+    def talk(self) -> None:
+        problem = commands.push_to_talk(self.voice)
+        if problem:
+            self.line(problem)
+        # Listening: nothing is said, so the microphone hears the user rather than the app.
+
+    def notice(self, text: str) -> None:
+        """News from any thread (no microphone), printed and spoken in its turn."""
+        self.line(text, interrupt=False)
+
+    def toggle_voice(self) -> None:
+        if self.announcer.enabled:
+            self.line("self-voicing off")
+            self.announcer.enabled = False
+        else:
+            self.announcer.enabled = True
+            self.line("self-voicing on")
+
+    def quit(self) -> None:
+        self._end_calibration()
+        self._quit = True
+        self.line("goodbye", speak=False)
+
+
+def _without_value(
+    run: Callable[[ReadingBackend], None], backend: ReadingBackend
+) -> Callable[[str], None]:
+    """A shared reading command as a plain-mode command (it takes no value)."""
+    return lambda _arg: run(backend)
+
+
+def _typed(key: str) -> str:
+    """The character a Textual key name types, or '' for keys a line cannot carry (F1...)."""
+    names = {"full_stop": ".", "comma": ",", "plus": "+", "equals_sign": "=", "minus": "-"}
+    if key in names:
+        return names[key]
+    return key if len(key) == 1 else ""
+
+
+def _ma(value: float | None) -> str:
+    return "not measured" if value is None else f"{value:g} milliamps"

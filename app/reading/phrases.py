@@ -1,0 +1,84 @@
+"""What the app says about a change, shared by the TUI's self-voicing and the plain mode."""
+
+from __future__ import annotations
+
+import re
+
+from app.reading.backend import EventKind, ReadingEvent, ReadingState
+
+#: Changes nobody pressed a key for: queued rather than cutting off what is being said.
+NEWS = frozenset({EventKind.LOADED, EventKind.ERROR, EventKind.END, EventKind.TRACKING})
+
+
+_BAR = re.compile(r"\s*\[[#.]+\]")
+_MA = re.compile(r"(\d) mA\b")
+
+
+def speakable(text: str) -> str:
+    """Screen text as it should be heard: no bar drawings, units in words."""
+    return _MA.sub(r"\1 milliamps", _BAR.sub("", text))
+
+
+def milliamps(value: float) -> str:
+    return f"{value:g} milliamps"
+
+
+def intensity_phrase(state: ReadingState) -> str:
+    return f"intensity {milliamps(state.intensity_ma)}"
+
+
+def speed_phrase(state: ReadingState) -> str:
+    return f"speed {state.speed_wpm} words per minute"
+
+
+def status_phrase(state: ReadingState) -> str:
+    """The state in one sentence (the plain mode's ``status`` and the Reading screen's summary)."""
+    stim = "" if state.stimulation_on else ", stimulation off"
+    word = f", word {state.word!r}" if state.word else ""
+    calibrating = "guided calibration running, " if state.question == "calibration" else ""
+    return (
+        f"{calibrating}{state.tracking.value}{stim}{word}, {state.position_label}, "
+        f"mode {state.mode.value}, "
+        f"{intensity_phrase(state)} of at most {milliamps(state.limit_ma)}, {speed_phrase(state)}"
+        + (
+            f", {milliamps(state.flowing_ma)} measured on the glove"
+            if state.flowing_ma is not None and state.stimulation_on
+            else ""
+        )
+    )
+
+
+def event_phrase(event: ReadingEvent) -> str | None:
+    """The announcement for a change, or None when the change speaks for itself (a word)."""
+    st = event.state
+    kind = event.kind
+    if kind is EventKind.INTENSITY:
+        return intensity_phrase(st) + (f", {event.detail}" if event.detail else "")
+    if kind is EventKind.SPEED:
+        return speed_phrase(st)
+    if kind is EventKind.MODE:
+        return f"mode {st.mode.value}"
+    if kind is EventKind.PLAYING:
+        return "reading"
+    if kind is EventKind.PAUSED:
+        return "paused"
+    if kind is EventKind.END:
+        return "end of page"
+    if kind is EventKind.STOPPED:
+        return "emergency stop, stimulation off. Press P to read again"
+    if kind is EventKind.LIMIT:
+        return f"limit: {event.detail}"
+    if kind is EventKind.PROFILE:
+        return (
+            f"profile {st.profile}: mode {st.mode.value}, {speed_phrase(st)}, "
+            f"{intensity_phrase(st)}"
+        )
+    if kind is EventKind.LOADED:
+        if not st.word_count:
+            return "the page has no words"
+        return f"page ready, {st.word_count} words"
+    if kind is EventKind.TRACKING:
+        return f"tracking: {st.tracking.value}"
+    if kind is EventKind.ERROR:
+        return f"error: {event.detail}"
+    return None  # WORD and SPELL: the word itself is presented (braille or speech)
