@@ -20,6 +20,9 @@ class ExitCode(enum.IntEnum):
     HARDWARE_FAULT = 4
     BAD_INPUT = 5
     SAFETY_STOP = 6
+    # A server the command needs (the study's PostgreSQL) cannot be reached; nothing was lost
+    # and the same command can simply be run again later.
+    UNREACHABLE = 7
     INTERRUPTED = 130
 
 

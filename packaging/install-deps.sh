@@ -11,6 +11,7 @@ REQUIRED=(
   libportaudio2 alsa-utils sox
   i2c-tools
   tmux
+  postgresql
 )
 OPTIONAL=(brltty python3-brlapi)
 
