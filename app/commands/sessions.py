@@ -1,7 +1,7 @@
 """`fingereye sessions`: the clinician's view of the session log (PIN required).
 
-list | show | export | report, adverse events found after a session, and the clinician
-settings: pin, limits, audit.
+list | show | export | report, adverse events found after a session, sync to the study server,
+and the clinician settings: pin, limits, audit.
 """
 
 from __future__ import annotations
@@ -97,6 +97,17 @@ def register(sub: _SubParsers) -> None:
     q.set_defaults(handler=run_adverse)
 
     register_trials(inner, pin_arg)
+
+    q = inner.add_parser("sync", help="push new records to the study's PostgreSQL server")
+    q.add_argument(
+        "--to-file",
+        metavar="PATH",
+        help="file (mode 0600) holding the server's connection string; else $FINGEREYE_STUDY_DSN",
+    )
+    q.add_argument("--batch", type=int, default=20_000, metavar="ROWS", help="rows per batch")
+    q.add_argument("--json", action="store_true", help="print one JSON document")
+    pin_arg(q)
+    q.set_defaults(handler=run_sync)
 
     q = inner.add_parser("audit", help="the trail of clinician changes")
     q.add_argument("--user", help="only changes about this user")
@@ -313,6 +324,28 @@ def run_adverse(args: argparse.Namespace) -> ExitCode:
         emit_json(doc)
     else:
         say(f"Adverse event ({record.kind}) recorded for session {args.session_id}.")
+    return ExitCode.OK
+
+
+def run_sync(args: argparse.Namespace) -> ExitCode:
+    from app.study.dsn import read_dsn
+    from app.study.sync import sync
+
+    if args.batch < 1:
+        raise UsageError("--batch must be at least 1")
+    dsn = read_dsn(args.to_file)  # before the PIN: a bad file costs no PIN attempt
+    store, access = _clinician(args)
+    result = sync(store.conn, dsn, batch_rows=args.batch)
+    access.audit("clinician", "sync", None, result.as_json())
+    if args.json:
+        emit_json(result.as_json())
+    elif result.rows_sent == 0:
+        say("Study server up to date: nothing new to send.")
+    else:
+        say(
+            f"Sent {result.rows_sent} records to the study server in {result.seconds:.1f} s"
+            f" ({sum(result.new_on_server.values())} new there)."
+        )
     return ExitCode.OK
 
 

@@ -38,6 +38,7 @@ def _svg(
     series: dict[str, Sequence[float | None]],
     ylabel: str,
     kind: str = "line",
+    xlabel: str = "session",
 ) -> str:
     plt = _pyplot()
     import matplotlib
@@ -59,10 +60,10 @@ def _svg(
                     ax.plot(xs, ys, marker="o", label=label)
             from matplotlib.ticker import MaxNLocator
 
-            ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # session numbers, counts
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # session or week numbers
             if kind == "bar":
                 ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-            ax.set_xlabel("session")
+            ax.set_xlabel(xlabel)
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
             if len(series) > 1:
