@@ -71,8 +71,7 @@ class PgServer:
 
     def dsn(self, dbname: str = "postgres", user: str | None = None) -> str:
         return (
-            f"host={self.socket_dir} port={self.port} dbname={dbname}"
-            f" user={user or self.superuser}"
+            f"host={self.socket_dir} port={self.port} dbname={dbname} user={user or self.superuser}"
         )
 
     def _cmd(self, *args: str) -> list[str]:

@@ -219,18 +219,17 @@ def _participant_section(n: int, who: str, rows: list[WeekRow]) -> str:
         f"{svg}</div><figcaption>{html.escape(alt)}</figcaption></figure>"
         for t, alt, svg in plots
     )
-    body = "\n".join(
-        "<tr>"
-        + "".join(
-            f"<td>{c}</td>"
-            for c in (
-                n_week, html.escape(r.week), html.escape(" ".join(r.devices)), r.sessions,
-                _fmt(r.session_minutes, 1), _fmt(r.mean_current_ma), _fmt(r.max_current_ma),
-                _fmt(r.mean_impedance_kohm, 1), _fmt(r.comfort_mean, 1),
-                _fmt(r.reading_speed_wpm, 1), r.faults, r.adverse_events, r.limit_events,
-            )
+
+    def cells(n_week: int, r: WeekRow) -> tuple[object, ...]:
+        return (
+            n_week, html.escape(r.week), html.escape(" ".join(r.devices)), r.sessions,
+            _fmt(r.session_minutes, 1), _fmt(r.mean_current_ma), _fmt(r.max_current_ma),
+            _fmt(r.mean_impedance_kohm, 1), _fmt(r.comfort_mean, 1),
+            _fmt(r.reading_speed_wpm, 1), r.faults, r.adverse_events, r.limit_events,
         )  # fmt: skip
-        + "</tr>"
+
+    body = "\n".join(
+        "<tr>" + "".join(f"<td>{c}</td>" for c in cells(n_week, r)) + "</tr>"
         for n_week, r in enumerate(rows, 1)
     )
     return f"""<section><h2>Participant {html.escape(who)}</h2>

@@ -55,9 +55,7 @@ def _first_line(exc: BaseException) -> str:
 
 def schema_version(conn: Any) -> int:
     """The server's schema version (0 for an empty database)."""
-    row = conn.execute(
-        "SELECT to_regclass('study_schema_migrations') IS NOT NULL"
-    ).fetchone()
+    row = conn.execute("SELECT to_regclass('study_schema_migrations') IS NOT NULL").fetchone()
     if not row[0]:
         return 0
     row = conn.execute("SELECT COALESCE(MAX(version), 0) FROM study_schema_migrations").fetchone()

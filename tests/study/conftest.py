@@ -27,7 +27,7 @@ _names = itertools.count(1)
 @pytest.fixture(scope="session")
 def pg() -> Iterator[PgServer]:
     if find_bin_dir() is None:
-        pytest.skip("PostgreSQL is not installed (Debian package `postgresql`): study tests skipped")
+        pytest.skip("PostgreSQL is not installed (Debian package `postgresql`): no study tests")
     with throwaway_server() as server:
         yield server
 
@@ -72,6 +72,14 @@ def study(pg: PgServer, tmp_path: Path) -> Study:
     device = write_dsn(tmp_path / "device.dsn", pg.dsn(name, f"glove_{name}"))
     clinician = write_dsn(tmp_path / "clinician.dsn", pg.dsn(name, f"doctor_{name}"))
     return Study(pg, name, owner, device, clinician)
+
+
+@pytest.fixture
+def pg_empty(pg: PgServer, tmp_path: Path) -> Path:
+    """A DSN file of a database without the study schema."""
+    name = f"empty{next(_names)}_{os.getpid()}"
+    pg.create_database(name)
+    return write_dsn(tmp_path / "empty.dsn", pg.dsn(name))
 
 
 def fe_cli(
