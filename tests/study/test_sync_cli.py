@@ -107,11 +107,11 @@ def test_roles_devices_only_add_and_clinicians_only_read(study: Study, tmp_path:
             pass
         else:
             raise AssertionError("a clinician role could add rows")
-    # The clinician's role cannot push either: the sync says so in one line.
+    # The clinician's role cannot push either (the one new row is the last sync's audit).
     r = sync_cli(home, study.clinician_dsn)
     assert r.returncode == 1
     assert r.stderr.strip().splitlines() == [
-        "fingereye: the study server refused this role: permission denied for table sessions"
+        "fingereye: the study server refused this role: permission denied for table audit_log"
     ]
 
 
