@@ -89,7 +89,7 @@ def run_init(args: argparse.Namespace) -> ExitCode:
 
 def run_enrol(args: argparse.Namespace) -> ExitCode:
     from app.commands.sessions import _clinician
-    from app.sessions.repository import SyncSource
+    from app.sessions.repository.sync import SyncSource
 
     code = args.participant.strip()
     if not _CODE.match(code):

@@ -15,6 +15,8 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from app.sessions.errors import SessionNotFound
+from app.sessions.repository import reads
+from app.sessions.repository.reads import used_today_s
 
 # A session without an end that has not been seen for this long was cut short (crash, power).
 LIVE_GRACE_S = 10.0
@@ -96,32 +98,11 @@ class SessionStore:
         self.conn = conn
         self.viewer = viewer
 
-    # --- scoping -------------------------------------------------------------------------------
-
-    def _scope(self, user: str | None) -> tuple[str, list[object]]:
-        """The WHERE clause that keeps a viewer to what they may see."""
-        if not self.viewer.is_clinician:
-            if user is not None and user != self.viewer.user:
-                return "0", []  # asking for another user's sessions finds none
-            return "user = ?", [self.viewer.user]
-        if user is not None:
-            return "user = ?", [user]
-        return "1", []
-
     def session_ids(self, user: str | None = None, since_unix_s: float | None = None) -> list[int]:
-        where, params = self._scope(user)
-        if since_unix_s is not None:
-            where += " AND started_unix_s >= ?"
-            params.append(since_unix_s)
-        rows = self.conn.execute(
-            f"SELECT id FROM sessions WHERE {where} ORDER BY started_unix_s, id", params
-        )
-        return [int(r[0]) for r in rows]
+        return reads.session_ids(self.conn, self.viewer.user, user, since_unix_s)
 
     def users(self) -> list[str]:
-        where, params = self._scope(None)
-        rows = self.conn.execute(f"SELECT DISTINCT user FROM sessions WHERE {where}", params)
-        return sorted(r[0] for r in rows)
+        return reads.users(self.conn, self.viewer.user)
 
     # --- summaries -----------------------------------------------------------------------------
 
@@ -131,11 +112,7 @@ class SessionStore:
         return self._summaries(self.session_ids(user, since_unix_s))
 
     def summary(self, session_id: int) -> SessionSummary:
-        where, params = self._scope(None)
-        row = self.conn.execute(
-            f"SELECT id FROM sessions WHERE id = ? AND {where}", [session_id, *params]
-        ).fetchone()
-        if row is None:
+        if not reads.may_see(self.conn, self.viewer.user, session_id):
             raise SessionNotFound(f"no session {session_id}")
         return self._summaries([session_id])[0]
 
@@ -144,37 +121,9 @@ class SessionStore:
             return []
         out: list[SessionSummary] = []
         now = time.time()
-        for chunk in _chunks(ids, 500):
-            marks = ",".join("?" * len(chunk))
-            g = self._grouped
-            words = g("COUNT(*)", "words", "1", chunk)
-            faults = g("COUNT(*)", "session_events", "kind = 'fault'", chunk)
-            stops = g("COUNT(*)", "session_events", "kind = 'emergency_stop'", chunk)
-            comfort = g("AVG(rating)", "comfort_ratings", "1", chunk)
-            adverse = g("COUNT(*)", "adverse_events", "1", chunk)
-            stim: dict[int, tuple[Any, ...]] = {
-                r[0]: tuple(r[1:])
-                for r in self.conn.execute(
-                    "SELECT session_id, AVG(mean_current_ma), MAX(max_current_ma),"
-                    f" AVG(impedance_kohm) FROM electrode_samples WHERE session_id IN ({marks})"
-                    " GROUP BY session_id",
-                    chunk,
-                )
-            }
-            pauses: dict[int, list[tuple[float, str]]] = {}
-            for r in self.conn.execute(
-                "SELECT session_id, t_unix_s, kind FROM session_events WHERE kind IN"
-                f" ('pause', 'resume') AND session_id IN ({marks}) ORDER BY t_unix_s",
-                chunk,
-            ):
-                pauses.setdefault(r[0], []).append((r[1], r[2]))
-            for r in self.conn.execute(
-                "SELECT id, user, device_id, mode, started_unix_s, last_seen_unix_s,"
-                f" ended_unix_s, end_reason FROM sessions WHERE id IN ({marks})"
-                " ORDER BY started_unix_s, id",
-                chunk,
-            ):
-                sid, user, device, mode, started, last_seen, end, reason = tuple(r)
+        for part in reads.summary_parts(self.conn, ids):
+            words, stim, pauses = part["words"], part["stim"], part["pauses"]
+            for sid, user, device, mode, started, last_seen, end, reason in part["sessions"]:
                 if end is not None:
                     status, stop_t = "ended", float(end)
                 elif now - last_seen <= LIVE_GRACE_S:
@@ -200,10 +149,10 @@ class SessionStore:
                         paused_s=paused,
                         words_presented=n_words,
                         reading_speed_wpm=n_words * 60.0 / active if active > 1 else None,
-                        faults=int(faults.get(sid, 0)),
-                        emergency_stops=int(stops.get(sid, 0)),
-                        comfort_mean=comfort.get(sid),
-                        adverse_events=int(adverse.get(sid, 0)),
+                        faults=int(part["faults"].get(sid, 0)),
+                        emergency_stops=int(part["stops"].get(sid, 0)),
+                        comfort_mean=part["comfort"].get(sid),
+                        adverse_events=int(part["adverse"].get(sid, 0)),
                         mean_current_ma=mean_i,
                         max_current_ma=max_i,
                         mean_impedance_kohm=imp,
@@ -211,55 +160,25 @@ class SessionStore:
                 )
         return out
 
-    def _grouped(self, expr: str, table: str, where: str, ids: list[int]) -> dict[int, Any]:
-        marks = ",".join("?" * len(ids))
-        sql = (
-            f"SELECT session_id, {expr} FROM {table} WHERE {where} AND session_id IN ({marks})"
-            " GROUP BY session_id"
-        )
-        return {r[0]: r[1] for r in self.conn.execute(sql, ids)}
-
     # --- one session in full ------------------------------------------------------------------
 
     def detail(self, session_id: int) -> dict[str, Any]:
         """Everything about one session except its per-second samples (see electrode_series)."""
         summary = self.summary(session_id)
-        row = self.conn.execute(
-            "SELECT profile_json FROM sessions WHERE id = ?", (session_id,)
-        ).fetchone()
-        q = self.conn.execute
         doc = summary.as_json()
-        doc["profile"] = json.loads(row[0])
+        doc["profile"] = json.loads(reads.profile_json(self.conn, session_id))
         doc["events"] = [
-            {
-                "t": iso(r[0]),
-                "kind": r[1],
-                "code": r[2],
-                "detail": r[3],
-                "value": r[4],
-                "electrode": r[5],
-            }
-            for r in q(
-                "SELECT t_unix_s, kind, code, detail, value, electrode FROM session_events"
-                " WHERE session_id = ? ORDER BY t_unix_s",
-                (session_id,),
-            )
-        ]
+            {"t": iso(t), "kind": kind, "code": code, "detail": detail, "value": value,
+             "electrode": electrode}
+            for t, kind, code, detail, value, electrode in reads.events(self.conn, session_id)
+        ]  # fmt: skip
         doc["comfort_ratings"] = [
-            {"t": iso(r[0]), "rating": r[1], "via": r[2]}
-            for r in q(
-                "SELECT t_unix_s, rating, via FROM comfort_ratings WHERE session_id = ?"
-                " ORDER BY t_unix_s",
-                (session_id,),
-            )
+            {"t": iso(t), "rating": rating, "via": via}
+            for t, rating, via in reads.comfort_ratings(self.conn, session_id)
         ]
         doc["adverse_reports"] = [
-            {"t": iso(r[0]), "kind": r[1], "note": r[2]}
-            for r in q(
-                "SELECT t_unix_s, kind, note FROM adverse_events WHERE session_id = ?"
-                " ORDER BY t_unix_s",
-                (session_id,),
-            )
+            {"t": iso(t), "kind": kind, "note": note}
+            for t, kind, note in reads.adverse_events(self.conn, session_id)
         ]
         doc["electrodes"] = [
             {
@@ -270,32 +189,17 @@ class SessionStore:
                 "mean_voltage_v": round(r[4], 1),
                 "mean_impedance_kohm": round(r[5], 2),
             }
-            for r in q(
-                "SELECT electrode, COUNT(*), AVG(mean_current_ma), MAX(max_current_ma),"
-                " AVG(voltage_v), AVG(impedance_kohm) FROM electrode_samples"
-                " WHERE session_id = ? GROUP BY electrode ORDER BY electrode",
-                (session_id,),
-            )
+            for r in reads.electrode_totals(self.conn, session_id)
         ]
         doc["recognition_tests"] = [
             {"id": r[0], "kind": r[1], "accuracy": r[2], "mean_response_s": r[3]}
-            for r in q(
-                "SELECT id, kind, accuracy, mean_response_s FROM recognition_tests"
-                " WHERE session_id = ? ORDER BY id",
-                (session_id,),
-            )
+            for r in reads.recognition_tests_of(self.conn, session_id)
         ]
         return doc
 
     def words(self, session_id: int) -> list[tuple[float, str]]:
         self.summary(session_id)  # raises for sessions this viewer may not see
-        return [
-            (r[0], r[1])
-            for r in self.conn.execute(
-                "SELECT t_unix_s, word FROM words WHERE session_id = ? ORDER BY t_unix_s",
-                (session_id,),
-            )
-        ]
+        return reads.words(self.conn, session_id)
 
     # --- series for charts (TUI Clinician screen, HTML report) --------------------------------
 
@@ -325,31 +229,16 @@ class SessionStore:
         """Within one session, per electrode: t_s (since start), mean_current_ma, impedance_kohm."""
         summary = self.summary(session_id)
         out: dict[int, dict[str, list[float]]] = {}
-        for r in self.conn.execute(
-            "SELECT electrode, t_unix_s, mean_current_ma, impedance_kohm FROM electrode_samples"
-            " WHERE session_id = ? ORDER BY electrode, t_unix_s",
-            (session_id,),
-        ):
-            s = out.setdefault(r[0], {"t_s": [], "mean_current_ma": [], "impedance_kohm": []})
-            s["t_s"].append(r[1] - summary.started_unix_s)
-            s["mean_current_ma"].append(r[2])
-            s["impedance_kohm"].append(r[3])
+        for electrode, t, current, impedance in reads.electrode_samples(self.conn, session_id):
+            s = out.setdefault(electrode, {"t_s": [], "mean_current_ma": [], "impedance_kohm": []})
+            s["t_s"].append(t - summary.started_unix_s)
+            s["mean_current_ma"].append(current)
+            s["impedance_kohm"].append(impedance)
         return out
 
 
-def used_today_s(conn: sqlite3.Connection, user: str, now_unix_s: float | None = None) -> float:
-    """Seconds of reading sessions this user has had since local midnight."""
-    now = time.time() if now_unix_s is None else now_unix_s
-    midnight = (
-        dt.datetime.fromtimestamp(now).replace(hour=0, minute=0, second=0, microsecond=0)
-    ).timestamp()
-    row = conn.execute(
-        "SELECT COALESCE(SUM(MIN(COALESCE(ended_unix_s, last_seen_unix_s), ?)"
-        " - MAX(started_unix_s, ?)), 0) FROM sessions WHERE user = ?"
-        " AND COALESCE(ended_unix_s, last_seen_unix_s) > ? AND started_unix_s < ?",
-        (now, midnight, user, midnight, now),
-    ).fetchone()
-    return max(0.0, float(row[0]))
+__all__ = ["LIVE_GRACE_S", "SessionStore", "SessionSummary", "Viewer", "iso", "parse_since",
+           "used_today_s"]  # fmt: skip
 
 
 def _paused_s(marks: list[tuple[float, str]], stop_t: float) -> float:
@@ -363,7 +252,3 @@ def _paused_s(marks: list[tuple[float, str]], stop_t: float) -> float:
     if since is not None:
         total += max(0.0, stop_t - since)
     return total
-
-
-def _chunks(items: list[int], n: int) -> list[list[int]]:
-    return [items[i : i + n] for i in range(0, len(items), n)]

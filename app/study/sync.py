@@ -1,7 +1,7 @@
 """Pushing a device's session log to the study server, in batches, resumable, idempotent.
 
-For each stream (:data:`app.sessions.repository.STREAMS`) the device sends the rows after the
-sequence the server last acknowledged, a batch at a time. A batch is one server transaction:
+For each stream (:data:`app.sessions.repository.sync.STREAMS`) the device sends the rows after
+the sequence the server last acknowledged, a batch at a time. A batch is one server transaction:
 COPY into a temporary table, then ``INSERT … SELECT … ON CONFLICT DO NOTHING`` (the only
 unique key is (device_uid, seq)); only after its COMMIT does the device note the new
 acknowledgement. So a SIGKILL or a lost network at any moment leaves either the batch on the
@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.sessions.repository import STREAMS, Stream, SyncSource
+from app.sessions.repository.sync import STREAMS, Stream, SyncSource
 from app.study.dsn import describe
 from app.study.errors import StudyError, StudySchemaError, StudyServerUnreachable
 from app.study.server import _first_line, check_schema, connect

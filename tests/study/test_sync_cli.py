@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 from app.sessions import events as ev
-from app.sessions.repository import STREAMS, SyncSource
+from app.sessions.repository.sync import STREAMS, SyncSource
 from app.sessions.schema import open_database
 from app.sessions.writer import SessionLog
 from tests.study.conftest import PIN, Study, fe_cli, make_device, sync_cli, write_dsn

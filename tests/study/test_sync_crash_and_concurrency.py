@@ -12,7 +12,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from app.sessions.repository import STREAMS, SyncSource
+from app.sessions.repository.sync import STREAMS, SyncSource
 from app.sessions.schema import open_database
 from tests.study.conftest import PIN, Study, fe_cli, make_device, sync_cli
 
