@@ -11,6 +11,9 @@ REQUIRED=(
   libportaudio2 alsa-utils sox
   i2c-tools
   tmux
+  # The study server's tests start a throw-away PostgreSQL (initdb + pg_ctl); a device only
+  # needs the client side, which psycopg's wheel brings. Debian's package starts a cluster of
+  # its own: `systemctl disable --now postgresql` on a Pi that is not a study server.
   postgresql
 )
 OPTIONAL=(brltty python3-brlapi)

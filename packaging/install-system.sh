@@ -22,5 +22,8 @@ $SUDO udevadm control --reload-rules 2>/dev/null || true
 
 mkdir -p "$HOME/.config/systemd/user"
 install -m 0644 "$here/packaging/systemd/finger-eye.service" "$HOME/.config/systemd/user/"
+# The study sync (not enabled: a study sets up its server first, see docs/study.md).
+install -m 0644 "$here/packaging/systemd/finger-eye-sync.service" \
+  "$here/packaging/systemd/finger-eye-sync.timer" "$HOME/.config/systemd/user/"
 echo "Installed. Check with: $target/venv/bin/fingereye doctor"
 echo "Start reading at login with: systemctl --user enable --now finger-eye"

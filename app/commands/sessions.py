@@ -20,6 +20,7 @@ from app.sessions.cli_trials import register_trials
 from app.sessions.errors import AccessDenied
 from app.sessions.events import ADVERSE_KINDS, AdverseEvent
 from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list
+from app.sessions.repository.clinician import add_adverse_event
 from app.sessions.schema import open_database
 from app.sessions.store import SessionStore, Viewer, iso, parse_since
 from profiles.db import transaction
@@ -308,10 +309,7 @@ def run_adverse(args: argparse.Namespace) -> ExitCode:
     store.summary(args.session_id)  # raises for a session that does not exist
     record = AdverseEvent(args.kind, args.note)
     with transaction(store.conn):
-        store.conn.execute(
-            "INSERT INTO adverse_events VALUES (?, ?, ?, ?)",
-            (args.session_id, record.t_unix_s, record.kind, record.note),
-        )
+        add_adverse_event(store.conn, args.session_id, record.t_unix_s, record.kind, record.note)
         access._audit(
             "clinician",
             "adverse_event",

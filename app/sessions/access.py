@@ -17,6 +17,7 @@ from collections.abc import Callable
 from typing import Any
 
 from app.sessions.errors import AccessDenied, PinLocked
+from app.sessions.repository import clinician as repo
 from profiles.db import transaction
 
 SCRYPT_N = 2**14
@@ -45,7 +46,7 @@ class ClinicianAccess:
         self.clock = clock
 
     def has_pin(self) -> bool:
-        return self.conn.execute("SELECT 1 FROM clinician_pin WHERE id = 1").fetchone() is not None
+        return repo.has_pin(self.conn)
 
     def set_pin(self, new_pin: str, current_pin: str | None = None) -> None:
         """Set the first PIN, or change it (which needs the current one)."""
@@ -57,24 +58,15 @@ class ClinicianAccess:
         salt = os.urandom(16)
         digest = _hash(new_pin, salt, SCRYPT_N, SCRYPT_R, SCRYPT_P)
         with transaction(self.conn):
-            self.conn.execute(
-                "INSERT INTO clinician_pin (id, hash, salt, n, r, p) VALUES (1, ?, ?, ?, ?, ?)"
-                " ON CONFLICT(id) DO UPDATE SET hash = excluded.hash, salt = excluded.salt,"
-                " n = excluded.n, r = excluded.r, p = excluded.p, failed_attempts = 0,"
-                " locked_until_unix_s = 0",
-                (digest, salt, SCRYPT_N, SCRYPT_R, SCRYPT_P),
-            )
+            repo.store_pin(self.conn, digest, salt, SCRYPT_N, SCRYPT_R, SCRYPT_P)
             self._audit("clinician", "pin_set", None, {})
 
     def verify(self, pin: str) -> None:
         """Raise unless ``pin`` is the clinician PIN; wrong answers are counted and locked out."""
-        row = self.conn.execute(
-            "SELECT hash, salt, n, r, p, failed_attempts, locked_until_unix_s"
-            " FROM clinician_pin WHERE id = 1"
-        ).fetchone()
+        row = repo.pin_row(self.conn)
         if row is None:
             raise AccessDenied("no clinician PIN is set yet: set one with `fingereye sessions pin`")
-        stored, salt, n, r, p, failed_before, locked_until_s = tuple(row)
+        stored, salt, n, r, p, failed_before, locked_until_s = row
         now = self.clock()
         if locked_until_s > now:
             raise PinLocked(locked_until_s - now)
@@ -82,9 +74,7 @@ class ClinicianAccess:
         if hmac.compare_digest(digest, stored):
             if failed_before:
                 with transaction(self.conn):
-                    self.conn.execute(
-                        "UPDATE clinician_pin SET failed_attempts = 0, locked_until_unix_s = 0"
-                    )
+                    repo.set_attempts(self.conn, 0, 0.0)
             return
         failed = int(failed_before) + 1
         locked_until = 0.0
@@ -92,14 +82,15 @@ class ClinicianAccess:
             lockout = min(LOCKOUT_MAX_S, LOCKOUT_BASE_S * 2 ** (failed - FREE_ATTEMPTS))
             locked_until = now + lockout
         with transaction(self.conn):
-            self.conn.execute(
-                "UPDATE clinician_pin SET failed_attempts = ?, locked_until_unix_s = ?",
-                (failed, locked_until),
-            )
+            repo.set_attempts(self.conn, failed, locked_until)
             self._audit("unknown", "pin_rejected", None, {"failed_attempts": failed})
         if locked_until:
             raise PinLocked(locked_until - now)
         raise AccessDenied("wrong clinician PIN")
+
+    def failed_attempts(self) -> int:
+        """Wrong PINs in a row so far (0 without a PIN)."""
+        return repo.failed_attempts(self.conn)
 
     def audit(self, actor: str, action: str, user: str | None, detail: dict[str, Any]) -> None:
         """Record a clinician change in its own transaction."""
@@ -107,18 +98,11 @@ class ClinicianAccess:
             self._audit(actor, action, user, detail)
 
     def _audit(self, actor: str, action: str, user: str | None, detail: dict[str, Any]) -> None:
-        self.conn.execute(
-            "INSERT INTO audit_log (t_unix_s, actor, action, user, detail_json)"
-            " VALUES (?, ?, ?, ?, ?)",
-            (self.clock(), actor, action, user, json.dumps(detail, sort_keys=True)),
+        repo.add_audit(
+            self.conn, self.clock(), actor, action, user, json.dumps(detail, sort_keys=True)
         )
 
     def audit_trail(self, user: str | None = None) -> list[dict[str, Any]]:
-        sql = "SELECT t_unix_s, actor, action, user, detail_json FROM audit_log"
-        params: tuple[object, ...] = ()
-        if user is not None:
-            sql += " WHERE user = ?"
-            params = (user,)
         return [
             {
                 "t_unix_s": r[0],
@@ -127,5 +111,5 @@ class ClinicianAccess:
                 "user": r[3],
                 "detail": json.loads(r[4]),
             }
-            for r in self.conn.execute(sql + " ORDER BY id", params)
+            for r in repo.audit_rows(self.conn, user)
         ]

@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass, field
 
 from app.sessions.access import ClinicianAccess
 from app.sessions.errors import CalibrationAborted
+from app.sessions.repository import clinician as repo
 from app.sessions.stimulator import STOP_WORDS, AnswerSource, Stimulator
 from profiles.db import transaction
 
@@ -232,18 +233,15 @@ def store_calibration(
 ) -> int:
     """Keep the result (with every trial) and audit it; returns the calibration's id."""
     with transaction(conn):
-        cur = conn.execute(
-            "INSERT INTO calibrations (user, electrode, method, threshold_ma, comfort_max_ma,"
-            " trials_json, t_unix_s) VALUES (?, ?, ?, ?, ?, ?, ?)",
-            (
-                user,
-                result.electrode,
-                result.method,
-                result.threshold_ma,
-                result.comfort_max_ma,
-                json.dumps([asdict(t) for t in result.trials]),
-                time.time(),
-            ),
+        calibration_id = repo.add_calibration(
+            conn,
+            user,
+            result.electrode,
+            result.method,
+            result.threshold_ma,
+            result.comfort_max_ma,
+            json.dumps([asdict(t) for t in result.trials]),
+            time.time(),
         )
         access._audit(
             actor,
@@ -251,19 +249,14 @@ def store_calibration(
             user,
             {"electrode": result.electrode, **result.as_profile_fields(), "method": result.method},
         )
-    assert cur.lastrowid is not None
-    return cur.lastrowid
+    return calibration_id
 
 
 def latest_calibrations(conn: sqlite3.Connection, user: str) -> dict[int | None, dict[str, float]]:
     """The newest threshold and comfort maximum per electrode (None: the whole cell)."""
     out: dict[int | None, dict[str, float]] = {}
-    for r in conn.execute(
-        "SELECT electrode, threshold_ma, comfort_max_ma FROM calibrations WHERE user = ?"
-        " ORDER BY t_unix_s, id",
-        (user,),
-    ):
-        out[r[0]] = {"perception_threshold_ma": r[1], "comfort_max_ma": r[2]}
+    for electrode, threshold_ma, comfort_max_ma in repo.calibration_rows(conn, user):
+        out[electrode] = {"perception_threshold_ma": threshold_ma, "comfort_max_ma": comfort_max_ma}
     return out
 
 

@@ -14,12 +14,12 @@ import csv
 import io
 import json
 import os
-import sqlite3
 import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
+from app.sessions.repository import exports, reads
 from app.sessions.store import SessionStore, iso
 
 CSV_COLUMNS = (
@@ -31,7 +31,6 @@ SAMPLE_COLUMNS = (
     "t_utc", "t_s", "electrode", "mean_current_ma", "max_current_ma", "voltage_v",
     "impedance_kohm",
 )  # fmt: skip
-_UTC = "strftime('%Y-%m-%dT%H:%M:%fZ', t_unix_s, 'unixepoch')"
 _CHUNK = 20_000
 
 
@@ -62,7 +61,6 @@ def export_csv(
 ) -> dict[str, int]:
     """Write every record of the sessions the store's viewer may see; returns counts."""
     counts = {"sessions": 0, "rows": 0}
-    q = _plain_cursor(store).execute
     with private_file(out) as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(CSV_COLUMNS)
@@ -74,48 +72,17 @@ def export_csv(
                  _r(s.max_current_ma), None, _r(s.mean_impedance_kohm), None, s.mode, s.status,
                  round(s.duration_s, 3), s.end_reason)
             )  # fmt: skip
-            for record, table, columns in _CSV_RECORDS:
+            for record in exports.CSV_RECORD_KINDS:
                 # SQLite writes each line itself (in C): a million rows never become Python
                 # tuples, which is what keeps the export of a long study within seconds.
-                cur = q(
-                    _csv_select(table, columns), (_csv_prefix(record, head), s.started_unix_s, s.id)
+                cur = exports.csv_lines(
+                    store.conn, record, _csv_prefix(record, head), s.started_unix_s, s.id
                 )
                 while rows := cur.fetchmany(_CHUNK):
                     f.write("\n".join([r[0] for r in rows]))
                     f.write("\n")
                     counts["rows"] += len(rows)
     return counts
-
-
-# Per record type: its table and what fills the columns electrode..note ("" = empty).
-_CSV_RECORDS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
-    ("electrode_sample", "electrode_samples",
-     ("electrode", "mean_current_ma", "max_current_ma", "voltage_v", "impedance_kohm",
-      "", "", "", "", "")),
-    ("word", "words", ("", "", "", "", "", "text:word", "", "text:cells", "", "")),
-    ("event", "session_events",
-     ("num:electrode", "", "", "", "", "", "text:kind", "text:code", "num:value", "text:detail")),
-    ("comfort", "comfort_ratings", ("", "", "", "", "", "", "", "text:via", "rating", "")),
-    ("adverse", "adverse_events", ("", "", "", "", "", "", "text:kind", "", "", "text:note")),
-)  # fmt: skip
-
-
-def _csv_select(table: str, columns: tuple[str, ...]) -> str:
-    parts = []
-    for c in columns:
-        if not c:
-            parts.append("''")
-        elif c.startswith("text:"):  # quoted as the csv module would, inner quotes doubled
-            parts.append(f"'\"' || replace(COALESCE({c[5:]}, ''), '\"', '\"\"') || '\"'")
-        elif c.startswith("num:"):
-            parts.append(f"COALESCE({c[4:]}, '')")
-        else:
-            parts.append(c)
-    body = " || ',' || ".join(parts)
-    return (
-        f"SELECT ? || {_UTC} || ',' || round(t_unix_s - ?, 3) || ',' || {body}"
-        f" FROM {table} WHERE session_id = ? ORDER BY t_unix_s"
-    )
 
 
 def _csv_prefix(record: str, head: tuple[object, ...]) -> str:
@@ -132,7 +99,6 @@ def export_json(
 ) -> dict[str, int]:
     """Write one JSON document of the sessions the store's viewer may see; returns counts."""
     counts = {"sessions": 0, "rows": 0}
-    q = _plain_cursor(store).execute
     with private_file(out) as f:
         head = {
             "format": "fingereye-sessions",
@@ -147,12 +113,7 @@ def export_json(
             f.write(("," if n else "") + json.dumps(doc, ensure_ascii=False)[:-1])
             f.write(', "electrode_samples": {"columns": ' + json.dumps(SAMPLE_COLUMNS))
             f.write(', "rows": [')
-            cur = q(
-                f"SELECT json_array({_UTC}, round(t_unix_s - ?, 3), electrode, mean_current_ma,"
-                " max_current_ma, voltage_v, impedance_kohm) FROM electrode_samples"
-                " WHERE session_id = ? ORDER BY t_unix_s",
-                (doc_start(store, sid), sid),
-            )
+            cur = exports.json_sample_rows(store.conn, doc_start(store, sid), sid)
             first = True
             while rows := cur.fetchmany(_CHUNK):
                 # SQLite writes each row's JSON (in C); Python only joins them.
@@ -161,10 +122,7 @@ def export_json(
                 counts["rows"] += len(rows)
             words = [
                 {"t_utc": r[0], "word": r[1], "cells": [int(c) for c in r[2].split()]}
-                for r in q(
-                    f"SELECT {_UTC}, word, cells FROM words WHERE session_id = ? ORDER BY t_unix_s",
-                    (sid,),
-                )
+                for r in exports.json_words(store.conn, sid)
             ]
             counts["rows"] += len(words)
             f.write(']}, "words": ' + json.dumps(words, ensure_ascii=False) + "}")
@@ -176,15 +134,5 @@ def _r(value: float | None) -> float | None:
     return None if value is None else round(value, 4)
 
 
-def _plain_cursor(store: SessionStore) -> sqlite3.Cursor:
-    # Plain tuples: the connection's Row objects are neither JSON-serialisable nor as fast.
-    cur = store.conn.cursor()
-    cur.row_factory = None
-    return cur
-
-
 def doc_start(store: SessionStore, session_id: int) -> float:
-    row = store.conn.execute(
-        "SELECT started_unix_s FROM sessions WHERE id = ?", (session_id,)
-    ).fetchone()
-    return float(row[0])
+    return reads.started_unix_s(store.conn, session_id)

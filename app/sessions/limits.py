@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from app.sessions import events as ev
 from app.sessions.access import ClinicianAccess
 from app.sessions.errors import InvalidLimit
+from app.sessions.repository import clinician as repo
 from app.sessions.stimulator import Stimulator
 from app.sessions.store import used_today_s
 from drivers.speech.base import SpeechOutput
@@ -50,10 +51,7 @@ class UsageLimits:
 
 
 def load_limits(conn: sqlite3.Connection, user: str) -> UsageLimits | None:
-    row = conn.execute(
-        "SELECT max_session_s, daily_total_s, warn_before_s FROM usage_limits WHERE user = ?",
-        (user,),
-    ).fetchone()
+    row = repo.limits_row(conn, user)
     if row is None:
         return None
     return UsageLimits(row[0], row[1], tuple(json.loads(row[2])))
@@ -69,18 +67,13 @@ def save_limits(
     """Store a user's limits (a clinician change: audited with the old and new values)."""
     old = load_limits(conn, user)
     with transaction(conn):
-        conn.execute(
-            "INSERT INTO usage_limits (user, max_session_s, daily_total_s, warn_before_s,"
-            " updated_unix_s) VALUES (?, ?, ?, ?, ?) ON CONFLICT(user) DO UPDATE SET"
-            " max_session_s = excluded.max_session_s, daily_total_s = excluded.daily_total_s,"
-            " warn_before_s = excluded.warn_before_s, updated_unix_s = excluded.updated_unix_s",
-            (
-                user,
-                limits.max_session_s,
-                limits.daily_total_s,
-                json.dumps(sorted(limits.warn_before_s, reverse=True)),
-                time.time(),
-            ),
+        repo.store_limits(
+            conn,
+            user,
+            limits.max_session_s,
+            limits.daily_total_s,
+            json.dumps(sorted(limits.warn_before_s, reverse=True)),
+            time.time(),
         )
         access._audit(
             actor,

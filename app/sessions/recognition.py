@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from app.sessions.errors import CalibrationAborted
+from app.sessions.repository import clinician as repo
 from app.sessions.stimulator import STOP_WORDS, AnswerSource, Stimulator
 from profiles.db import transaction
 
@@ -150,25 +151,17 @@ def store_recognition(
 ) -> int:
     """Keep a test and its trials; returns the test's id."""
     with transaction(conn):
-        cur = conn.execute(
-            "INSERT INTO recognition_tests (user, session_id, kind, started_unix_s, accuracy,"
-            " mean_response_s, confusion_json) VALUES (?, ?, ?, ?, ?, ?, ?)",
-            (
-                user,
-                session_id,
-                result.kind,
-                result.trials[0].t_unix_s if result.trials else time.time(),
-                result.accuracy,
-                result.mean_response_s,
-                json.dumps(result.confusion(), sort_keys=True),
-            ),
-        )
-        test_id = cur.lastrowid
-        assert test_id is not None
-        conn.executemany(
-            "INSERT INTO recognition_trials VALUES (?, ?, ?, ?, ?, ?, ?)",
+        test_id = repo.add_recognition_test(
+            conn,
+            user,
+            session_id,
+            result.kind,
+            result.trials[0].t_unix_s if result.trials else time.time(),
+            result.accuracy,
+            result.mean_response_s,
+            json.dumps(result.confusion(), sort_keys=True),
             [
-                (test_id, t.t_unix_s, t.presented, t.answered, int(t.correct), t.response_s, t.via)
+                (t.t_unix_s, t.presented, t.answered, int(t.correct), t.response_s, t.via)
                 for t in result.trials
             ],
         )
@@ -186,9 +179,5 @@ def recognition_history(conn: sqlite3.Connection, user: str) -> list[dict[str, o
             "mean_response_s": r[5],
             "confusion": json.loads(r[6]),
         }
-        for r in conn.execute(
-            "SELECT id, session_id, kind, started_unix_s, accuracy, mean_response_s,"
-            " confusion_json FROM recognition_tests WHERE user = ? ORDER BY started_unix_s, id",
-            (user,),
-        )
+        for r in repo.recognition_rows(conn, user)
     ]

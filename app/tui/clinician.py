@@ -136,10 +136,7 @@ class StoredPin:
             except PinLocked as exc:
                 return PinResult(False, f"locked, try again in {_seconds(exc)} seconds")
             except AccessDenied:
-                row = conn.execute(
-                    "SELECT failed_attempts FROM clinician_pin WHERE id = 1"
-                ).fetchone()
-                left = max(0, FREE_ATTEMPTS - int(row[0] if row else 0))
+                left = max(0, FREE_ATTEMPTS - access.failed_attempts())
                 return PinResult(False, f"wrong PIN, {left} {'try' if left == 1 else 'tries'} left")
             return PinResult(True, "clinician access granted")
         finally:
