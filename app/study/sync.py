@@ -2,8 +2,9 @@
 
 For each stream (:data:`app.sessions.repository.sync.STREAMS`) the device sends the rows after
 the sequence the server last acknowledged, a batch at a time. A batch is one server transaction:
-COPY into a temporary table, then ``INSERT … SELECT … ON CONFLICT DO NOTHING`` (the only
-unique key is (device_uid, seq)); only after its COMMIT does the device note the new
+COPY (binary) into the table, or, when some of its rows are there already, into a temporary
+table and then ``INSERT … SELECT … ON CONFLICT DO NOTHING`` (the only unique key is
+(device_uid, seq)). Only after the batch's COMMIT does the device note the new
 acknowledgement. So a SIGKILL or a lost network at any moment leaves either the batch on the
 server and not acknowledged (sent again next time; the server keeps the copy it has) or
 neither: nothing lost, nothing twice.
@@ -27,6 +28,7 @@ from app.study.server import _first_line, check_schema, connect
 log = logging.getLogger(__name__)
 
 DEFAULT_BATCH_ROWS = 20_000
+Rows = list[tuple[object, ...]]
 
 
 @dataclass
@@ -74,16 +76,39 @@ def _prepare(pg: Any) -> None:
             )
 
 
-def push_batch(pg: Any, stream: Stream, device_uid: str, rows: list[tuple[object, ...]]) -> int:
-    """Send one batch in one transaction; returns how many rows were new to the server."""
+def _types(stream: Stream) -> list[str]:
+    return ["text", "int8", *(t for _, t in stream.server_columns)]
+
+
+def _copy(cur: Any, table: str, stream: Stream, device_uid: str, rows: Rows) -> None:
     cols = ", ".join(_server_cols(stream))
-    tmp = _temp_name(stream)
+    with cur.copy(f"COPY {table} ({cols}) FROM STDIN (FORMAT BINARY)") as copy:
+        copy.set_types(_types(stream))
+        for r in rows:
+            copy.write_row((device_uid, *r))
+
+
+def push_batch(pg: Any, stream: Stream, device_uid: str, rows: Rows) -> int:
+    """Send one batch in one transaction; returns how many rows were new to the server.
+
+    Straight COPY into the table first (the common case, and several times faster); when a
+    row is there already (a batch sent again after a crash, or another sync of this device at
+    the same moment) COPY refuses the whole batch, which then goes through a temporary table
+    and ``INSERT … ON CONFLICT DO NOTHING``.
+    """
+    import psycopg
+
+    try:
+        with pg.transaction(), pg.cursor() as cur:
+            _copy(cur, stream.name, stream, device_uid, rows)
+            return len(rows)
+    except psycopg.errors.UniqueViolation:
+        pass  # rolled back whole; nothing of this batch was kept
+    cols = ", ".join(_server_cols(stream))
     with pg.transaction(), pg.cursor() as cur:
-        with cur.copy(f"COPY {tmp} ({cols}) FROM STDIN") as copy:
-            for r in rows:
-                copy.write_row((device_uid, *r))
+        _copy(cur, _temp_name(stream), stream, device_uid, rows)
         cur.execute(
-            f"INSERT INTO {stream.name} ({cols}) SELECT {cols} FROM {tmp}"
+            f"INSERT INTO {stream.name} ({cols}) SELECT {cols} FROM {_temp_name(stream)}"
             " ON CONFLICT DO NOTHING"  # a target would need SELECT, which devices lack
         )
         return int(cur.rowcount)

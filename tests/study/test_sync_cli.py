@@ -179,3 +179,33 @@ def test_network_down_reading_goes_on_and_the_next_sync_sends_all(
     assert up.returncode == 0, up.stderr
     assert study.count("electrode_samples") == 5 * 6 + n
     assert study.count("sessions") == 2
+
+
+def test_a_batch_sent_again_after_a_lost_acknowledgement_is_kept_once(
+    study: Study, tmp_path: Path
+) -> None:
+    home = make_device(tmp_path / "dev", sessions=1, seconds=30)
+    assert sync_cli(home, study.device_dsn).returncode == 0
+    db = home / "data" / "fingereye.sqlite3"
+    # As if the sync died after the server's COMMIT and before the device noted it; and the
+    # device has recorded more since.
+    conn = sqlite3.connect(db)
+    conn.execute("DELETE FROM study_sync_acks")
+    conn.commit()
+    conn.close()
+    log = SessionLog(db)
+    s = log.start(ev.SessionStart("ana", "glove", {}, "braille", time.time() - 7200))
+    for i in range(25):
+        s.record(ev.ElectrodeSummary(2, 1.0, 1.5, 70.0, 40.0, t_unix_s=time.time() - 7000 + i))
+    s.end("ended")
+    assert log.close()
+    r = sync_cli(home, study.device_dsn, "--json", "--batch", "1000")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["sent"]["electrode_samples"] == 30 * 6 + 25
+    assert doc["new_on_server"]["electrode_samples"] == 25
+    assert doc["new_on_server"]["sessions"] == 1
+    assert study.count("electrode_samples") == 30 * 6 + 25
+    assert study.sql("SELECT count(DISTINCT (device_uid, seq)) FROM electrode_samples") == [
+        (30 * 6 + 25,)
+    ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import random
 import signal
@@ -71,13 +72,13 @@ def assert_server_matches(study: Study, home: Path, audit_behind: int = 1) -> No
 def test_five_random_sigkills_then_a_clean_sync_lose_and_double_nothing(
     study: Study, tmp_path: Path
 ) -> None:
-    home = make_device(tmp_path / "dev", users=("ana", "ben"), sessions=3, seconds=400)
+    home = make_device(tmp_path / "dev", users=("ana", "ben"), sessions=3, seconds=600)
     rng = random.Random(17)
     killed = 0
     for _ in range(5):
         proc = subprocess.Popen(
             [sys.executable, "-m", "app", "--home", str(home), "sessions", "sync", "--to-file",
-             str(study.device_dsn), "--pin-stdin", "--batch", "500"],
+             str(study.device_dsn), "--pin-stdin", "--batch", "200"],
             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
             env={**os.environ, "FINGEREYE_HOME": str(home)},
         )  # fmt: skip
@@ -91,15 +92,16 @@ def test_five_random_sigkills_then_a_clean_sync_lose_and_double_nothing(
         while acked_samples(home) == before and proc.poll() is None:
             assert time.monotonic() < deadline, "the sync made no progress"
             time.sleep(0.01)
-        time.sleep(rng.uniform(0.0, 0.4))
+        time.sleep(rng.uniform(0.0, 0.2))
         if proc.poll() is None:
             proc.send_signal(signal.SIGKILL)
             killed += 1
         proc.wait(30)
     assert killed >= 3, "the syncs ended before they could be killed: make the device bigger"
-    assert 0 < study.count("electrode_samples") < 2 * 3 * 400 * 6
-    final = sync_cli(home, study.device_dsn, "--batch", "500")
+    assert study.count("electrode_samples") > 0
+    final = sync_cli(home, study.device_dsn, "--batch", "200", "--json")
     assert final.returncode == 0, final.stderr
+    assert json.loads(final.stdout)["rows_sent"] > 1  # the kills left it work to do
     # Each kill loses its audit row (the sync never got to write it); the clean one adds one.
     assert_server_matches(study, home)
 
