@@ -80,9 +80,11 @@ class PgServer:
         return ["runuser", "-u", self.user, "--", *args]
 
     def run(self, *args: str, timeout_s: float = 120.0) -> None:
+        # In the server's folder: the server's user may not enter the caller's working folder.
         subprocess.run(
-            self._cmd(*args), check=True, capture_output=True, text=True, timeout=timeout_s
-        )
+            self._cmd(*args), check=True, capture_output=True, text=True, timeout=timeout_s,
+            cwd=self.root,
+        )  # fmt: skip
 
     def start(self, fsync: bool = False) -> None:
         self.run(

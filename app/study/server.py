@@ -48,8 +48,13 @@ def connect(dsn: str, autocommit: bool = False) -> Any:
 
 
 def _first_line(exc: BaseException) -> str:
+    """The server's own one-line message (no SQL excerpt, no caret line)."""
+    diag = getattr(exc, "diag", None)
+    primary = getattr(diag, "message_primary", None) if diag is not None else None
+    if primary:
+        return str(primary)
     lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
-    text = lines[-1] if lines else type(exc).__name__
+    text = lines[0] if lines else type(exc).__name__
     return text.removeprefix("FATAL:").strip()
 
 

@@ -80,3 +80,19 @@ def test_a_report_needs_a_target_and_a_schema(study: Study, pg_empty: Path, tmp_
     assert r.stderr.strip().splitlines() == [
         "fingereye: the study server has no Finger-Eye schema yet: run `fingereye study init`"
     ]
+
+
+def test_init_is_versioned_and_runs_once(study: Study, tmp_path: Path) -> None:
+    again = fe_cli("study", "init", "--to-file", str(study.owner_dsn), "--json", home=tmp_path)
+    assert again.returncode == 0, again.stderr
+    doc = json.loads(again.stdout)
+    assert doc["schema_version_before"] == doc["schema_version"] == 1
+    assert study.sql("SELECT version, name FROM study_schema_migrations") == [(1, "001_init.sql")]
+    # A device's role may not change the schema: one line, no traceback.
+    r = fe_cli("study", "init", "--to-file", str(study.device_dsn), home=tmp_path)
+    assert r.returncode == 1
+    assert (
+        r.stderr.strip()
+        .splitlines()[0]
+        .startswith("fingereye: this role may not change the study schema: permission denied")
+    )
