@@ -34,16 +34,20 @@ def migrations() -> list[tuple[int, str, str]]:
 LATEST_VERSION = len(migrations())
 
 
-def connect(dsn: str, autocommit: bool = False) -> Any:
-    """A psycopg connection; a server that cannot be reached is one clear error."""
+def connect(dsn: str, then: str = "try again later") -> Any:
+    """A psycopg connection; a server that cannot be reached is one clear error.
+
+    Args:
+        dsn: the connection string (:func:`app.study.dsn.read_dsn`).
+        then: what the user can do about it, the end of the error's line.
+    """
     import psycopg
 
     try:
-        return psycopg.connect(dsn, autocommit=autocommit)
+        return psycopg.connect(dsn)
     except psycopg.OperationalError as exc:
         raise StudyServerUnreachable(
-            f"cannot reach the study server ({describe(dsn)}): {_first_line(exc)}"
-            "; nothing was lost, run the sync again later"
+            f"cannot reach the study server ({describe(dsn)}): {_first_line(exc)}; {then}"
         ) from exc
 
 

@@ -133,7 +133,7 @@ def sync(
     started = time.monotonic()
     source = SyncSource(conn)
     device_uid = source.device_uid()
-    with connect(dsn) as pg:
+    with connect(dsn, then="nothing was lost, run the sync again later") as pg:
         try:
             study_uid = check_schema(pg)
             result = SyncResult(device_uid, study_uid)

@@ -8,7 +8,7 @@ import json
 import stat
 from pathlib import Path
 
-from tests.study.conftest import PIN, Study, fe_cli, make_device, sync_cli
+from tests.study.conftest import PIN, Study, fe_cli, make_device, sync_cli, write_dsn
 
 
 def enrol(home: Path, user: str, code: str) -> None:
@@ -80,6 +80,11 @@ def test_a_report_needs_a_target_and_a_schema(study: Study, pg_empty: Path, tmp_
     assert r.stderr.strip().splitlines() == [
         "fingereye: the study server has no Finger-Eye schema yet: run `fingereye study init`"
     ]
+    down = write_dsn(tmp_path / "down.dsn", "host=127.0.0.1 port=1 dbname=s user=dr")
+    r = fe_cli("study", "report", "--from-file", str(down), "--json", home=tmp_path / "c")
+    assert r.returncode == 7
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert r.stderr.startswith("fingereye: cannot reach the study server (s on 127.0.0.1:1)")
 
 
 def test_init_is_versioned_and_runs_once(study: Study, tmp_path: Path) -> None:
