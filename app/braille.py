@@ -8,6 +8,7 @@ back-translated here too. UEB is the default code; EBAE (``en-us-g1/g2``) where 
 
 from __future__ import annotations
 
+import bisect
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -149,6 +150,29 @@ class BrailleTranslator:
             )
             words.append(BrailleWord(m.group(), start, end, word_cells))
         return words
+
+    def translate_line_words(self, words: Sequence[str]) -> list[tuple[Cell, ...]]:
+        """Each word's cells as it reads in its line: the line translated once, in context.
+
+        Returns one entry per word of ``words`` (joined by single spaces), whatever the word
+        holds, so a caller can look cells up by the word's position on the line.
+        """
+        spans: list[int] = []  # each word's start in the joined line
+        pos = 0
+        for word in words:
+            spans.append(pos)
+            pos += len(word) + 1
+        line = " ".join(words)
+        out: list[list[Cell]] = [[] for _ in words]
+        if not line.strip():
+            return [() for _ in words]
+        t = self.translate(line)
+        for cell, src in zip(t.cells, t.input_pos, strict=False):
+            # Indicators map to the first character they mark; a space's cell belongs to none.
+            k = bisect.bisect_right(spans, src) - 1
+            if cell != 0 and 0 <= k < len(words) and src < spans[k] + len(words[k]):
+                out[k].append(cell)
+        return [tuple(c) for c in out]
 
     def translate_words(self, text: str) -> list[BrailleWord]:
         return list(self.translate(text).words)

@@ -3,7 +3,7 @@
 Runs the driver (heartbeat thread, event thread, regulation) against the board simulator on the
 real clock for a number of seconds, presenting 10 cells per second. The simulator's own CPU (which
 on the glove is the board's firmware, not the Pi) is measured separately, per thread, around every
-bus call, and reported apart. Issue 3 asks for <= 5 % of one core.
+bus call, and reported apart. The target is <= 5 % of one core.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Glove latency: a cell requested -> its first pulse on the simulated bus (median, ms).
 
 The board simulator runs on the real clock with the driver's heartbeat thread running, as in
-use; the first pulse is read from the simulator's own pulse schedule. Issue 3 asks for <= 5 ms.
+use; the first pulse is read from the simulator's own pulse schedule. The target is <= 5 ms.
 """
 
 from __future__ import annotations

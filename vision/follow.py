@@ -10,6 +10,7 @@ Words the page's OCR was unsure of are read again, once, from the close view's s
 
 from __future__ import annotations
 
+import enum
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -23,33 +24,38 @@ from vision.quality import QualityGate
 
 WordReader = Callable[[np.ndarray], tuple[str, float]]
 
-WORD = "word"
-LINE_END = "line_end"
-NEXT_LINE = "next_line"
-LINE_JUMP = "line_jump"
-DRIFT_ABOVE = "drift_above"
-DRIFT_BELOW = "drift_below"
-ON_LINE = "on_line"
-LOST = "lost"
-RECOVERED = "recovered"
-EVENT_KINDS = (
-    WORD,
-    LINE_END,
-    NEXT_LINE,
-    LINE_JUMP,
-    DRIFT_ABOVE,
-    DRIFT_BELOW,
-    ON_LINE,
-    LOST,
-    RECOVERED,
-)
+
+class FollowKind(enum.StrEnum):
+    """What a follow event is: a word reached, or a cue about the finger and the line."""
+
+    WORD = "word"
+    LINE_END = "line_end"
+    NEXT_LINE = "next_line"
+    LINE_JUMP = "line_jump"
+    DRIFT_ABOVE = "drift_above"
+    DRIFT_BELOW = "drift_below"
+    ON_LINE = "on_line"
+    LOST = "lost"
+    RECOVERED = "recovered"
+
+
+WORD = FollowKind.WORD
+LINE_END = FollowKind.LINE_END
+NEXT_LINE = FollowKind.NEXT_LINE
+LINE_JUMP = FollowKind.LINE_JUMP
+DRIFT_ABOVE = FollowKind.DRIFT_ABOVE
+DRIFT_BELOW = FollowKind.DRIFT_BELOW
+ON_LINE = FollowKind.ON_LINE
+LOST = FollowKind.LOST
+RECOVERED = FollowKind.RECOVERED
+EVENT_KINDS = tuple(FollowKind)
 
 
 @dataclass(frozen=True)
 class FollowEvent:
     """Something the reader should perceive: a word, or a cue."""
 
-    kind: str
+    kind: FollowKind
     frame_index: int
     t_s: float
     word_id: int | None = None
@@ -60,7 +66,7 @@ class FollowEvent:
 
     def as_json(self) -> dict[str, object]:
         doc: dict[str, object] = {
-            "event": self.kind,
+            "event": self.kind.value,
             "frame": self.frame_index,
             "t_s": round(self.t_s, 3),
         }
@@ -123,7 +129,7 @@ class Follower:
         self._word: int | None = None
         self._prev_word: int | None = None
         self._line_end_said = False
-        self._drift: str | None = None
+        self._drift: FollowKind | None = None
         self._other_line: tuple[int, float] | None = None  # (line index, since t_s)
         self._last_seen_s: float | None = None
         self._lost_said = False

@@ -4,10 +4,17 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
+from typing import TYPE_CHECKING
 
-from app.commands.tui import add_interface_options, is_terminal, run_interface
+from app.commands.tui import add_interface_options, is_terminal, reading_sources, run_interface
 from app.errors import BadInput, ExitCode
 from app.output import emit_json, warn
+from app.reading.backend import EventKind, ReadingEvent, ReadingMode
+from drivers.cells import to_unicode
+
+if TYPE_CHECKING:
+    from app.reading.profiles import TuiProfile
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -21,7 +28,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--grade", type=int, choices=[1, 2], help="braille grade (default: the profile's, or 2)"
     )
     p.add_argument("--no-speech", action="store_true", help="braille only")
-    p.add_argument("--page", help="read this page image instead of the sample")
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end (headless)")
     add_interface_options(p, no_speech=False)
     p.set_defaults(handler=run)
@@ -44,66 +50,94 @@ def run(args: argparse.Namespace) -> ExitCode:
 
 
 def run_headless(args: argparse.Namespace) -> ExitCode:
-    """The non-TUI run: the page's words to the (simulated) glove and to speech, each word's
-    braille shown on stdout for a sighted helper, and the session in the log."""
-    args.wpm = args.wpm or 60
-    args.grade = args.grade or 2
+    """The non-TUI run on the reading engine: the simulated finger reads the page (or, with
+    --read-to-me, the page is paced) to the glove (simulated unless --bus) and to speech, each
+    word's braille shown on stdout for a sighted helper, and the session in the log."""
     from app import paths
-    from app.commands.glove import open_glove
-    from app.demo import page_words, run_demo, sample_page_path, word_printer
-    from app.presenter import PresenterSettings
-    from app.sessions.adapters import logged_session
-    from app.sessions.live import glove_listener, presenter_listener
-    from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
+    from app.reading.engine import open_reading
+    from app.reading.live_session import SessionConfig
 
-    page = args.page or sample_page_path()
-    words = page_words(page, args.grade)
-    mode = "braille" if args.no_speech else "both"
-    settings = PresenterSettings(
-        mode=mode,
-        reading_speed_wpm=args.wpm,
-        grade=args.grade,
-        speech_rate_wpm=max(120, min(450, args.wpm * 2)),
+    profile = _demo_profile(args)
+    sources = reading_sources(args, speech=not args.no_speech)
+    session = SessionConfig(
+        paths.database_path(),
+        user=args.user or args.profile or "guest",
+        comfort_interval_s=None,
+        page=str(sources.frames.page or sources.frames.description),
     )
-    speech: SpeechOutput
-    if args.no_speech or not EspeakSpeech.check():
-        speech = NullSpeech()
-    else:
-        speech = EspeakSpeech(rate_wpm=settings.speech_rate_wpm)
-        if getattr(getattr(speech, "player", None), "name", "") == "null":
-            warn("No sound card found: speech goes to a silent sink.")
+    reading = open_reading(profile, sources, session=session)
+    backend = reading.backend
+    presented = 0
+    done = threading.Event()
+    failure: list[str] = []
+
+    def listen(event: ReadingEvent) -> None:
+        nonlocal presented
+        if event.kind is EventKind.WORD:
+            presented += 1
+            if not args.json:
+                sys.stdout.write(f"{to_unicode(event.state.cells)}  {event.state.word}\n")
+                sys.stdout.flush()
+        elif event.kind is EventKind.END:
+            done.set()
+        elif event.kind is EventKind.ERROR and not event.state.playing:
+            failure.append(event.detail)
+            done.set()
+
+    backend.subscribe(listen)
+    stop = threading.Event()
+    worker = threading.Thread(target=backend.run, args=(stop,), name="reading", daemon=True)
     try:
-        glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains
-    except BaseException:
-        speech.close()
-        raise
-    profile = {"reading_speed_wpm": args.wpm, "grade": args.grade, "page": str(page)}
-    if args.profile:
-        profile |= {"profile": args.profile, "electrode_gains": list(glove.driver.electrode_gains)}
-    listeners = [] if args.json else [word_printer(sys.stdout)]
-    try:
-        # Every reading session goes to the session log, the demo's too.
-        user = args.user or args.profile or "guest"
-        with logged_session(paths.database_path(), user, profile, mode, speech) as session:
-            glove.driver.add_listener(glove_listener(session))
-            presented = run_demo(
-                words,
-                glove,
-                speech,
-                settings,
-                args.seconds,
-                [*listeners, presenter_listener(session)],
-            )
+        backend.load()
+        if failure:
+            reading.outputs.speech.speak(failure[0])  # the one sentence, heard
+            raise BadInput(failure[0])
+        worker.start()
+        backend.start()
+        done.wait(args.seconds)
     finally:
-        glove.close()  # every electrode at zero, whatever happened
-        speech.close()
+        stop.set()
+        if worker.is_alive():
+            worker.join(10.0)
+        words_on_page = backend.state().word_count
+        glove = reading.outputs.glove_name
+        reading.close()  # every electrode at zero, whatever happened
+    if failure:
+        raise BadInput(failure[0])
     if args.json:
         emit_json(
             {
-                "page": str(page),
-                "words_on_page": len(words),
+                "page": session.page,
+                "reading": sources.reading,
+                "words_on_page": words_on_page,
                 "words_presented": presented,
-                "glove": "simulated" if args.bus is None else f"i2c-{args.bus}",
+                "glove": glove,
             }
         )
     return ExitCode.OK
+
+
+def _demo_profile(args: argparse.Namespace) -> TuiProfile:
+    """The stored profile (--profile) or the demo's own, with --wpm, --grade and --no-speech."""
+    from app.reading.profiles import TuiProfile
+
+    if args.profile:
+        from app import paths
+        from app.reading.store_profiles import StoreProfiles
+
+        store = StoreProfiles(paths.database_path())
+        try:
+            profile = store.get(args.profile)  # BadInput for an unknown name
+        finally:
+            store.close()
+    else:
+        profile = TuiProfile("demo", output_mode=ReadingMode.BOTH)
+    wpm = args.wpm or (profile.reading_speed_wpm if args.profile else 60)
+    changes: dict[str, object] = {"reading_speed_wpm": wpm}
+    if not args.profile:
+        changes["speech_rate_wpm"] = max(120, min(450, wpm * 2))
+    if args.grade:
+        changes["braille_grade"] = args.grade
+    if args.no_speech:
+        changes["output_mode"] = ReadingMode.BRAILLE
+    return profile.replace(**changes)

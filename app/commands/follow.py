@@ -14,30 +14,22 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Protocol, TextIO
-
-import cv2
-import numpy as np
+from typing import TYPE_CHECKING, Protocol, TextIO
 
 from app.errors import BadInput, ExitCode
 from app.output import emit_json, say
-from drivers.camera import CameraSource, ImageFolderSource, VideoFileSource, open_live_camera
+from app.reading.page import FollowPage, FrameSources, PageBraille, PageUnreadable, open_page
 from drivers.camera.simulated import SimulatedCamera
+from drivers.cells import Cell, to_unicode
 from vision.follow import WORD, Follower, FollowEvent, FollowSettings
-from vision.image_io import load_image
-from vision.page_model import (
-    PageModel,
-    PageModelError,
-    WordOcrWorker,
-    build_page_model_isolated,
-)
-from vision.quality import QualityGate
-from vision.synth.render import RenderSettings
-from vision.synth.trajectory import TrajectorySettings
+from vision.page_model import WordOcrWorker
+
+if TYPE_CHECKING:
+    from app.presenter.follow import LivePresenter
+    from app.reading.outputs import Outputs
 
 CUE_WORDS = {
     "line_end": "end of line",
@@ -52,22 +44,25 @@ CUE_WORDS = {
 
 
 class Presenter(Protocol):
-    """What `follow` needs from the presenter (the outputs issue's presenter provides it)."""
+    """What `follow` needs from the presenter."""
 
-    def present_word(self, text: str, line: int) -> None: ...
+    def present_word(self, text: str, line: int, cells: Sequence[Cell] | None = None) -> None: ...
 
     def present_cue(self, kind: str, line: int | None) -> None: ...
 
 
 class PrintPresenter:
-    """Says what would be presented, until the real presenter is wired in."""
+    """Says what would be presented (``--dry-run``)."""
 
     def __init__(self, mode: str, stream: TextIO | None = None) -> None:
         self.mode = mode
         self.stream = stream or sys.stdout
 
-    def present_word(self, text: str, line: int) -> None:
-        self.stream.write(f"would present ({self.mode}): word {text!r} on line {line + 1}\n")
+    def present_word(self, text: str, line: int, cells: Sequence[Cell] | None = None) -> None:
+        braille = f" {to_unicode(cells)}" if cells else ""
+        self.stream.write(
+            f"would present ({self.mode}): word {text!r}{braille} on line {line + 1}\n"
+        )
         self.stream.flush()
 
     def present_cue(self, kind: str, line: int | None) -> None:
@@ -75,12 +70,21 @@ class PrintPresenter:
         self.stream.flush()
 
 
-def present_events(events: Iterable[FollowEvent], presenter: Presenter) -> int:
-    """Feed follow events to a presenter; returns how many were presented."""
+def present_events(
+    events: Iterable[FollowEvent], presenter: Presenter, braille: PageBraille | None = None
+) -> int:
+    """Feed follow events to a presenter; returns how many were presented.
+
+    With the page's ``braille``, each word goes with the cells it has in its line (looked up by
+    ``word_id``; a word re-read up close to another text is translated alone).
+    """
     n = 0
     for event in events:
         if event.kind == WORD and event.text is not None:
-            presenter.present_word(event.text, event.line if event.line is not None else 0)
+            cells = None
+            if braille is not None and event.word_id is not None and event.source != "close_view":
+                cells = braille.cells(event.word_id)
+            presenter.present_word(event.text, event.line if event.line is not None else 0, cells)
         else:
             presenter.present_cue(event.kind, event.line)
         n += 1
@@ -140,11 +144,18 @@ def run(args: argparse.Namespace) -> ExitCode:
 
         profile_stimulation(args.profile)  # an unknown profile fails before anything opens
     try:
-        source, model = _open(args, frame_size)
-    except PageModelError as exc:
+        page = _open(args, frame_size)
+    except PageUnreadable as exc:
         raise BadInput(f"cannot follow this page: {exc}") from exc
+    source, model = page.source, page.model
     reader = None if args.no_close_ocr else WordOcrWorker()
-    presenter = _presenter_for(args) if args.mode else None
+    try:
+        presenter = _presenter_for(args) if args.mode else None
+    except BaseException:
+        source.close()
+        if reader is not None:
+            reader.close()
+        raise
     follower = Follower(model, FollowSettings(), word_reader=reader)
     words = 0
     t0 = time.perf_counter()
@@ -158,7 +169,7 @@ def run(args: argparse.Namespace) -> ExitCode:
                 else:
                     say(_describe(event))
             if presenter is not None:
-                present_events(events, presenter)
+                present_events(events, presenter, page.braille)
     finally:
         source.close()
         if reader is not None:
@@ -184,64 +195,61 @@ def run(args: argparse.Namespace) -> ExitCode:
 
 
 def _presenter_for(args: argparse.Namespace) -> Presenter:
-    """The real presenter on the glove (simulated unless --bus) and speech; --dry-run prints."""
+    """The real presenter on the app's outputs (the glove — simulated unless --bus — with the
+    profile's limits, speech, a BrlAPI display when brltty runs); --dry-run prints."""
     if args.dry_run:
         return PrintPresenter(args.mode, sys.stderr if args.json else sys.stdout)
     from app.commands.glove import open_glove
     from app.presenter import PresenterSettings
     from app.presenter.follow import LivePresenter
-    from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
+    from app.reading.outputs import open_outputs, open_speech
 
     glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains
-    speech: SpeechOutput = (
-        EspeakSpeech() if args.mode != "braille" and EspeakSpeech.check() else NullSpeech()
-    )
+    outputs = open_outputs(glove, open_speech(args.mode != "braille"), bus=args.bus, mode=args.mode)
     settings = PresenterSettings(mode=args.mode, reading_speed_wpm=int(args.wpm))
-    return LivePresenter(glove, speech, settings)
+    live = _FollowOutputs(outputs, LivePresenter(outputs.braille, outputs.speech, settings, False))
+    return live
 
 
-def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[CameraSource, PageModel]:
-    if args.simulate:
-        page = load_image(args.simulate)
-        model = build_page_model_isolated(args.simulate)
-        sim = SimulatedCamera(
-            page,
-            model,
-            TrajectorySettings(reading_speed_wpm=args.wpm, max_lines=args.max_lines),
-            RenderSettings(frame_size=frame_size),
-            realtime=args.realtime,
-        )
-        sim.open()
-        return sim, model
-    source: CameraSource
-    if args.video:
-        source = VideoFileSource(args.video)
-    elif args.folder:
-        source = ImageFolderSource(args.folder)
-    else:
-        source = open_live_camera(args.camera)
-    if args.page:
-        load_image(args.page)  # a clear message for a bad page before the child reads it
-        model = build_page_model_isolated(args.page)
-        source.open()
-        return source, model
-    return source, _model_from_first_frame(source)
+class _FollowOutputs:
+    """The live presenter and the outputs it presents on, closed together."""
+
+    def __init__(self, outputs: Outputs, live: LivePresenter) -> None:
+        self.outputs, self.live = outputs, live
+        for listener in outputs.listeners:
+            live.presenter.add_listener(listener)
+        if outputs.display is not None:
+            outputs.display.start_keys(live.presenter.command)
+
+    def present_word(self, text: str, line: int, cells: Sequence[Cell] | None = None) -> None:
+        self.live.present_word(text, line, cells)
+
+    def present_cue(self, kind: str, line: int | None) -> None:
+        self.live.present_cue(kind, line)
+
+    def close(self) -> None:
+        try:
+            self.live.close()
+        finally:
+            self.outputs.close()
 
 
-def _model_from_first_frame(source: CameraSource) -> PageModel:
-    """The research's way: the camera first sees the whole page from a distance."""
-    gate = QualityGate()
-    source.open()  # stays open: the frames after the page shot are the close views
-    for _ in range(30):
-        frame = source.read()
-        if frame is None:
-            break
-        if gate.judge(frame.image).ok:
-            with tempfile.TemporaryDirectory() as tmp:
-                path = Path(tmp) / "page.png"
-                cv2.imwrite(str(path), np.ascontiguousarray(frame.image))
-                return build_page_model_isolated(path)
-    raise BadInput("no usable whole-page frame at the start; give the page with --page IMAGE")
+def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> FollowPage:
+    """The frame source and its page, as the reading engine opens them."""
+    from app.braille import BrailleTranslator
+
+    sources = FrameSources(
+        page=Path(args.simulate or args.page) if (args.simulate or args.page) else None,
+        camera=args.camera,
+        video=Path(args.video) if args.video else None,
+        folder=Path(args.folder) if args.folder else None,
+        frame_size=frame_size,
+        max_lines=args.max_lines,
+    )
+    page = open_page(sources, BrailleTranslator(), args.wpm)
+    if isinstance(page.source, SimulatedCamera):
+        page.source.realtime = args.realtime
+    return page
 
 
 def _describe(event: FollowEvent) -> str:

@@ -5,11 +5,30 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from app.errors import BadInput, ExitCode, UsageError
 
+if TYPE_CHECKING:
+    from app.reading.engine import ReadingSources
+
 
 def add_interface_options(p: argparse.ArgumentParser, no_speech: bool = True) -> None:
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--camera", type=int, metavar="N", help="follow the finger on live camera N")
+    src.add_argument("--video", type=Path, metavar="FILE", help="follow a recorded fingertip video")
+    src.add_argument("--folder", type=Path, metavar="DIR", help="follow a folder of frames")
+    src.add_argument(
+        "--read-to-me",
+        action="store_true",
+        help="no finger: the page is read aloud or brailled at the profile's speed",
+    )
+    p.add_argument(
+        "--page",
+        type=Path,
+        metavar="IMAGE",
+        help="the page (default: the bundled sample; with a camera: its first whole-page shot)",
+    )
     p.add_argument("--profile", metavar="NAME", help="read with this user's profile")
     p.add_argument(
         "--plain",
@@ -63,6 +82,27 @@ def run(args: argparse.Namespace) -> ExitCode:
     return run_interface(args)
 
 
+def reading_sources(args: argparse.Namespace, speech: bool = True) -> ReadingSources:
+    """What the reading engine reads from, from the interface options."""
+    from app.reading.engine import FOLLOW, READ_TO_ME, ReadingSources
+    from app.reading.page import FrameSources
+
+    for path in (args.page, args.video):
+        if path is not None and not Path(path).is_file():
+            raise BadInput(f"no such file: {path}")
+    if args.folder is not None and not Path(args.folder).is_dir():
+        raise BadInput(f"no such folder: {args.folder}")
+    frames = FrameSources(page=args.page, camera=args.camera, video=args.video, folder=args.folder)
+    return ReadingSources(
+        frames,
+        reading=READ_TO_ME if args.read_to_me else FOLLOW,
+        bus=args.bus,
+        speech=speech,
+        speech_log=args.speech_log,
+        braille_log=args.braille_log,
+    )
+
+
 def run_interface(args: argparse.Namespace) -> ExitCode:
     """Start the TUI (or the plain mode) on the default seams; returns when the user quits."""
     # Imported here so `fingereye --help` and the other commands do not pay for Textual.
@@ -71,13 +111,9 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
     if args.comfort_minutes is not None and args.comfort_minutes < 0:
         raise BadInput("--comfort-minutes must be 0 (never) or more")
     seams = default_seams(
-        speech_enabled=not args.no_speech,
-        speech_log=args.speech_log,
-        braille_log=args.braille_log,
-        page=getattr(args, "page", None),
+        sources=reading_sources(args, speech=not args.no_speech),
         grade=getattr(args, "grade", None),
         reading_speed_wpm=getattr(args, "wpm", None),
-        bus=args.bus,
         user=args.user,
         comfort_minutes=args.comfort_minutes,
         profile_name=args.profile,  # unknown: a one-line error, before the screen is taken

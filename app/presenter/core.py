@@ -42,6 +42,18 @@ KEY_POLL_S = 0.1
 AUDIO_WORD_GAP_S = 0.06  # silence between spoken words in audio mode
 AUDIO_LINE_GAP_S = 0.3
 
+#: The follower's cues as the reader perceives them: an earcon in the modes that have sound
+#: (FingerReader- and HandSight-style guidance between words). The next-line tone is played by
+#: the presenter itself when words change line; "lost" is :meth:`Presenter.tracking_lost`.
+CUE_EARCONS: dict[str, str] = {
+    "line_end": "line_end",
+    "drift_above": "drift_above",
+    "drift_below": "drift_below",
+    "recovered": "tracking_recovered",
+}
+#: Cues after which the glove must not keep a word under the finger.
+CUE_BLANKS_GLOVE = frozenset({"line_end", "lost"})
+
 
 class BadMode(ValueError):
     """A reading mode that is not braille, audio or both."""
@@ -195,6 +207,17 @@ class Presenter:
 
     def tracking_lost(self) -> None:
         self._send("lost")
+
+    def cue(self, kind: str) -> None:
+        """A cue from the fingertip follower (line end, drift, lost, recovered), by the mode.
+
+        Cues this presenter has no output for (next line, line jump, back on the line) are
+        carried by the words that follow them.
+        """
+        if kind == "lost":
+            self.tracking_lost()
+        elif kind in CUE_EARCONS:
+            self._send("cue", kind)
 
     def pause(self) -> None:
         self._send("pause")
@@ -385,6 +408,12 @@ class Presenter:
                 self._index = len(self._words)
             self._emit(TrackingLost(now))
             return True
+        if name == "cue":
+            if arg in CUE_BLANKS_GLOVE and not self._presenting:
+                self.braille.clear()
+            if self._audio_on():
+                self.speech.play_earcon(CUE_EARCONS[arg])
+            return False
         if name == "mode":
             previous, self._mode = self._mode, arg
             if arg == "audio":

@@ -2,8 +2,9 @@
 
 The screens never talk to the presenter, the glove or the follower directly; they call a
 :class:`ReadingBackend` and redraw from the :class:`ReadingState` snapshots it publishes. The
-default implementation (:mod:`app.reading.demo_backend`) reads the bundled sample page; the real
-presenter plugs in by satisfying the same Protocol.
+implementations are :mod:`app.reading.follow_backend` (the fingertip camera followed over the
+page) and :mod:`app.reading.presenter_backend` ("read to me": the page paced without a finger),
+both assembled by :func:`app.reading.engine.open_reading`.
 
 Threading contract: commands (``pause``, ``next`` ...) may be called from any thread and return at
 once without device I/O, except :meth:`ReadingBackend.emergency_stop`, which must silence every
@@ -65,6 +66,16 @@ class Tracking(enum.StrEnum):
     END = "end of page"
     STOPPED = "stopped"
     FAILED = "page could not be read"
+    # The fingertip follower's states (from its events), and why it cannot see the page.
+    DRIFT_ABOVE = "drifting above the line"
+    DRIFT_BELOW = "drifting below the line"
+    LINE_END = "end of the line"
+    FOUND = "found the line again"
+    CAMERA_DARK = "camera too dark"
+    CAMERA_BRIGHT = "camera dazzled"
+    CAMERA_BLURRED = "camera view blurred"
+    NO_PAGE = "no page under the camera"
+    NO_CAMERA = "no picture from the camera"
 
 
 class EventKind(enum.StrEnum):

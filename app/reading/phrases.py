@@ -78,7 +78,8 @@ def event_phrase(event: ReadingEvent) -> str | None:
             return "the page has no words"
         return f"page ready, {st.word_count} words"
     if kind is EventKind.TRACKING:
-        return f"tracking: {st.tracking.value}"
+        # Brief: the state alone ("drifting above the line"), or why the reading stopped.
+        return st.tracking.value + (f": {event.detail}" if event.detail else "")
     if kind is EventKind.ERROR:
         return f"error: {event.detail}"
     return None  # WORD and SPELL: the word itself is presented (braille or speech)

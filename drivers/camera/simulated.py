@@ -1,50 +1,62 @@
-"""The simulated fingertip camera as a camera source: a real page image read at a given speed."""
+"""A simulated camera as a camera source: frames from any renderer, optionally in real time.
+
+The renderer (for the fingertip camera over a page, ``vision.synth.camera.SimulatedFingertip``)
+is passed in, so this driver needs nothing from ``vision/``: anything with ``frame_count``,
+``fps`` and ``frame(index)`` returning an object with ``image``, ``t_s`` and ``index`` will do.
+"""
 
 from __future__ import annotations
 
 import time
+from typing import Protocol
 
 import numpy as np
 
 from drivers.camera.base import CameraSource, Frame
-from vision.page_model import PageModel
-from vision.synth.camera import SimFrame, SimulatedFingertip
-from vision.synth.render import RenderSettings
-from vision.synth.trajectory import TrajectorySettings
+
+
+class RenderedFrame(Protocol):
+    @property
+    def image(self) -> np.ndarray: ...
+
+    @property
+    def t_s(self) -> float: ...
+
+    @property
+    def index(self) -> int: ...
+
+
+class FrameRenderer(Protocol):
+    """What draws the simulated camera's frames (the simulated fingertip over a page)."""
+
+    @property
+    def frame_count(self) -> int: ...
+
+    @property
+    def fps(self) -> float: ...
+
+    def frame(self, index: int) -> RenderedFrame: ...
 
 
 class SimulatedCamera(CameraSource):
     name = "simulated"
     description = "simulated fingertip camera over a page image"
 
-    def __init__(
-        self,
-        page: np.ndarray,
-        model: PageModel,
-        trajectory: TrajectorySettings | None = None,
-        render: RenderSettings | None = None,
-        fps: float = 30.0,
-        realtime: bool = False,
-    ) -> None:
-        self._sim = SimulatedFingertip(page, model, trajectory, render, fps)
-        self.fps = fps
+    def __init__(self, renderer: FrameRenderer, realtime: bool = False) -> None:
+        self._renderer = renderer
+        self.fps = renderer.fps
         self.realtime = realtime
         self._index = 0
         self._t0: float | None = None
-        self.last: SimFrame | None = None  # the ground truth of the frame last read
+        self.last: RenderedFrame | None = None  # the renderer's frame last read (ground truth)
 
     @classmethod
     def check(cls) -> bool:
         return True
 
     @property
-    def simulator(self) -> SimulatedFingertip:
-        return self._sim
-
-    @property
-    def word_sequence(self) -> list[int]:
-        """Ground truth: the page model's word ids in the order the simulated reader reads them."""
-        return self._sim.word_sequence
+    def renderer(self) -> FrameRenderer:
+        return self._renderer
 
     def open(self) -> None:
         if self._t0 is not None:
@@ -56,9 +68,9 @@ class SimulatedCamera(CameraSource):
         if self._t0 is None:
             self.open()
         assert self._t0 is not None
-        if self._index >= self._sim.frame_count:
+        if self._index >= self._renderer.frame_count:
             return None
-        sim = self._sim.frame(self._index)
+        sim = self._renderer.frame(self._index)
         if self.realtime:
             wait = self._t0 + sim.t_s - time.monotonic()
             if wait > 0:

@@ -1,4 +1,5 @@
-"""Fakes for the TUI and plain-mode tests: fixed words, a recording glove, a slow synthesiser."""
+"""The TUI and plain-mode test rig: the real backend on fixed words, recording outputs, and a
+slow synthesiser."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from typing import Any
 from app.demo import DemoWord
 from app.reading.backend import ReadingMode
 from app.reading.clinician import InMemoryPin
-from app.reading.demo_backend import DemoReadingBackend
+from app.reading.presenter_backend import PresenterReadingBackend
 from app.reading.profiles import InMemoryProfiles, TuiProfile
 from app.tui.app import FingerEyeApp
 from drivers.braille_out.base import RecordingBraille
@@ -44,7 +45,7 @@ class SlowSpeech(RecordingSpeech):
 @dataclass
 class Rig:
     app: FingerEyeApp
-    backend: DemoReadingBackend
+    backend: PresenterReadingBackend
     braille: RecordingBraille
     speech: RecordingSpeech
     profiles: InMemoryProfiles
@@ -71,7 +72,8 @@ def make_rig(
             TuiProfile("Ben", output_mode=ReadingMode.AUDIO, reading_speed_wpm=120),
         ]
     )
-    backend = DemoReadingBackend(loader or (lambda: list(words)), braille, speech)
+    # The real presenter backend ("read to me" pacing) on recording outputs: what users run.
+    backend = PresenterReadingBackend(loader or (lambda: list(words)), braille, speech)
     app = FingerEyeApp(
         backend,
         store,

@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from app.presenter import Pacing
 from app.reading.backend import Tracking
 from app.tui import keymap
 from app.tui.screens.clinician import ClinicianPinScreen, ClinicianScreen
@@ -82,8 +83,11 @@ async def test_space_and_enter_activate_a_button_and_words_reach_the_glove(key: 
         shown = [s for s in rig.braille.shown if s.cells]
         assert [s.text for s in shown] == ["This", "is", "a", "lot"]
         assert shown[0].cells == (0x20, 0x39)
-        gaps = [b.t_s - a.t_s for a, b in itertools.pairwise(shown)]
-        assert all(g >= 60 / 300 * 0.9 for g in gaps)  # Ana's 300 wpm, paced
+        # Ana's 300 wpm, paced by the presenter: a word's cells, then the gap after it
+        pacing = Pacing.for_wpm(300)
+        for a, b in itertools.pairwise(shown):
+            least = pacing.word_cells_s(len(a.cells)) + pacing.word_gap_s
+            assert b.t_s - a.t_s >= least * 0.9
         assert rig.braille.shown[-1].cells == ()  # blank at the end of the page
         await settle(rig.app, pilot)
         assert "reading" in rig.spoken and rig.spoken[-1] == "end of page"

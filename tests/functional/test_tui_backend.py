@@ -18,7 +18,7 @@ from app.reading.backend import (
     ReadingSettings,
 )
 from app.reading.clinician import InMemoryPin
-from app.reading.demo_backend import DemoReadingBackend
+from app.reading.presenter_backend import PresenterReadingBackend
 from app.reading.profiles import InMemoryProfiles, ProfileRangeError, ProfileSource, TuiProfile
 from drivers.braille_out.base import RecordingBraille
 from drivers.speech.base import RecordingSpeech
@@ -28,11 +28,11 @@ from tests.fakes.tui_fakes import WORDS
 class Running:
     def __init__(self, mode: ReadingMode = ReadingMode.BRAILLE, wpm: int = 300) -> None:
         self.braille, self.speech = RecordingBraille(), RecordingSpeech()
-        self.backend = DemoReadingBackend(
+        self.backend = PresenterReadingBackend(
             lambda: list(WORDS),
             self.braille,
             self.speech,
-            ReadingSettings(mode, wpm, 2.0, 4.0, "test"),
+            settings=ReadingSettings(mode, wpm, 2.0, 4.0, "test"),
         )
         self.events: list[ReadingEvent] = []
         self.backend.subscribe(self.events.append)
@@ -200,5 +200,5 @@ def test_every_event_kind_but_words_has_something_to_say() -> None:
     for kind in EventKind:
         phrase = event_phrase(ReadingEvent(kind, st, "detail"))
         assert (phrase is None) == (kind in silent), kind
-    assert event_phrase(ReadingEvent(EventKind.TRACKING, st)) == "tracking: lost the line"
+    assert event_phrase(ReadingEvent(EventKind.TRACKING, st)) == "lost the line"
     assert event_phrase(ReadingEvent(EventKind.INTENSITY, st)) == "intensity 4.5 milliamps"

@@ -134,16 +134,18 @@ def test_a_silent_or_failing_device_ends_in_an_error_not_a_hang() -> None:
 def test_the_simulated_camera_reads_a_real_page(tmp_path: Path) -> None:
     from vision.page_model import build_page_model_isolated
     from vision.synth import TrajectorySettings
+    from vision.synth.camera import SimulatedFingertip
 
     page = load_image(SCANS / "phototest.tif")
     model = build_page_model_isolated(SCANS / "phototest.tif")
-    camera = SimulatedCamera(page, model, TrajectorySettings(max_lines=1))
+    fingertip = SimulatedFingertip(page, model, TrajectorySettings(max_lines=1))
+    camera = SimulatedCamera(fingertip)
     assert SimulatedCamera.check()
     with camera:
         frames = list(camera.frames())
-    assert len(frames) == camera.simulator.frame_count > 100
+    assert len(frames) == fingertip.frame_count > 100
     assert frames[0].image.shape == (240, 320, 3)
-    assert [model.words[w].text for w in camera.word_sequence][:3] == ["This", "is", "a"]
+    assert [model.words[w].text for w in fingertip.word_sequence][:3] == ["This", "is", "a"]
     assert camera.last is not None and camera.last.index == frames[-1].index
     assert frames[1].t_s - frames[0].t_s == pytest.approx(1 / 30)
 
