@@ -108,7 +108,8 @@ def default_seams(
     overrides = {} if reading_speed_wpm is None else {"reading_speed_wpm": reading_speed_wpm}
     profiles = StoreProfiles(db_path, overrides)
     try:
-        name = profile_name or profiles.default_name()  # a device without profiles: "default"
+        default = profiles.default_name()  # a device without profiles gets "default" here
+        name = profile_name or default
         profile = profiles.get(name)  # BadInput: one line, exit 5
         if grade:
             profile = profile.replace(braille_grade=grade)

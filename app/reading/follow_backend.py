@@ -51,7 +51,6 @@ CUE_TRACKING: dict[FollowKind, tuple[Tracking, bool]] = {
     FollowKind.NEXT_LINE: (Tracking.FOLLOWING, False),
     FollowKind.LINE_JUMP: (Tracking.FOLLOWING, False),
 }
-FINGER_CHOOSES = "the finger chooses the words: move it along the line"
 
 PageOpener = Callable[[], FollowPage]
 
@@ -82,8 +81,8 @@ class FollowReadingBackend(PresenterReadingBackend):
         self._following = threading.Event()  # frames are read and presented
         self._source_over = False  # the video or the simulated reading ended: restart on start
         self._frames: threading.Thread | None = None
-        #: (page word index, monotonic time its frame arrived): what the benchmarks time
-        self.word_frames: collections.deque[tuple[int, float]] = collections.deque(maxlen=4096)
+        #: (word as presented, monotonic time its frame arrived): what the benchmarks time
+        self.word_frames: collections.deque[tuple[str, float]] = collections.deque(maxlen=4096)
         super().__init__(lambda: [], *args, **kwargs)
 
     # -- loading the page -------------------------------------------------------------------
@@ -296,7 +295,7 @@ class FollowReadingBackend(PresenterReadingBackend):
             )
         with self._lock:
             self._stream_ids.append(index)
-        self.word_frames.append((index, arrived))
+        self.word_frames.append((text, arrived))
         line = event.line if event.line is not None else self._words[index].line
         self._presenter.word_entered(text, line, cells)
         if self.state().tracking is not Tracking.FOLLOWING:
@@ -324,16 +323,38 @@ class FollowReadingBackend(PresenterReadingBackend):
             return  # the frame loop said why (and the presenter gave the lost earcon)
         super()._on_presenter(event)
 
-    # -- commands the finger answers for -----------------------------------------------------
+    # -- commands: the keys step through the page's words too --------------------------------
+
+    def _present_page_word(self, index: int) -> None:
+        """Present the page's word ``index`` once (the finger goes on from wherever it is)."""
+        word = self._words[index]
+        with self._lock:
+            self._stream_ids.append(index)
+        self._presenter.word_entered(word.text, word.line, word.cells)
 
     def next(self) -> None:
-        self._change(EventKind.LIMIT, FINGER_CHOOSES)
+        st = self.state()
+        if st.word_index + 1 >= st.word_count:
+            self._change(EventKind.LIMIT, "last word")
+            return
+        self._navigate(lambda: self._present_page_word(st.word_index + 1))
 
     def previous(self) -> None:
-        self._change(EventKind.LIMIT, FINGER_CHOOSES)
+        st = self.state()
+        if st.word_index == 0:
+            self._change(EventKind.LIMIT, "first word")
+            return
+        self._navigate(lambda: self._present_page_word(st.word_index - 1))
 
     def next_line(self) -> None:
-        self._change(EventKind.LIMIT, FINGER_CHOOSES)
+        st = self.state()
+        with self._lock:
+            later = [i for i in range(st.word_index + 1, len(self._words))
+                     if self._words[i].line != st.line]  # fmt: skip
+        if not later:
+            self._change(EventKind.LIMIT, "last line")
+            return
+        self._navigate(lambda: self._present_page_word(later[0]))
 
     def repeat(self) -> None:
         if not self._given:

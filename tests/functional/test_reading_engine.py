@@ -132,8 +132,15 @@ def test_pausing_stops_the_finger_and_start_goes_on(close_runs: list[Run]) -> No
     assert len(run.speech.texts) == n  # nothing presented while paused
     run.backend.start()
     run.until(lambda: len(run.speech.texts) > n)
+    # The keys step through the page's words as well: N gives the word after the current one.
+    run.backend.pause()
+    time.sleep(0.3)
+    st = run.backend.state()
+    n = len(run.speech.texts)
     run.backend.next()
-    assert run.events[-1].kind is EventKind.LIMIT and "finger" in run.events[-1].detail
+    run.until(lambda: len(run.speech.texts) > n)
+    assert run.speech.texts[n] == run.backend.state().word
+    assert run.backend.state().word_index == st.word_index + 1
 
 
 def test_read_to_me_paces_the_same_page_without_a_finger(close_runs: list[Run]) -> None:

@@ -10,6 +10,7 @@ from collections.abc import Iterator
 import pytest
 
 from app.braille import BrailleTranslator
+from app.presenter import Pacing
 from app.reading.backend import (
     EventKind,
     ReadingBackend,
@@ -80,9 +81,12 @@ def test_reading_is_paced_and_ends_blank(running: Running) -> None:
     running.wait_for(lambda: running.backend.state().tracking.value == "end of page")
     shown = [s for s in running.braille.shown if s.cells]
     assert [s.text for s in shown] == ["This", "is", "a", "lot"]
-    gaps = [b.t_s - a.t_s for a, b in itertools.pairwise(shown)]
-    assert all(g >= 0.2 * 0.9 for g in gaps)  # 300 wpm = 0.2 s a word
-    assert gaps[2] >= 0.2 * 1.4  # "a" ends line 1: a longer pause before "lot"
+    # Paced by the presenter at 300 wpm: each word's cells, then the gap after it; "a" ends
+    # line 1, so the pause before "lot" is the longer line gap.
+    pacing = Pacing.for_wpm(300)
+    for k, (a, b) in enumerate(itertools.pairwise(shown)):
+        gap = pacing.line_gap_s if k == 2 else pacing.word_gap_s
+        assert b.t_s - a.t_s >= (pacing.word_cells_s(len(a.cells)) + gap) * 0.9
     assert running.braille.shown[-1].cells == ()
     assert running.speech.texts == []  # braille mode says nothing
 
@@ -140,7 +144,7 @@ def test_audio_mode_speaks_words_and_spell_spells() -> None:
     r = Running(ReadingMode.AUDIO)
     try:
         r.backend.spell()
-        r.wait_for(lambda: "T, h, i, s" in r.speech.texts)
+        r.wait_for(lambda: r.speech.texts[:4] == ["T", "h", "i", "s"])  # letter by letter
         assert not [s for s in r.braille.shown if s.cells]
         r.backend.set_mode(ReadingMode.BOTH)
         r.backend.repeat()
