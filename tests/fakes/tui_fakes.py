@@ -4,9 +4,11 @@ slow synthesiser."""
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import functools
+import threading
 import time
-from collections.abc import Callable, Coroutine, Sequence
+from collections.abc import Callable, Coroutine, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,8 +17,10 @@ from app.reading.backend import ReadingMode
 from app.reading.clinician import InMemoryPin
 from app.reading.presenter_backend import PresenterReadingBackend
 from app.reading.profiles import InMemoryProfiles, TuiProfile
+from app.sessions.errors import CalibrationAborted
 from app.tui.app import FingerEyeApp
-from drivers.braille_out.base import RecordingBraille
+from drivers.braille_out.base import BrailleOutput, RecordingBraille
+from drivers.cells import Cell
 from drivers.speech.base import RecordingSpeech, Utterance
 
 # Cells as liblouis UEB grade 2 gives them for "This is a lot" (checked in test_tui_backend).
@@ -42,10 +46,70 @@ class SlowSpeech(RecordingSpeech):
         return super().speak(text, interrupt)
 
 
+class RecordingStimulator:
+    """Calibration's ``Stimulator`` recorded on the rig's braille output: each stimulus is the
+    cell shown for its time (text "calibration"), the current asked for kept in ``presented``.
+    The calibration tests on the real glove (test_tui_calibration) check what flowed."""
+
+    def __init__(self, braille: BrailleOutput, ceiling_ma: float, stopped: threading.Event) -> None:
+        self.braille = braille
+        self.ceiling_ma = ceiling_ma
+        self.stopped = stopped
+        self.intensity_ma = 0.0
+        self.presented: list[tuple[Cell, float]] = []  # (cell, intensity) of every stimulus
+
+    def set_intensity_ma(self, intensity_ma: float, electrode: int | None = None) -> None:
+        self.intensity_ma = max(0.0, min(self.ceiling_ma, intensity_ma))  # as the driver would
+
+    def present_cell(self, cell: int, duration_s: float) -> None:
+        if self.stopped.is_set():
+            raise CalibrationAborted("stimulation stopped")
+        self.braille.show((cell,), "calibration")
+        self.presented.append((cell, self.intensity_ma))
+        stopped = self.stopped.wait(duration_s)
+        self.braille.clear()
+        if stopped:
+            raise CalibrationAborted("stimulation stopped")
+
+    def stop(self) -> None:
+        self.intensity_ma = 0.0
+        self.braille.clear()
+
+
+class RigBackend(PresenterReadingBackend):
+    """The real presenter backend; only the calibration's stimulator is a recording one."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self._calibration_stop = threading.Event()
+        self._rig_braille: BrailleOutput = args[1]
+        super().__init__(*args, **kwargs)
+
+    @contextlib.contextmanager
+    def _calibration_stimulator(
+        self, ceiling_ma: float, phase_width_us: int | None, pulse_rate_hz: float | None
+    ) -> Iterator[RecordingStimulator]:
+        if self.state().playing:
+            self.pause()
+        self._calibration_stop.clear()
+        stimulator = RecordingStimulator(self._rig_braille, ceiling_ma, self._calibration_stop)
+        try:
+            yield stimulator
+        finally:
+            stimulator.stop()
+
+    def emergency_stop(self, source: str = "tui") -> None:
+        self._calibration_stop.set()
+        super().emergency_stop(source)
+
+    def close(self) -> None:
+        self._calibration_stop.set()
+        super().close()
+
+
 @dataclass
 class Rig:
     app: FingerEyeApp
-    backend: PresenterReadingBackend
+    backend: RigBackend
     braille: RecordingBraille
     speech: RecordingSpeech
     profiles: InMemoryProfiles
@@ -73,7 +137,7 @@ def make_rig(
         ]
     )
     # The real presenter backend ("read to me" pacing) on recording outputs: what users run.
-    backend = PresenterReadingBackend(loader or (lambda: list(words)), braille, speech)
+    backend = RigBackend(loader or (lambda: list(words)), braille, speech)
     app = FingerEyeApp(
         backend,
         store,
