@@ -1,6 +1,6 @@
 """Word handed to the presenter -> first cell at the braille output, and -> first speech audio.
 
-Targets (issue 4): first cell <= 10 ms median; first speech audio <= 150 ms median.
+Targets: first cell <= 10 ms median; first speech audio <= 150 ms median.
 The word is handed over as the fingertip follower does (``word_entered``), to an idle presenter
 running in its own thread; the cell time is when the output's ``show`` received it, the audio
 time when the player started the clip (sounddevice: its first callback; null sink: play()).

@@ -8,9 +8,9 @@ import threading
 from typing import TYPE_CHECKING
 
 from app.commands.tui import add_interface_options, is_terminal, reading_sources, run_interface
-from app.errors import BadInput, ExitCode
+from app.errors import BadInput, ExitCode, FingerEyeError
 from app.output import emit_json, warn
-from app.reading.backend import EventKind, ReadingEvent, ReadingMode
+from app.reading.backend import EventKind, ReadingEvent, ReadingMode, Tracking
 from drivers.cells import to_unicode
 
 if TYPE_CHECKING:
@@ -65,11 +65,11 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
         comfort_interval_s=None,
         page=str(sources.frames.page or sources.frames.description),
     )
-    reading = open_reading(profile, sources, session=session)
+    reading = open_reading(profile, sources, session=session, read_page_first=True)
     backend = reading.backend
     presented = 0
     done = threading.Event()
-    failure: list[str] = []
+    failure: list[FingerEyeError] = []
 
     def listen(event: ReadingEvent) -> None:
         nonlocal presented
@@ -81,7 +81,10 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
         elif event.kind is EventKind.END:
             done.set()
         elif event.kind is EventKind.ERROR and not event.state.playing:
-            failure.append(event.detail)
+            # The page or the camera (bad input), or the glove stopping (a safety stop).
+            stopped = event.state.tracking is Tracking.STOPPED
+            code = ExitCode.SAFETY_STOP if stopped else ExitCode.BAD_INPUT
+            failure.append(FingerEyeError(event.detail, code))
             done.set()
 
     backend.subscribe(listen)
@@ -90,8 +93,8 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     try:
         backend.load()
         if failure:
-            reading.outputs.speech.speak(failure[0])  # the one sentence, heard
-            raise BadInput(failure[0])
+            reading.outputs.speech.speak(str(failure[0]))  # the one sentence, heard
+            raise failure[0]
         worker.start()
         backend.start()
         done.wait(args.seconds)
@@ -103,7 +106,7 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
         glove = reading.outputs.glove_name
         reading.close()  # every electrode at zero, whatever happened
     if failure:
-        raise BadInput(failure[0])
+        raise failure[0]
     if args.json:
         emit_json(
             {

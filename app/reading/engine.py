@@ -9,7 +9,7 @@ speed).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -111,6 +111,7 @@ def open_reading(
     *,
     outputs: Outputs | None = None,
     session: SessionConfig | None = None,
+    read_page_first: bool = False,
 ) -> Reading:
     """Assemble a reading session for ``profile``.
 
@@ -119,6 +120,9 @@ def open_reading(
         sources: frames and hardware; by default the simulated finger over the sample page.
         outputs: open outputs to use (tests pass recording ones); by default they are found.
         session: where the session is logged (None: not logged).
+        read_page_first: read the page (OCR, seconds of full CPU) before the glove is opened
+            and armed, so its heartbeat never competes with the OCR (the headless runs, which
+            have nothing to say meanwhile); the screens read it in a worker after opening.
 
     Raises:
         BadInput: the profile's settings are ones the glove cannot take.
@@ -127,10 +131,11 @@ def open_reading(
     if sources.reading not in MODES:
         raise BadInput(f"reading {sources.reading!r} is not one of {', '.join(MODES)}")
     settings = profile.reading_settings()
+    early = _read_early(profile, settings, sources) if read_page_first else None
     if outputs is None:
         outputs = open_default_outputs(profile, settings, sources)
     try:
-        backend = _backend(profile, settings, sources, outputs, session)
+        backend = _backend(profile, settings, sources, outputs, session, early)
     except BaseException:
         outputs.close()
         raise
@@ -143,6 +148,7 @@ def _backend(
     sources: ReadingSources,
     outputs: Outputs,
     session: SessionConfig | None,
+    early: Callable[[], Any] | None = None,
 ) -> PresenterReadingBackend:
     from drivers.glove.driver import GloveDriver
 
@@ -156,7 +162,9 @@ def _backend(
     }
     backend: PresenterReadingBackend
     if sources.reading == READ_TO_ME:
-        loader = page_loader(sources.frames.page, profile.braille_grade, profile.braille_code)
+        loader = early or page_loader(
+            sources.frames.page, profile.braille_grade, profile.braille_code
+        )
         backend = PresenterReadingBackend(loader, outputs.braille, outputs.speech, **common)
     else:
         frames = sources.frames
@@ -178,13 +186,39 @@ def _backend(
 
             reader = WordOcrWorker()
         backend = FollowReadingBackend(
-            open_followed_page, outputs.braille, outputs.speech, word_reader=reader, **common
+            early or open_followed_page,
+            outputs.braille,
+            outputs.speech,
+            word_reader=reader,
+            **common,
         )
     for listener in outputs.listeners:
         backend.presenter.add_listener(listener)
     if outputs.display is not None:
         outputs.display.start_keys(backend.presenter.command)
     return backend
+
+
+def _read_early(
+    profile: TuiProfile, settings: ReadingSettings, sources: ReadingSources
+) -> Callable[[], Any]:
+    """Read the page now; returns what the backend's load() calls (it re-raises a failure, so
+    the reader hears about a bad page the usual way, once the outputs are open)."""
+    try:
+        if sources.reading == READ_TO_ME:
+            grade, code = profile.braille_grade, profile.braille_code
+            done: Any = list(page_loader(sources.frames.page, grade, code)())
+        else:
+            translator = BrailleTranslator(profile.braille_grade, profile.braille_code)
+            done = open_page(sources.frames, translator, settings.speed_wpm)
+    except Exception as exc:
+        failure = exc
+
+        def fail() -> Any:
+            raise failure
+
+        return fail
+    return lambda: done
 
 
 def page_loader(page: str | Path | None = None, grade: int = 2, code: str = "ueb") -> WordLoader:

@@ -43,7 +43,7 @@ def test_mode_says_what_would_be_presented() -> None:
     presented = [line for line in run.out.splitlines() if line.startswith("would present")]
     assert presented[:2] == [
         "would present (audio): cue moved to another line",
-        "would present (audio): word 'This' on line 1",
+        "would present (audio): word 'This' ⠠⠹ on line 1",  # its cells in context
     ]
     assert sum("word" in line for line in presented) == len(LINE_1)
 
@@ -54,7 +54,8 @@ def test_mode_with_json_keeps_stdout_json(tmp_path: Path) -> None:
     )
     assert run.code == 0, run.err
     assert all(isinstance(e, dict) for e in _events(run.out))
-    assert "would present (both): word 'This' on line 1" in run.err
+    assert "would present (both): word 'This' ⠠⠹ on line 1" in run.err
+    assert "would present (both): word '12' ⠼⠁⠃ on line 1" in run.err
 
 
 def test_followed_words_reach_the_braille_output_and_speech() -> None:
