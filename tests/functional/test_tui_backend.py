@@ -10,6 +10,7 @@ from collections.abc import Iterator
 import pytest
 
 from app.braille import BrailleTranslator
+from app.presenter import Pacing
 from app.reading.backend import (
     EventKind,
     ReadingBackend,
@@ -18,7 +19,7 @@ from app.reading.backend import (
     ReadingSettings,
 )
 from app.reading.clinician import InMemoryPin
-from app.reading.demo_backend import DemoReadingBackend
+from app.reading.presenter_backend import PresenterReadingBackend
 from app.reading.profiles import InMemoryProfiles, ProfileRangeError, ProfileSource, TuiProfile
 from drivers.braille_out.base import RecordingBraille
 from drivers.speech.base import RecordingSpeech
@@ -28,11 +29,11 @@ from tests.fakes.tui_fakes import WORDS
 class Running:
     def __init__(self, mode: ReadingMode = ReadingMode.BRAILLE, wpm: int = 300) -> None:
         self.braille, self.speech = RecordingBraille(), RecordingSpeech()
-        self.backend = DemoReadingBackend(
+        self.backend = PresenterReadingBackend(
             lambda: list(WORDS),
             self.braille,
             self.speech,
-            ReadingSettings(mode, wpm, 2.0, 4.0, "test"),
+            settings=ReadingSettings(mode, wpm, 2.0, 4.0, "test"),
         )
         self.events: list[ReadingEvent] = []
         self.backend.subscribe(self.events.append)
@@ -80,9 +81,12 @@ def test_reading_is_paced_and_ends_blank(running: Running) -> None:
     running.wait_for(lambda: running.backend.state().tracking.value == "end of page")
     shown = [s for s in running.braille.shown if s.cells]
     assert [s.text for s in shown] == ["This", "is", "a", "lot"]
-    gaps = [b.t_s - a.t_s for a, b in itertools.pairwise(shown)]
-    assert all(g >= 0.2 * 0.9 for g in gaps)  # 300 wpm = 0.2 s a word
-    assert gaps[2] >= 0.2 * 1.4  # "a" ends line 1: a longer pause before "lot"
+    # Paced by the presenter at 300 wpm: each word's cells, then the gap after it; "a" ends
+    # line 1, so the pause before "lot" is the longer line gap.
+    pacing = Pacing.for_wpm(300)
+    for k, (a, b) in enumerate(itertools.pairwise(shown)):
+        gap = pacing.line_gap_s if k == 2 else pacing.word_gap_s
+        assert b.t_s - a.t_s >= (pacing.word_cells_s(len(a.cells)) + gap) * 0.9
     assert running.braille.shown[-1].cells == ()
     assert running.speech.texts == []  # braille mode says nothing
 
@@ -140,7 +144,7 @@ def test_audio_mode_speaks_words_and_spell_spells() -> None:
     r = Running(ReadingMode.AUDIO)
     try:
         r.backend.spell()
-        r.wait_for(lambda: "T, h, i, s" in r.speech.texts)
+        r.wait_for(lambda: r.speech.texts[:4] == ["T", "h", "i", "s"])  # letter by letter
         assert not [s for s in r.braille.shown if s.cells]
         r.backend.set_mode(ReadingMode.BOTH)
         r.backend.repeat()
@@ -200,5 +204,5 @@ def test_every_event_kind_but_words_has_something_to_say() -> None:
     for kind in EventKind:
         phrase = event_phrase(ReadingEvent(kind, st, "detail"))
         assert (phrase is None) == (kind in silent), kind
-    assert event_phrase(ReadingEvent(EventKind.TRACKING, st)) == "tracking: lost the line"
+    assert event_phrase(ReadingEvent(EventKind.TRACKING, st)) == "lost the line"
     assert event_phrase(ReadingEvent(EventKind.INTENSITY, st)) == "intensity 4.5 milliamps"
