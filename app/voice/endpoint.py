@@ -12,10 +12,35 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.voice.vad import PocketsphinxDetector, SpeechDetector, open_detector
+
 SAMPLE_RATE = 16000
 FRAME_S = 0.01
 FRAME = int(SAMPLE_RATE * FRAME_S)
 END_MARGIN_DB = 10.0
+START_MARGIN_DB: float | None = None
+FLOOR_WINDOW_S = 3.0
+FLOOR_PERCENTILE = 10.0
+
+
+class NoiseFloor:
+    """The room's noise level: a low percentile of the frame energies of the last seconds.
+
+    Minimum statistics: speech rarely fills a whole window, so the quiet end of it is the noise,
+    whatever a detector said about each frame. Recomputed every 10 frames (cheap).
+    """
+
+    def __init__(self, window_frames: int, initial_db: float = 30.0) -> None:
+        self._energies: deque[float] = deque(maxlen=max(10, window_frames))
+        self.db = initial_db
+        self._count = 0
+
+    def push(self, energy_db: float) -> float:
+        self._energies.append(energy_db)
+        self._count += 1
+        if self._count % 10 == 0 or self._count < 10:
+            self.db = float(np.percentile(np.fromiter(self._energies, float), FLOOR_PERCENTILE))
+        return self.db
 
 
 @dataclass
@@ -73,11 +98,22 @@ class Endpointer:
         vad_mode: int | None = None,
         warmup_s: float = 0.2,
         tail_s: float = 0.04,
+        detector: SpeechDetector | str | None = None,
+        start_margin_db: float | None = START_MARGIN_DB,
+        floor_window_s: float = FLOOR_WINDOW_S,
+        end_margin_db: float = END_MARGIN_DB,
     ) -> None:
-        from pocketsphinx import Vad
-
-        # STRICT: measured, it keeps every real command and does not take steady noise for speech
-        self._vad = Vad(Vad.STRICT if vad_mode is None else vad_mode, SAMPLE_RATE, FRAME_S)
+        if isinstance(detector, SpeechDetector):
+            self.detector = detector
+        elif detector is None and vad_mode is not None:
+            self.detector = PocketsphinxDetector(vad_mode)
+        else:
+            self.detector = open_detector(detector)
+        # an onset must also stand this far above the room's noise floor (None: no such check)
+        self.start_margin_db = start_margin_db
+        # inside an utterance, a frame less than this above the floor is silence
+        self.end_margin_db = end_margin_db
+        self._floor = NoiseFloor(round(floor_window_s / FRAME_S))
         self.hangover = max(1, round(hangover_s / FRAME_S))
         self.onset = max(1, round(onset_s / FRAME_S))
         self.preroll: deque[np.ndarray] = deque(maxlen=max(1, round(preroll_s / FRAME_S)))
@@ -95,7 +131,11 @@ class Endpointer:
         self._silence = 0  # consecutive non-speech frames inside one
         self._speech_frames = 0
         self._utterance: Utterance | None = None
-        self._floor_db = 30.0
+
+    @property
+    def floor_db(self) -> float:
+        """The room's noise level now (dB of mean square, int16 units)."""
+        return self._floor.db
 
     @property
     def in_speech(self) -> bool:
@@ -142,16 +182,24 @@ class Endpointer:
         return self._end(self.now_s - self._silence * FRAME_S, paused)
 
     def _frame(self, frame: np.ndarray) -> list[Event]:
-        speech = self._vad.is_speech(frame.tobytes())
+        speech = self.detector.is_speech(frame)
         self._frames_seen += 1
         energy_db = 10 * float(np.log10(np.mean(frame.astype(np.float64) ** 2) + 1.0))
-        if not speech:
-            # the room's noise level, followed slowly, from what the detector calls non-speech
-            self._floor_db += 0.05 * (energy_db - self._floor_db)
-        elif self._utterance is not None and energy_db < self._floor_db + END_MARGIN_DB:
+        # the room's noise level, learnt from every frame (the quiet end of the last seconds),
+        # not only from frames the detector already calls silence: in a loud room it calls
+        # the noise itself speech, and a floor learnt from silence alone never rises to it
+        floor_db = self._floor.push(energy_db)
+        if speech and self._utterance is not None and energy_db < floor_db + self.end_margin_db:
             # the detector smooths its decision and calls a fading tail speech for up to
             # ~100 ms (measured); a frame this close to the noise floor is the end of a word
             speech = False
+        elif (
+            speech
+            and self._utterance is None
+            and self.start_margin_db is not None
+            and energy_db < floor_db + self.start_margin_db
+        ):
+            speech = False  # a loud room's steady noise, not a word rising above it
         utt = self._utterance
         if utt is None:
             self.preroll.append(frame)

@@ -27,6 +27,7 @@ import numpy as np
 
 from app.voice.commands import VoiceAction, is_complete
 from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechPaused, SpeechStarted
+from app.voice.health import InputHealth, Notice
 from app.voice.recognizer import CommandRecognizer, Decision, Heard, utterance_audio
 from drivers.audio_in import AudioSource
 from drivers.speech.base import SpeechOutput
@@ -72,6 +73,7 @@ class VoiceListener:
         endpointer: Endpointer | None = None,
         window_s: float = 5.0,
         complete_hangover_s: float = 0.07,
+        retry_s: float = 1.0,
     ) -> None:
         self.source = source
         self.on_command = on_command
@@ -99,6 +101,9 @@ class VoiceListener:
         # so "go ... up" and "braille ... and audio" are not cut after their first word
         self.complete_hangover_s = complete_hangover_s
         self._judged = False  # the current speculation was already checked for an early end
+        self.health = InputHealth()
+        self.retry_s = retry_s
+        self.notices: list[str] = []  # every spoken notice about the microphone, in order
 
     # control (any thread)
 
@@ -145,10 +150,43 @@ class VoiceListener:
 
     # the thread
 
+    def _read(self) -> np.ndarray | None:
+        """The next block, or None; a failing device is reopened every ``retry_s`` until back."""
+        try:
+            block = self.source.read(0.1)
+        except Exception:  # PortAudio raises its own errors when a device goes away
+            log.warning("microphone failed", exc_info=True)
+            self._notify(self.health.lost())
+            self._events(self.endpointer.cut())  # nothing half-heard is decoded later
+            while not self._stop.wait(self.retry_s):
+                try:
+                    self.source.close()
+                    self.source.start()
+                    block = self.source.read(0.1)
+                except Exception:
+                    log.debug("microphone still missing", exc_info=True)
+                    continue
+                break
+            else:
+                return None
+        if block is not None:
+            self._notify(self.health.push(block))
+            if self.health.garbage(block):
+                # muted, clipping or just back: heard as silence, so nothing is decoded from it
+                block = np.zeros(len(block), np.int16)
+        return block
+
+    def _notify(self, notice: Notice | None) -> None:
+        if notice is None:
+            return
+        self.notices.append(notice.spoken)
+        if self.speech is not None:
+            self.speech.speak(notice.spoken, interrupt=False)
+
     def _run(self) -> None:
         try:
             while not self._stop.is_set():
-                block = self.source.read(0.1)
+                block = self._read()
                 if block is None:
                     if self.source.finished:
                         self._events(self.endpointer.flush())

@@ -71,6 +71,13 @@ REJECTION_MARGIN = 0.15
 RAISE_MARGIN = -0.05
 # "stop" within this much of the best command wins (the misheard "stop" files: 0.006 and 0.014).
 STOP_PREFERENCE = 0.03
+# "stop" is accepted further behind garbage than the rest: a false stop is harmless
+STOP_MARGIN = REJECTION_MARGIN
+# a resume or raise is dropped when a stop phrase scores within this much of it
+STOP_BEHIND = 0.0
+# the heard action must lead the best different action by this much (n-best margin)
+RUNNER_UP = 0.0
+RAISE_RUNNER_UP = 0.0
 NBEST = 40
 PRIMING_GRAMMAR = "#JSGF V1.0;\ngrammar prime;\npublic <word> = stop;\n"
 MAX_HMMS_PER_FRAME = 600
@@ -112,6 +119,9 @@ class Decision:
     action: VoiceAction | None  # set when accepted
     margin: float
     best_garbage: str | None
+    # how far the best *other* action (and the best stop phrase) scored behind the heard command
+    runner_up_gap: float = math.inf
+    stop_gap: float = math.inf
 
 
 class CommandRecognizer:
@@ -123,6 +133,10 @@ class CommandRecognizer:
         nbest: int = NBEST,
         raise_margin: float = RAISE_MARGIN,
         stop_preference: float = STOP_PREFERENCE,
+        stop_margin: float = STOP_MARGIN,
+        stop_behind: float = STOP_BEHIND,
+        runner_up: float = RUNNER_UP,
+        raise_runner_up: float = RAISE_RUNNER_UP,
     ) -> None:
         try:
             from pocketsphinx import Config, Decoder
@@ -132,6 +146,10 @@ class CommandRecognizer:
         self.nbest = nbest
         self.raise_margin = raise_margin
         self.stop_preference = stop_preference
+        self.stop_margin = stop_margin
+        self.stop_behind = stop_behind
+        self.runner_up = runner_up
+        self.raise_runner_up = raise_runner_up
         self._lock = threading.Lock()
         fd, dict_path = tempfile.mkstemp(prefix="fingereye-", suffix=".dict")
         try:
@@ -209,6 +227,7 @@ class CommandRecognizer:
         best_command: tuple[float, str] | None = None
         best_stop: tuple[float, str] | None = None
         best_garbage: tuple[float, str] | None = None
+        per_action: dict[VoiceAction, float] = {}
         if not self._scored_a_real_path():
             return Decision(None, None, math.inf, None)
         for i, hyp in enumerate(self._decoder.nbest()):
@@ -220,6 +239,7 @@ class CommandRecognizer:
             score = math.log(hyp.best_score)
             action = action_for(text)
             if action is not None:
+                per_action[action] = max(score, per_action.get(action, -math.inf))
                 if best_command is None or score > best_command[0]:
                     best_command = (score, text)
                 if isinstance(action, EmergencyStop) and (
@@ -233,11 +253,34 @@ class CommandRecognizer:
         if best_stop is not None and best_command[0] - best_stop[0] <= self.stop_preference:
             best_command = best_stop  # a near-tie with "stop" is a stop (see the module doc)
         heard = action_for(best_command[1])
+        assert heard is not None
         margin = best_garbage[0] - best_command[0] if best_garbage else -math.inf
-        limit = self.raise_margin if raises_or_resumes(heard) else self.rejection_margin
-        action = heard if margin <= limit else None
+        others = [score for action, score in per_action.items() if action != heard]
+        runner_up_gap = best_command[0] - max(others) if others else math.inf
+        stop_gap = best_command[0] - best_stop[0] if best_stop else math.inf
+        action = heard if self._accepts(heard, margin, runner_up_gap, stop_gap) else None
         log.debug("heard %r margin %.3f vs %r", best_command[1], margin, best_garbage)
-        return Decision(best_command[1], action, margin, best_garbage[1] if best_garbage else None)
+        return Decision(
+            best_command[1],
+            action,
+            margin,
+            best_garbage[1] if best_garbage else None,
+            runner_up_gap,
+            stop_gap,
+        )
+
+    def _accepts(
+        self, heard: VoiceAction, margin: float, runner_up_gap: float, stop_gap: float
+    ) -> bool:
+        """The asymmetric rule: "stop" easiest, resuming and raising hardest."""
+        if isinstance(heard, EmergencyStop):
+            return margin <= self.stop_margin
+        if raises_or_resumes(heard):
+            # never "go" or "stronger" with a stop phrase close behind in the n-best
+            if stop_gap < self.stop_behind:
+                return False
+            return margin <= self.raise_margin and runner_up_gap >= self.raise_runner_up
+        return margin <= self.rejection_margin and runner_up_gap >= self.runner_up
 
 
 def raises_or_resumes(action: VoiceAction | None) -> bool:
