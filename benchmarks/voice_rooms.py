@@ -260,6 +260,7 @@ def noise_only(
     piece = 4 * 16000
     acted: list[str] = []
     pieces = 0
+    cpu_s = 0.0
     for name, noise in noises.items():
         decode = Decoder(detector, **endpoint)
         for start in range(0, len(noise) - piece + 1, piece):
@@ -270,6 +271,7 @@ def noise_only(
             pieces += 1
             if heard:
                 acted.append(f"{name}@{start / 16000:.0f}s: {[h.text for h in heard]}")
+        cpu_s += decode.cpu_s
     decode = Decoder(detector, **endpoint)
     silence = decode(np.zeros(10 * 16000))
     jfk = read_recording(SPEECH / "long" / "jfk.wav").astype(np.float64)
@@ -282,6 +284,8 @@ def noise_only(
         "noise_pieces": pieces,
         "noise_pieces_with_action": len(acted),
         "noise_actions": acted,
+        # detector and decoder CPU per second of noise heard (always listening), % of one core
+        "listening_cpu_pct": round(100 * cpu_s / (pieces * piece / 16000), 1),
         "digital_silence_10s_actions": [h.text for h in silence],
         "jfk_11s_actions": jfk_acted,
     }
