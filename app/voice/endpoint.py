@@ -17,7 +17,10 @@ from app.voice.vad import PocketsphinxDetector, SpeechDetector, open_detector
 SAMPLE_RATE = 16000
 FRAME_S = 0.01
 FRAME = int(SAMPLE_RATE * FRAME_S)
-END_MARGIN_DB = 10.0
+# Inside an utterance a frame this close to the noise floor is silence. 10 dB was chosen on one
+# quiet room; in real noise at 10 dB SNR it cut words in half (benchmarks.voice_rooms, tuning
+# speakers, Silero: right at 10 dB 77 → 100 of 255 with 4 dB).
+END_MARGIN_DB = 4.0
 START_MARGIN_DB: float | None = None
 FLOOR_WINDOW_S = 3.0
 FLOOR_PERCENTILE = 10.0
@@ -30,10 +33,19 @@ class NoiseFloor:
     whatever a detector said about each frame. Recomputed every 10 frames (cheap).
     """
 
-    def __init__(self, window_frames: int, initial_db: float = 30.0) -> None:
+    def __init__(
+        self, window_frames: int, initial_db: float = 30.0, ready_frames: int = 50
+    ) -> None:
         self._energies: deque[float] = deque(maxlen=max(10, window_frames))
         self.db = initial_db
         self._count = 0
+        self._ready_frames = ready_frames
+
+    @property
+    def ready(self) -> bool:
+        """Enough heard to trust it (0.5 s): a stream may open with speech, as a file does
+        (espeak-ng's "yes" from its first sample: the floor was the word itself)."""
+        return self._count >= self._ready_frames
 
     def push(self, energy_db: float) -> float:
         self._energies.append(energy_db)
@@ -189,7 +201,9 @@ class Endpointer:
         # not only from frames the detector already calls silence: in a loud room it calls
         # the noise itself speech, and a floor learnt from silence alone never rises to it
         floor_db = self._floor.push(energy_db)
-        if speech and self._utterance is not None and energy_db < floor_db + self.end_margin_db:
+        if not self._floor.ready:
+            pass  # the detector alone decides until the floor has heard half a second
+        elif speech and self._utterance is not None and energy_db < floor_db + self.end_margin_db:
             # the detector smooths its decision and calls a fading tail speech for up to
             # ~100 ms (measured); a frame this close to the noise floor is the end of a word
             speech = False

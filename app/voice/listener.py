@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.voice.commands import VoiceAction, is_complete
+from app.voice.commands import Answer, IntensityLevel, VoiceAction, is_complete
 from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechPaused, SpeechStarted
 from app.voice.health import InputHealth, Notice
 from app.voice.recognizer import CommandRecognizer, Decision, Heard, utterance_audio
@@ -35,6 +35,9 @@ from drivers.speech.base import SpeechOutput
 log = logging.getLogger(__name__)
 
 CommandCallback = Callable[[Heard], None]
+# Levels 1-10 span the reader's range from threshold to comfort maximum; asking for more than
+# its middle is confirmed by a spoken "yes" first (a misheard "eight" must not jump there).
+CONFIRM_ABOVE_LEVEL = 5
 
 
 @dataclass(frozen=True)
@@ -74,6 +77,8 @@ class VoiceListener:
         window_s: float = 5.0,
         complete_hangover_s: float = 0.07,
         retry_s: float = 1.0,
+        confirm_above_level: int | None = CONFIRM_ABOVE_LEVEL,
+        confirm_window_s: float = 6.0,
     ) -> None:
         self.source = source
         self.on_command = on_command
@@ -104,6 +109,11 @@ class VoiceListener:
         self.health = InputHealth()
         self.retry_s = retry_s
         self.notices: list[str] = []  # every spoken notice about the microphone, in order
+        # a spoken level above the middle of the comfort range waits for a spoken "yes"
+        self.confirm_above_level = confirm_above_level
+        self.confirm_window_s = confirm_window_s
+        self._awaiting: tuple[Heard, float, bool] | None = None  # heard, deadline, answers before
+        self.prompts: list[str] = []  # questions and refusals spoken by the listener
 
     # control (any thread)
 
@@ -193,6 +203,7 @@ class VoiceListener:
                         return
                     continue
                 self._events(self.endpointer.push(block))
+                self._confirmation_expired()
                 self._end_early()
                 if self._cut.is_set():
                     self._cut.clear()
@@ -255,10 +266,43 @@ class VoiceListener:
     def _speaking(self) -> bool:
         return self.speech is not None and not self.speech.wait(0)
 
+    def needs_confirmation(self, action: VoiceAction) -> bool:
+        """Whether an action waits for a spoken "yes": a level above the comfort middle."""
+        limit = self.confirm_above_level
+        return limit is not None and isinstance(action, IntensityLevel) and action.level > limit
+
+    def _confirmation_expired(self) -> None:
+        if self._awaiting is not None and time.monotonic() > self._awaiting[1]:
+            self._end_confirmation()
+
+    def _end_confirmation(self) -> Heard:
+        assert self._awaiting is not None
+        heard, _, answers_before = self._awaiting
+        self._awaiting = None
+        self.answers_expected = answers_before
+        return heard
+
     def _deliver(self, heard: Heard, timing: DecodeTiming) -> None:
         action = heard.action
         if not action.priority and (self._speaking() or not self.window_open):
             self.ignored.append(heard)
+            return
+        if self._awaiting is not None:
+            asked = self._end_confirmation()
+            if isinstance(action, Answer):
+                if not action.yes:
+                    self._say("Unchanged.")
+                    return
+                heard = asked  # confirmed: the level asked for goes through now
+                action = heard.action
+        elif self.needs_confirmation(action):
+            self._awaiting = (
+                heard,
+                time.monotonic() + self.confirm_window_s,
+                self.answers_expected,
+            )
+            self.answers_expected = True
+            self._say(f"Level {action.level}, confirm?")  # type: ignore[attr-defined]
             return
         if not self.always_listening:
             self._window_until = 0.0  # one utterance per press
@@ -271,6 +315,11 @@ class VoiceListener:
                 self.speech.stop()
             if self.confirm:
                 self._confirm(action)
+
+    def _say(self, text: str) -> None:
+        self.prompts.append(text)
+        if self.speech is not None:
+            self.speech.speak(text, interrupt=True)
 
     def _confirm(self, action: VoiceAction) -> None:
         text = action.spoken()

@@ -1,13 +1,13 @@
-"""Bad microphone input: muted, clipping, unplugged. A spoken notice, nothing acted on, resumed."""
+"""Bad microphone input (muted, clipping, unplugged) and levels confirmed by a spoken "yes"."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from app.voice.commands import IntensityLevel, Navigate
+from app.voice.commands import EmergencyStop, IntensityLevel, Navigate, action_for
 from app.voice.health import InputHealth
 from app.voice.listener import VoiceListener
-from app.voice.recognizer import CommandRecognizer, Heard
+from app.voice.recognizer import CommandRecognizer, Decision, Heard
 from drivers.audio_in import ArraySource
 from drivers.speech.base import RecordingSpeech
 from tests.unit.voice.test_listener import FIVE, RIGHT, run
@@ -88,3 +88,54 @@ def test_health_states_follow_the_blocks() -> None:
     notices = [health.push(block) for _ in range(20)]
     assert [n.spoken for n in notices if n] == ["Microphone restored."]
     assert health.lost() is not None and health.lost() is None  # said once
+
+
+class SequenceRecognizer(CommandRecognizer):
+    """Hears the given phrases in turn, one per utterance (no decoder), and records the asks."""
+
+    def __init__(self, *texts: str) -> None:
+        self.texts = list(texts)
+        self.answers: list[bool] = []
+
+    def decode(self, samples: np.ndarray, answers: bool = False) -> Decision:
+        self.answers.append(answers)
+        text = self.texts.pop(0) if self.texts else "hello"
+        return Decision(text, action_for(text), -1.0, None)
+
+
+def _two_utterances() -> np.ndarray:
+    return np.concatenate([ROOM, RIGHT, ROOM, FIVE, ROOM])
+
+
+def test_a_level_above_the_comfort_middle_waits_for_a_spoken_yes() -> None:
+    rec = SequenceRecognizer("eight", "yes")
+    got, speech, listener = run(
+        _two_utterances(), rec, always_listening=True, complete_hangover_s=9
+    )
+    assert [h.action for h in got] == [IntensityLevel(8)]  # only after the "yes"
+    assert listener.prompts == ["Level 8, confirm?"]
+    assert speech.texts == ["Level 8, confirm?", "Level 8."]
+    assert rec.answers[-1] is True  # the "yes" was listened for
+    assert listener.answers_expected is False  # and the question is over
+
+
+def test_no_leaves_the_level_unchanged_and_a_middle_level_needs_no_question() -> None:
+    got, speech, _ = run(
+        _two_utterances(), SequenceRecognizer("nine", "no"), always_listening=True,
+        complete_hangover_s=9,
+    )  # fmt: skip
+    assert got == [] and speech.texts == ["Level 9, confirm?", "Unchanged."]
+    got, _, listener = run(
+        _two_utterances(), SequenceRecognizer("five", "four"), always_listening=True,
+        complete_hangover_s=9,
+    )  # fmt: skip
+    assert [h.action for h in got] == [IntensityLevel(5), IntensityLevel(4)]
+    assert listener.prompts == []
+
+
+def test_stop_while_a_level_waits_for_its_yes_is_acted_on_and_the_level_dropped() -> None:
+    got, _, _ = run(
+        _two_utterances(), SequenceRecognizer("ten", "stop"), always_listening=True,
+        complete_hangover_s=9,
+    )  # fmt: skip
+    assert [h.action for h in got] == [EmergencyStop()]

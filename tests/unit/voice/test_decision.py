@@ -46,8 +46,52 @@ def test_a_near_tie_between_go_and_stop_is_a_stop(recognizer: CommandRecognizer)
 
 
 def test_a_clear_go_stays_go(recognizer: CommandRecognizer) -> None:
-    decision = _decide(recognizer, [("go", -0.10), ("hello", -0.30), ("stop", -0.20)])
+    decision = _decide(recognizer, [("go", -0.10), ("hello", -0.30), ("stop", -0.25)])
     assert decision.action == Resume()
+
+
+def test_go_with_stop_close_behind_is_never_go(recognizer: CommandRecognizer) -> None:
+    # within the stop preference (0.03) it is a stop; up to 0.10 behind, still not a go
+    assert _decide(recognizer, [("go", -0.10), ("hello", -0.30), ("stop", -0.12)]).action == (
+        EmergencyStop()
+    )
+    assert _decide(recognizer, [("go", -0.10), ("hello", -0.30), ("stop", -0.18)]).action is None
+    assert _decide(recognizer, [("up", -0.10), ("hello", -0.30), ("stop", -0.18)]).action is None
+    # a command that does not resume or raise is not held back by a stop behind it
+    assert _decide(recognizer, [("down", -0.10), ("hello", -0.30), ("stop", -0.18)]).action == (
+        IntensityStep(-1)
+    )
+
+
+def test_a_lone_raise_has_no_confidence_and_is_dropped(recognizer: CommandRecognizer) -> None:
+    # an n-best of one hypothesis (measured: noise bursts heard as "up" this way)
+    assert _decide(recognizer, [("up", -0.10)]).action is None
+    assert _decide(recognizer, [("go", -0.10)]).action is None
+    assert _decide(recognizer, [("right", -0.10)]).action == Navigate("right")
+    assert _decide(recognizer, [("stop", -0.10)]).action == EmergencyStop()
+
+
+def test_a_raise_must_lead_the_next_other_action(recognizer: CommandRecognizer) -> None:
+    # "up" only 0.03 ahead of "down": too close to raise on; 0.06 is enough
+    assert _decide(recognizer, [("up", -0.10), ("down", -0.13), ("hello", -0.3)]).action is None
+    assert _decide(recognizer, [("up", -0.10), ("down", -0.16), ("hello", -0.3)]).action == (
+        IntensityStep(+1)
+    )
+    # the same action twice (two phrases) is no competitor
+    assert _decide(recognizer, [("up", -0.10), ("go up", -0.101), ("hello", -0.3)]).action == (
+        IntensityStep(+1)
+    )
+    # other commands need no lead (measured: a lead of 0.01 lost real "left"s to "back")
+    assert _decide(recognizer, [("left", -0.100), ("back", -0.105), ("hello", -0.3)]).action == (
+        Navigate("left")
+    )
+
+
+def test_stop_is_accepted_further_behind_garbage_than_anything(
+    recognizer: CommandRecognizer,
+) -> None:
+    assert _decide(recognizer, [("hello", -0.10), ("stop", -0.35)]).action == EmergencyStop()
+    assert _decide(recognizer, [("hello", -0.10), ("left", -0.35)]).action is None
 
 
 def test_resuming_must_beat_garbage_but_others_may_trail_it(

@@ -115,13 +115,9 @@ def _room_noise(like: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarra
     return noise * (lead.std() / max(noise.std(), 1e-9))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known limit (docs/voice.md): in a loud room the detector takes the noise for speech "
-    "and a floor learnt from its non-speech frames never reaches the room, so the utterance "
-    "runs on to the 4 s limit",
-)
 def test_in_a_loud_room_an_utterance_ends_soon_after_the_word() -> None:
+    # was a known limit: the floor was learnt only from frames the detector called silence, so
+    # in a loud room it never reached the room; now it is learnt from every frame
     # the recording's own room noise (~20 dB below the speech) before and after it, as in a
     # room whose noise goes on between commands
     word = read_wav(DATA / "speech" / "commands" / "two" / "audio_05-08-23-05-01-055em72yk1x.wav")

@@ -136,7 +136,15 @@ def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
             ),
         ),
         ("weaker", IntensityStep(-1)),
-        ("stronger", IntensityStep(+1)),
+        pytest.param(
+            "stronger",
+            IntensityStep(+1),
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="espeak-ng's clean 'stronger' comes with a one-entry n-best: nothing to "
+                "compare it with, so no raise (the lone-hypothesis rule; docs/voice.md)",
+            ),
+        ),
         ("braille", SetOutputMode("braille")),
         ("both", SetOutputMode("both")),
         ("repeat", PHRASES["repeat"]),
@@ -145,7 +153,13 @@ def test_go_forward_raw(recognizer: CommandRecognizer) -> None:
         ("right", Navigate("right")),
         ("seven", IntensityLevel(7)),
         ("ten", IntensityLevel(10)),
-        ("intensity up", IntensityStep(+1)),
+        pytest.param(
+            "intensity up",
+            IntensityStep(+1),
+            marks=pytest.mark.xfail(
+                strict=True, reason="a one-entry n-best, as 'stronger' (docs/voice.md)"
+            ),
+        ),
         ("level five", IntensityLevel(5)),
         ("emergency stop", EmergencyStop()),
         ("speed up", PHRASES["faster"]),
@@ -169,9 +183,10 @@ def test_most_of_the_vocabulary_is_understood_from_espeak(
         [h.action for h in decode_audio(espeak(p), tts_recognizer, answers=is_answer(a))] == [a]
         for p, a in PHRASES.items()
     )
-    # measured 79 of 102 (docs/voice.md; 85 before the stricter margin for raising commands);
-    # synthetic speech is the acoustic model's weak spot
-    assert right / len(PHRASES) >= 0.75, f"{right} of {len(PHRASES)}"
+    # measured 79 of 102 (docs/voice.md; 85 before the stricter margin for raising commands),
+    # 74 with the lone-hypothesis and lead rules for raising (espeak-ng's clean raises come
+    # with one-entry n-best lists); synthetic speech is the acoustic model's weak spot
+    assert right / len(PHRASES) >= 0.70, f"{right} of {len(PHRASES)}"
 
 
 @pytest.mark.parametrize(
