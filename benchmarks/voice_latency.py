@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-COMMANDS = ROOT.parent / "shared" / "data" / "speech" / "commands"
+COMMANDS = ROOT / "tests" / "data" / "speech" / "commands"
 PHRASES = ["stop", "up", "no", "yes", "braille", "intensity up", "level five", "next"]
 TARGET_MS = 150.0
 
