@@ -25,8 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.voice.commands import VoiceAction, is_complete
+from app.voice.commands import Answer, IntensityLevel, VoiceAction, is_complete
 from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechPaused, SpeechStarted
+from app.voice.health import InputHealth, Notice
 from app.voice.recognizer import CommandRecognizer, Decision, Heard, utterance_audio
 from drivers.audio_in import AudioSource
 from drivers.speech.base import SpeechOutput
@@ -34,6 +35,9 @@ from drivers.speech.base import SpeechOutput
 log = logging.getLogger(__name__)
 
 CommandCallback = Callable[[Heard], None]
+# Levels 1-10 span the reader's range from threshold to comfort maximum; asking for more than
+# its middle is confirmed by a spoken "yes" first (a misheard "eight" must not jump there).
+CONFIRM_ABOVE_LEVEL = 5
 
 
 @dataclass(frozen=True)
@@ -72,6 +76,9 @@ class VoiceListener:
         endpointer: Endpointer | None = None,
         window_s: float = 5.0,
         complete_hangover_s: float = 0.07,
+        retry_s: float = 1.0,
+        confirm_above_level: int | None = CONFIRM_ABOVE_LEVEL,
+        confirm_window_s: float = 6.0,
     ) -> None:
         self.source = source
         self.on_command = on_command
@@ -99,6 +106,14 @@ class VoiceListener:
         # so "go ... up" and "braille ... and audio" are not cut after their first word
         self.complete_hangover_s = complete_hangover_s
         self._judged = False  # the current speculation was already checked for an early end
+        self.health = InputHealth()
+        self.retry_s = retry_s
+        self.notices: list[str] = []  # every spoken notice about the microphone, in order
+        # a spoken level above the middle of the comfort range waits for a spoken "yes"
+        self.confirm_above_level = confirm_above_level
+        self.confirm_window_s = confirm_window_s
+        self._awaiting: tuple[Heard, float, bool] | None = None  # heard, deadline, answers before
+        self.prompts: list[str] = []  # questions and refusals spoken by the listener
 
     # control (any thread)
 
@@ -145,16 +160,50 @@ class VoiceListener:
 
     # the thread
 
+    def _read(self) -> np.ndarray | None:
+        """The next block, or None; a failing device is reopened every ``retry_s`` until back."""
+        try:
+            block = self.source.read(0.1)
+        except Exception:  # PortAudio raises its own errors when a device goes away
+            log.warning("microphone failed", exc_info=True)
+            self._notify(self.health.lost())
+            self._events(self.endpointer.cut())  # nothing half-heard is decoded later
+            while not self._stop.wait(self.retry_s):
+                try:
+                    self.source.close()
+                    self.source.start()
+                    block = self.source.read(0.1)
+                except Exception:
+                    log.debug("microphone still missing", exc_info=True)
+                    continue
+                break
+            else:
+                return None
+        if block is not None:
+            self._notify(self.health.push(block))
+            if self.health.garbage(block):
+                # muted, clipping or just back: heard as silence, so nothing is decoded from it
+                block = np.zeros(len(block), np.int16)
+        return block
+
+    def _notify(self, notice: Notice | None) -> None:
+        if notice is None:
+            return
+        self.notices.append(notice.spoken)
+        if self.speech is not None:
+            self.speech.speak(notice.spoken, interrupt=False)
+
     def _run(self) -> None:
         try:
             while not self._stop.is_set():
-                block = self.source.read(0.1)
+                block = self._read()
                 if block is None:
                     if self.source.finished:
                         self._events(self.endpointer.flush())
                         return
                     continue
                 self._events(self.endpointer.push(block))
+                self._confirmation_expired()
                 self._end_early()
                 if self._cut.is_set():
                     self._cut.clear()
@@ -217,10 +266,43 @@ class VoiceListener:
     def _speaking(self) -> bool:
         return self.speech is not None and not self.speech.wait(0)
 
+    def needs_confirmation(self, action: VoiceAction) -> bool:
+        """Whether an action waits for a spoken "yes": a level above the comfort middle."""
+        limit = self.confirm_above_level
+        return limit is not None and isinstance(action, IntensityLevel) and action.level > limit
+
+    def _confirmation_expired(self) -> None:
+        if self._awaiting is not None and time.monotonic() > self._awaiting[1]:
+            self._end_confirmation()
+
+    def _end_confirmation(self) -> Heard:
+        assert self._awaiting is not None
+        heard, _, answers_before = self._awaiting
+        self._awaiting = None
+        self.answers_expected = answers_before
+        return heard
+
     def _deliver(self, heard: Heard, timing: DecodeTiming) -> None:
         action = heard.action
         if not action.priority and (self._speaking() or not self.window_open):
             self.ignored.append(heard)
+            return
+        if self._awaiting is not None:
+            asked = self._end_confirmation()
+            if isinstance(action, Answer):
+                if not action.yes:
+                    self._say("Unchanged.")
+                    return
+                heard = asked  # confirmed: the level asked for goes through now
+                action = heard.action
+        elif self.needs_confirmation(action):
+            self._awaiting = (
+                heard,
+                time.monotonic() + self.confirm_window_s,
+                self.answers_expected,
+            )
+            self.answers_expected = True
+            self._say(f"Level {action.level}, confirm?")  # type: ignore[attr-defined]
             return
         if not self.always_listening:
             self._window_until = 0.0  # one utterance per press
@@ -233,6 +315,11 @@ class VoiceListener:
                 self.speech.stop()
             if self.confirm:
                 self._confirm(action)
+
+    def _say(self, text: str) -> None:
+        self.prompts.append(text)
+        if self.speech is not None:
+            self.speech.speak(text, interrupt=True)
 
     def _confirm(self, action: VoiceAction) -> None:
         text = action.spoken()
