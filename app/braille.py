@@ -139,16 +139,22 @@ class BrailleTranslator:
     def _slice_words(
         text: str, cells: tuple[Cell, ...], in_pos: tuple[int, ...]
     ) -> list[BrailleWord]:
-        words = []
-        for m in _WORD.finditer(text):
-            start, end = m.start(), m.end()
+        # One pass over the text and one over the cells (linear: a 100k-character line took
+        # over two minutes when each word scanned every cell).
+        matches = list(_WORD.finditer(text))
+        owner = [-1] * len(text)  # the word each input character belongs to
+        for index, m in enumerate(matches):
+            owner[m.start() : m.end()] = [index] * (m.end() - m.start())
+        buckets: list[list[Cell]] = [[] for _ in matches]
+        for c, src in zip(cells, in_pos, strict=False):
             # Every braille cell whose source character lies inside the word belongs to it;
             # indicators (capital, numeric) map to the first character of what they mark.
-            word_cells = tuple(
-                c for c, src in zip(cells, in_pos, strict=False) if start <= src < end and c != 0
-            )
-            words.append(BrailleWord(m.group(), start, end, word_cells))
-        return words
+            if c != 0 and 0 <= src < len(owner) and owner[src] >= 0:
+                buckets[owner[src]].append(c)
+        return [
+            BrailleWord(m.group(), m.start(), m.end(), tuple(bucket))
+            for m, bucket in zip(matches, buckets, strict=True)
+        ]
 
     def translate_words(self, text: str) -> list[BrailleWord]:
         return list(self.translate(text).words)

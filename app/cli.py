@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
 import sys
@@ -37,7 +38,38 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+MESSAGE_CHARS = 300
+
+
+def one_line(message: str, limit: int = MESSAGE_CHARS) -> str:
+    """An error message as one printable line of at most about ``limit`` characters."""
+    text = " ".join(message.split())
+    text = text.encode("utf-8", "backslashreplace").decode("utf-8")
+    if len(text) > limit:
+        text = f"{text[: limit - 30]}… ({len(text)} characters)"
+    return text
+
+
+def _error_text(exc: BaseException) -> str:
+    text = one_line(str(exc))
+    if text:
+        return text
+    if isinstance(exc, MemoryError):
+        return "out of memory"
+    return f"unexpected {type(exc).__name__}"
+
+
+def _tolerant_streams() -> None:
+    # A name that is not UTF-8 (kept by Python as surrogates) is printed as \xff, not a crash.
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError):  # a replaced or closed stream
+                reconfigure(errors="backslashreplace")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    _tolerant_streams()
     # Tesseract spawns one thread per core by default, which is 3-4x slower on a 2-core board.
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
     parser = build_parser()
@@ -59,7 +91,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # every error ends as one line and an exit code, never a traceback
         code = exit_code_for(exc)
         log.exception("command %s failed", args.command)
-        sys.stderr.write(f"fingereye: {exc}\n")
+        sys.stderr.write(f"fingereye: {_error_text(exc)}\n")
         return int(code)
 
 

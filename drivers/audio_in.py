@@ -16,6 +16,7 @@ import threading
 import time
 import wave
 from abc import ABC, abstractmethod
+from typing import BinaryIO
 
 import numpy as np
 
@@ -37,31 +38,88 @@ def resample(samples: np.ndarray, from_rate: int, to_rate: int = SAMPLE_RATE) ->
 
 
 class RecordingError(DriverError):
-    """A recording that cannot be read (not 16-bit PCM WAV, truncated, missing)."""
+    """A recording that cannot be read (not 16-bit PCM WAV, truncated, missing, too long)."""
 
 
-def read_recording(path: str | os.PathLike[str]) -> np.ndarray:
+# Voice commands and demo microphones are minutes long; an hour of 48 kHz stereo was 2.45 GB.
+MAX_RECORDING_S = 15 * 60
+MIN_WAV_RATE, MAX_WAV_RATE = 4000, 384_000
+MAX_WAV_CHANNELS = 8
+_CHUNK_S = 2.0
+
+
+def read_recording(
+    path: str | os.PathLike[str], max_seconds: float = MAX_RECORDING_S
+) -> np.ndarray:
     """A recording as 16 kHz mono int16: 16-bit PCM WAV at any rate (resampled with soxr,
-    channels averaged), or raw 16 kHz signed 16-bit little-endian (``.raw``)."""
-    path = os.fspath(path)
-    if path.lower().endswith(".raw"):
-        try:
-            return np.fromfile(path, dtype="<i2")
-        except OSError as exc:
-            raise RecordingError(f"{path}: {exc.strerror or exc}") from exc
+    channels averaged), or raw 16 kHz signed 16-bit little-endian (``.raw``).
+
+    Decoded a few seconds at a time (the memory is the 16 kHz result, not the file), regular
+    files only, at most ``max_seconds`` long; a WAV cut short gives what it holds.
+    """
+    from drivers.files import InputFileError, open_regular, shown
+
+    name = shown(path)
+    is_raw = os.fspath(path).lower().endswith(".raw")
+    max_raw = int(max_seconds * SAMPLE_RATE) * 2
     try:
-        with wave.open(path, "rb") as w:
-            if w.getsampwidth() != 2:
-                raise RecordingError(f"{path}: only 16-bit PCM WAV is supported")
-            rate, channels = w.getframerate(), w.getnchannels()
-            data = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
-    except OSError as exc:
-        raise RecordingError(f"{path}: {exc.strerror or exc}") from exc
-    except (wave.Error, EOFError) as exc:
-        raise RecordingError(f"{path} is not a WAV file: {exc}") from exc
-    if channels > 1:
-        data = data.reshape(-1, channels).mean(axis=1).astype(np.int16)
-    return resample(data, rate)
+        f = open_regular(path, "recording", max_raw if is_raw else None)
+    except InputFileError as exc:
+        raise RecordingError(str(exc)) from None
+    with f:
+        try:
+            if is_raw:
+                return np.frombuffer(f.read(max_raw) or b"", dtype="<i2")[: max_raw // 2]
+            return _read_wav(f, name, max_seconds)
+        except OSError as exc:
+            raise RecordingError(f"{name}: {exc.strerror or exc}") from None
+        except (wave.Error, EOFError, ValueError) as exc:
+            raise RecordingError(f"{name} is not a WAV file: {exc}") from None
+
+
+def _read_wav(f: BinaryIO, name: str, max_seconds: float) -> np.ndarray:
+    import soxr
+
+    with wave.open(f, "rb") as w:
+        width, rate, channels = w.getsampwidth(), w.getframerate(), w.getnchannels()
+        if width != 2:
+            raise RecordingError(f"{name}: only 16-bit PCM WAV is supported")
+        if not MIN_WAV_RATE <= rate <= MAX_WAV_RATE:
+            raise RecordingError(
+                f"{name}: a sample rate of {rate} Hz is outside {MIN_WAV_RATE}-{MAX_WAV_RATE}"
+            )
+        if not 1 <= channels <= MAX_WAV_CHANNELS:
+            raise RecordingError(f"{name}: {channels} channels (1-{MAX_WAV_CHANNELS} are read)")
+        frames = w.getnframes()
+        if frames > max_seconds * rate:
+            raise RecordingError(
+                f"{name} is {frames / rate / 60:.1f} minutes long, over the "
+                f"{max_seconds / 60:g}-minute limit for a recording"
+            )
+        stream = None if rate == SAMPLE_RATE else soxr.ResampleStream(rate, SAMPLE_RATE, 1)
+        chunk = max(1, int(rate * _CHUNK_S))
+        parts: list[np.ndarray] = []
+        remaining = frames
+        while remaining > 0:
+            raw = w.readframes(min(chunk, remaining))
+            whole = len(raw) // (2 * channels) * 2 * channels  # a file cut mid-frame
+            if whole == 0:
+                break  # the header promised more than the file holds
+            remaining -= whole // (2 * channels)
+            block = np.frombuffer(raw[:whole], dtype="<i2")
+            if channels > 1:
+                block = block.reshape(-1, channels).mean(axis=1).astype(np.int16)
+            parts.append(_resampled_chunk(stream, block, last=False))
+        if stream is not None:
+            parts.append(_resampled_chunk(stream, np.zeros(0, np.int16), last=True))
+    return np.concatenate(parts) if parts else np.zeros(0, np.int16)
+
+
+def _resampled_chunk(stream: object, block: np.ndarray, last: bool) -> np.ndarray:
+    if stream is None:
+        return np.asarray(block, dtype=np.int16)
+    out = stream.resample_chunk(block.astype(np.float32), last=last)  # type: ignore[attr-defined]
+    return np.clip(np.round(out), -32768, 32767).astype(np.int16)
 
 
 def write_recording(

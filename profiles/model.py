@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from drivers.files import shorten
 from profiles.errors import CeilingExceeded, InvalidSetting
 
 OutputMode = Literal["braille", "audio", "both"]
@@ -101,14 +102,14 @@ class Profile:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not NAME_PATTERN.match(self.name):
             raise InvalidSetting(
-                f"profile name {self.name!r} must be 1-40 letters, digits, spaces, '.', '_' or"
+                f"profile name {_r(self.name)} must be 1-40 letters, digits, spaces, '.', '_' or"
                 " '-', starting with a letter or digit"
             )
         for name, setting in SETTINGS.items():
             object.__setattr__(self, name, _coerce(setting, getattr(self, name)))
         if not VOICE_PATTERN.match(self.speech_voice):
             raise InvalidSetting(
-                f"speech_voice {self.speech_voice!r} is not a voice name (like en-us or en+m3)"
+                f"speech_voice {_r(self.speech_voice)} is not a voice name (like en-us or en+m3)"
             )
         self._check_relations()
 
@@ -149,7 +150,7 @@ class Profile:
         """A copy with some settings changed, validated like a new profile."""
         unknown = sorted(set(changes) - set(SETTINGS) - {"name"})
         if unknown:
-            raise InvalidSetting(f"unknown setting {unknown[0]!r}; known: {', '.join(SETTINGS)}")
+            raise InvalidSetting(f"unknown setting {_r(unknown[0])}; known: {', '.join(SETTINGS)}")
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, Any]:
@@ -162,7 +163,7 @@ class Profile:
         """A profile from a mapping (TOML, JSON, database row); unknown keys are refused."""
         unknown = sorted(set(data) - set(SETTINGS) - {"name"})
         if unknown:
-            raise InvalidSetting(f"unknown setting {unknown[0]!r}; known: {', '.join(SETTINGS)}")
+            raise InvalidSetting(f"unknown setting {_r(unknown[0])}; known: {', '.join(SETTINGS)}")
         if "name" not in data:
             raise InvalidSetting("a profile needs a name")
         return cls(**dict(data))
@@ -186,7 +187,7 @@ def parse_value(name: str, text: str) -> Any:
     """A setting's value from the text a user typed (``set NAME VALUE`` on the command line)."""
     setting = SETTINGS.get(name)
     if setting is None:
-        raise InvalidSetting(f"unknown setting {name!r}; known: {', '.join(SETTINGS)}")
+        raise InvalidSetting(f"unknown setting {_r(name)}; known: {', '.join(SETTINGS)}")
     if setting.kind is tuple:
         parts = [p for p in re.split(r"[,\s]+", text.strip()) if p]
         return tuple(_number(name, p, float) for p in parts)
@@ -199,10 +200,10 @@ def _number(name: str, text: str, kind: type) -> float | int:
     try:
         value = float(text)
     except ValueError:
-        raise InvalidSetting(f"{name} must be a number, not {text!r}") from None
+        raise InvalidSetting(f"{name} must be a number, not {_r(text)}") from None
     if kind is int:
         if not value.is_integer():
-            raise InvalidSetting(f"{name} must be a whole number, not {text!r}")
+            raise InvalidSetting(f"{name} must be a whole number, not {_r(text)}")
         return int(value)
     return value
 
@@ -217,19 +218,24 @@ def _coerce(setting: Setting, value: Any) -> Any:
         value = value.strip().lower() if setting.choices else value.strip()
     elif setting.kind is int:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InvalidSetting(f"{name} must be a whole number, not {value!r}")
-        if isinstance(value, float) and not value.is_integer():
-            raise InvalidSetting(f"{name} must be a whole number, not {value!r}")
+            raise InvalidSetting(f"{name} must be a whole number, not {_r(value)}")
+        if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
+            raise InvalidSetting(f"{name} must be a whole number, not {_r(value)}")
+        if abs(value) > 10**15:  # far outside every range; float() of it would overflow
+            raise InvalidSetting(f"{name} {_r(value)} is outside its range")
         value = int(value)
     else:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InvalidSetting(f"{name} must be a number, not {value!r}")
-        value = float(value)
+            raise InvalidSetting(f"{name} must be a number, not {_r(value)}")
+        try:
+            value = float(value)
+        except OverflowError:  # a 400-digit integer
+            raise InvalidSetting(f"{name} {_r(value)} is outside its range") from None
         if not math.isfinite(value):
             raise InvalidSetting(f"{name} must be a finite number")
     if setting.choices and value not in setting.choices:
         options = ", ".join(str(c) for c in setting.choices)
-        raise InvalidSetting(f"{name} must be one of {options}, not {value!r}")
+        raise InvalidSetting(f"{name} must be one of {options}, not {_r(value)}")
     _check_range(setting, value)
     return value
 
@@ -244,11 +250,18 @@ def _coerce_gains(setting: Setting, value: Any) -> tuple[float, ...]:
     gains = []
     for i, g in enumerate(value, start=1):
         if isinstance(g, bool) or not isinstance(g, int | float) or not math.isfinite(g):
-            raise InvalidSetting(f"electrode {i} gain must be a number, not {g!r}")
+            raise InvalidSetting(f"electrode {i} gain must be a number, not {_r(g)}")
         if not 0.0 <= g <= 1.0:
             raise InvalidSetting(f"electrode {i} gain {g:g} is outside 0-1")
         gains.append(float(g))
     return tuple(gains)
+
+
+def _r(value: Any) -> str:
+    """A value as a message quotes it: repr, one line, long ones cut (a 10 MB name is not)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**15:
+        return f"a {len(str(abs(value)))}-digit number"
+    return shorten(repr(value))
 
 
 def _check_range(setting: Setting, value: float) -> None:

@@ -19,14 +19,17 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import tomllib
 from pathlib import Path
 from typing import Any
 
+from drivers.files import InputFileError, read_regular, shown
 from profiles.errors import BadProfileFile, InvalidSetting
 from profiles.model import CEILINGS, SETTINGS, Profile
 
 FORMAT = 1
+MAX_FILE_BYTES = 1_000_000  # a profile is under 2 kB; nothing a person writes is near this
 
 
 def dumps(profile: Profile) -> str:
@@ -53,6 +56,8 @@ def loads(text: str) -> Profile:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise BadProfileFile(f"not valid TOML: {exc}") from exc
+    except RecursionError:  # tomllib recurses once per nested table or array
+        raise BadProfileFile("not a profile: nested deeper than Python can read") from None
     version = doc.get("format", FORMAT)
     if version != FORMAT:
         raise BadProfileFile(f"profile file format {version!r} is not one this program reads")
@@ -80,22 +85,42 @@ def loads(text: str) -> Profile:
 def write(profile: Profile, path: str | os.PathLike[str]) -> None:
     """Write atomically: a crash leaves the old file or the new one, never half of one."""
     target = Path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
+    _check_target(target)
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     try:
-        tmp.write_text(dumps(profile), encoding="utf-8")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+        os.fchmod(fd, 0o600)  # a profile holds a person's settings: theirs alone, any umask
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(dumps(profile))
+            f.flush()
+            os.fsync(f.fileno())
         os.replace(tmp, target)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise BadProfileFile(f"cannot write {target}: {exc.strerror or exc}") from exc
+        raise BadProfileFile(f"cannot write {shown(target)}: {exc.strerror or exc}") from exc
+
+
+def _check_target(target: Path) -> None:
+    try:
+        st = os.lstat(target)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise BadProfileFile(f"cannot write {shown(target)}: {exc.strerror or exc}") from exc
+    if not stat.S_ISREG(st.st_mode):
+        raise BadProfileFile(f"{shown(target)} is not a regular file: it is not replaced")
 
 
 def read(path: str | os.PathLike[str]) -> Profile:
+    """A profile from a TOML file (a regular file of at most :data:`MAX_FILE_BYTES`)."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise BadProfileFile(f"cannot read {path}: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise BadProfileFile(f"{path} is not UTF-8 text") from exc
+        data = read_regular(path, "profile", MAX_FILE_BYTES)
+    except InputFileError as exc:
+        raise BadProfileFile(str(exc)) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise BadProfileFile(f"{shown(path)} is not UTF-8 text") from None
     return loads(text)
 
 

@@ -30,8 +30,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(handler=run)
 
 
+MAX_TEXT_CHARS = 200_000  # a long chapter; translation is linear, about 2 s per 100k on a PC
+
+
 def _read_text(arg: str) -> str:
-    text = sys.stdin.read() if arg == "-" else arg
+    if arg == "-":
+        raw = sys.stdin.buffer.read(MAX_TEXT_CHARS * 4 + 1)
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise BadInput("standard input is not UTF-8 text") from None
+    else:
+        text = arg
+    if len(text) > MAX_TEXT_CHARS:
+        raise BadInput(f"the text is over {MAX_TEXT_CHARS} characters: translate it in parts")
     if not text.strip():
         raise BadInput("no text to translate")
     return text

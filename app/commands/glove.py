@@ -40,6 +40,9 @@ from drivers.glove.trace import MIN_RATE_HZ, render_trace, write_trace_csv
 FAULTS = ("open", "short", "overcurrent", "i2c", "crc", "watchdog")
 DEFAULT_CEILING_MA = 6.0
 DEFAULT_INTENSITY_MA = 2.0
+# A trace at 1 MHz is 10x the 100 kHz that resolves a pulse; 99999999999 Hz asked for 373 GiB.
+MAX_TRACE_RATE_HZ = 1_000_000
+MAX_TEXT_CHARS = 5000
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -79,7 +82,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sm.add_argument("--trace", metavar="FILE.csv", help="write the simulator's electrode trace")
     sm.add_argument(
         "--trace-rate", type=int, default=MIN_RATE_HZ, metavar="HZ",
-        help="trace sample rate (>= 100000)",
+        help=f"trace sample rate ({MIN_RATE_HZ}-{MAX_TRACE_RATE_HZ})",
     )  # fmt: skip
     sm.add_argument(
         "--inject", metavar="FAULT@SECONDS", help=f"simulate a fault: {'|'.join(FAULTS)}"
@@ -292,8 +295,10 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
         raise BadInput(f"clinician ceiling {args.ceiling} mA must be 0-{OPAMP_LIMIT_MA:.0f} mA")
     if not 1 <= args.wpm <= 300:
         raise BadInput(f"reading speed {args.wpm} wpm is outside 1-300")
-    if args.trace_rate < MIN_RATE_HZ:
-        raise BadInput(f"trace rate must be at least {MIN_RATE_HZ} Hz")
+    if not MIN_RATE_HZ <= args.trace_rate <= MAX_TRACE_RATE_HZ:
+        raise BadInput(f"trace rate must be {MIN_RATE_HZ}-{MAX_TRACE_RATE_HZ} Hz")
+    if len(args.text) > MAX_TEXT_CHARS:
+        raise BadInput(f"--text is {len(args.text)} characters, more than {MAX_TEXT_CHARS}")
     if not args.text.strip():
         raise BadInput("nothing to present: --text is empty")
     translator = BrailleTranslator(args.grade)

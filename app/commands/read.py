@@ -7,9 +7,9 @@ import time
 
 from app.braille import BrailleTranslator
 from app.errors import BadInput, ExitCode
-from app.output import emit_json, say
+from app.output import emit_json, say, warn
 from drivers.speech.synth import Pyttsx3Synth, write_wav
-from vision.image_io import load_image
+from vision.image_io import MAX_PIXELS_ENV, load_image_noted, max_pixels_default
 from vision.ocr import best_engine
 from vision.read_page import read_page
 
@@ -23,6 +23,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--wav", metavar="FILE", help="write the speech to FILE instead of playing it")
     p.add_argument("--rate", type=int, default=175, metavar="WPM", help="speech rate")
     p.add_argument("--engine", choices=["tesserocr", "pytesseract"], help="OCR engine")
+    p.add_argument(
+        "--max-pixels", type=int, metavar="N",
+        help=f"refuse images over N pixels (default {max_pixels_default():,}; or {MAX_PIXELS_ENV})",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(handler=run)
 
@@ -30,7 +34,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> ExitCode:
     if not 80 <= args.rate <= 450:
         raise BadInput(f"speech rate {args.rate} wpm is outside 80-450")
-    image = load_image(args.image)
+    if args.max_pixels is not None and not 1 <= args.max_pixels <= 2_000_000_000:
+        raise BadInput(f"--max-pixels {args.max_pixels} is outside 1-2000000000")
+    loaded = load_image_noted(args.image, args.max_pixels)
+    if loaded.decoder_notes:
+        warn(f"fingereye: warning: the image is damaged, read as far as it decodes: "
+             f"{loaded.decoder_notes}")  # fmt: skip
+    image = loaded.pixels
     engine = best_engine(args.engine)
     try:
         t0 = time.perf_counter()

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import getpass
+import os
+import stat
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,6 +24,7 @@ from app.sessions.events import ADVERSE_KINDS, AdverseEvent
 from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list
 from app.sessions.schema import open_database
 from app.sessions.store import SessionStore, Viewer, iso, parse_since
+from drivers.files import shorten, shown
 from profiles.db import transaction
 
 if TYPE_CHECKING:
@@ -112,6 +115,31 @@ def register(sub: _SubParsers) -> None:
 
 
 # --- helpers ---------------------------------------------------------------------------------
+
+MAX_LIMIT_MIN = 24 * 60
+
+
+def writable_target(path: str) -> Path:
+    """An output path that is new or a regular file (never a device, FIFO, link or folder)."""
+    out = Path(path)
+    name = shown(out)
+    try:
+        st = os.lstat(out)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise BadInput(f"cannot write {name}: {exc.strerror or exc}") from None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        kind = "a link" if stat.S_ISLNK(st.st_mode) else "a folder" if stat.S_ISDIR(
+            st.st_mode) else "not a regular file"  # fmt: skip
+        raise BadInput(f"{name} is {kind}: only a new path or a regular file is written")
+    try:
+        parent_ok = out.parent.is_dir()
+    except OSError:
+        parent_ok = False
+    if not parent_ok:
+        raise BadInput(f"cannot write {name}: no folder {shown(out.parent)}")
+    return out
 
 
 def _read_secret(args: argparse.Namespace, prompt: str) -> str:
@@ -205,9 +233,7 @@ def run_export(args: argparse.Namespace) -> ExitCode:
     from app.sessions.export import export_csv, export_json
 
     store, access = _clinician(args)
-    out = Path(args.out)
-    if not out.parent.is_dir():
-        raise BadInput(f"cannot write {out}: no folder {out.parent}")
+    out = writable_target(args.out)
     fn = export_csv if args.format == "csv" else export_json
     try:
         counts = fn(store, out, args.user, _since(args))
@@ -224,9 +250,7 @@ def run_report(args: argparse.Namespace) -> ExitCode:
     from app.sessions.report import write_report
 
     store, access = _clinician(args)
-    out = Path(args.out)
-    if not out.parent.is_dir():
-        raise BadInput(f"cannot write {out}: no folder {out.parent}")
+    out = writable_target(args.out)
     try:
         n = write_report(store, args.user, out)
     except OSError as exc:
@@ -259,8 +283,8 @@ def run_limits(args: argparse.Namespace) -> ExitCode:
         ("--max-session-min", args.max_session_min),
         ("--daily-min", args.daily_min),
     ):
-        if value is not None and not value > 0:
-            raise BadInput(f"{flag} must be a positive number of minutes")
+        if value is not None and not 0 < value <= MAX_LIMIT_MIN:  # False for NaN and 1e400 too
+            raise BadInput(f"{flag} must be a number of minutes, more than 0, at most 1440 (a day)")
     if changing:
         old = limits or UsageLimits()
         try:
@@ -270,7 +294,11 @@ def run_limits(args: argparse.Namespace) -> ExitCode:
                 else old.warn_before_s
             )
         except ValueError as exc:
-            raise BadInput(f"--warn-min: {args.warn_min!r} is not a list of minutes") from exc
+            raise BadInput(
+                f"--warn-min: {shorten(args.warn_min)!r} is not a list of minutes"
+            ) from exc
+        if not all(0 < w <= MAX_LIMIT_MIN * 60 for w in warn):
+            raise BadInput("--warn-min: each warning is more than 0 and at most 1440 minutes ahead")
         limits = UsageLimits(
             args.max_session_min * 60 if args.max_session_min is not None else old.max_session_s,
             args.daily_min * 60 if args.daily_min is not None else old.daily_total_s,

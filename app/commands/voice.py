@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 
@@ -29,8 +28,6 @@ def load_recording(path: str) -> np.ndarray:
     """A recording as 16 kHz mono int16 (resampled with soxr when needed)."""
     from drivers.audio_in import RecordingError, read_recording
 
-    if not Path(path).is_file():
-        raise BadInput(f"no such file: {path}")
     try:
         return read_recording(path)
     except RecordingError as exc:

@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import io
 import json
 import os
 import sqlite3
+import stat
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -47,11 +49,21 @@ def private_file(path: str | os.PathLike[str]) -> Iterator[IO[str]]:
             yield f
             f.flush()
             os.fsync(f.fileno())
+        _refuse_special(target)  # checked again last: never rename over a device or a link
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+
+
+def _refuse_special(target: Path) -> None:
+    try:
+        mode = os.lstat(target).st_mode
+    except FileNotFoundError:
+        return
+    if not stat.S_ISREG(mode):
+        raise IsADirectoryError(errno.EEXIST, "not a regular file: it is not replaced")
 
 
 def export_csv(

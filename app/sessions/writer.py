@@ -147,6 +147,11 @@ class SessionLog:
         # handle that logs nothing (its records would have no session to belong to).
         if not self._submit(token, start, wait_s=1.0):
             handle.ended = True
+        elif not self.flush(timeout_s=2.0):
+            # The session row is saved before the first stimulus (a SIGKILL or a power cut
+            # right after the first word must not leave a felt word with no session); a disk
+            # that fails now is reported by the writer and the records wait in memory.
+            log.warning("session start not yet on disk; reading goes on")
         return handle
 
     def _submit(self, token: int, record: ev.Record | ev.SessionStart, wait_s: float = 0.0) -> bool:

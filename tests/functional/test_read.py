@@ -73,7 +73,7 @@ def test_audio_to_wav_is_real_speech(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     "content, message",
-    [(None, "no such image"), (b"", "empty"), (b"garbage bytes", "cannot decode")],
+    [(None, "no such image"), (b"", "empty"), (b"garbage bytes", "cannot be decoded")],
 )
 def test_bad_images_give_one_line_and_exit_5(
     tmp_path: Path, content: bytes | None, message: str

@@ -16,7 +16,7 @@ def test_missing_empty_corrupt_and_folder_are_bad_images(tmp_path: Path) -> None
     with pytest.raises(BadImage, match="empty"):
         load_image(tmp_path / "empty.png")
     (tmp_path / "junk.png").write_bytes(b"not an image at all")
-    with pytest.raises(BadImage, match="cannot decode"):
+    with pytest.raises(BadImage, match="cannot be decoded"):
         load_image(tmp_path / "junk.png")
     with pytest.raises(BadImage, match="folder"):
         load_image(tmp_path)
