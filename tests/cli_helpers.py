@@ -20,7 +20,12 @@ class Run:
         return json.loads(self.out)
 
 
-def fingereye(*args: str, timeout: float = 120, env: dict[str, str] | None = None) -> Run:
+def fingereye(
+    *args: str,
+    timeout: float = 120,
+    env: dict[str, str] | None = None,
+    stdin: str | None = None,
+) -> Run:
     full_env = dict(os.environ)
     if env:
         full_env.update(env)
@@ -30,6 +35,7 @@ def fingereye(*args: str, timeout: float = 120, env: dict[str, str] | None = Non
         text=True,
         timeout=timeout,
         env=full_env,
-        stdin=subprocess.DEVNULL,
+        input=stdin,
+        stdin=subprocess.DEVNULL if stdin is None else None,
     )
     return Run(proc.returncode, proc.stdout, proc.stderr)

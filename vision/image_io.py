@@ -73,7 +73,10 @@ def load_image_noted(path: str | os.PathLike[str], max_pixels: int | None = None
     limit = max_pixels if max_pixels is not None else max_pixels_default()
     size = header_size(data)
     if size is None:
-        raise BadImage(f"{name} cannot be decoded: not an image format Finger-Eye reads")
+        raise BadImage(
+            f"{name} cannot be decoded: no PNG, JPEG, TIFF, BMP, WebP or PNM header "
+            "(damaged, or not an image)"
+        )
     width, height = size
     if width <= 0 or height <= 0:
         raise BadImage(f"{name} cannot be decoded: its header says {width} x {height} pixels")
