@@ -150,13 +150,24 @@ def decoder_output() -> Iterator[list[str]]:
 
 
 def to_gray(image: np.ndarray) -> np.ndarray:
-    """8-bit single-channel view of an image."""
-    if image.ndim == 2:
-        gray = image
-    elif image.shape[2] == 4:
-        gray = cv2.cvtColor(image, cv2.COLOR_BGRA2GRAY)
-    else:
-        gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-    if gray.dtype != np.uint8:
-        gray = cv2.normalize(gray, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
-    return gray
+    """8-bit single-channel view of an image (any depth; NaN and infinities count as black)."""
+    img = np.asarray(image)
+    if img.dtype != np.uint8:
+        img = _to_uint8(img)
+    if img.ndim == 2:
+        return img
+    if img.ndim != 3 or img.shape[2] not in (1, 3, 4):
+        raise BadImage(f"an image of shape {img.shape} is not grey, colour or colour+alpha")
+    if img.shape[2] == 1:
+        return img[:, :, 0]
+    code = cv2.COLOR_BGRA2GRAY if img.shape[2] == 4 else cv2.COLOR_BGR2GRAY
+    return cv2.cvtColor(img, code)
+
+
+def _to_uint8(img: np.ndarray) -> np.ndarray:
+    # OpenCV's colour conversions take 8-bit, 16-bit and 32-bit float only: stretch to 8 bits
+    # first (a camera's 16-bit frame, a float frame from a test, a frame of NaNs).
+    values = np.nan_to_num(img.astype(np.float32, copy=False), nan=0.0, posinf=0.0, neginf=0.0)
+    if values.size == 0:
+        return values.astype(np.uint8)
+    return cv2.normalize(values, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
