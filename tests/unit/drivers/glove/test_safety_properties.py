@@ -6,50 +6,21 @@ Every invariant is measured on the simulator's electrode trace (what flowed) or 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from drivers.glove import GloveDriver, GloveSimulator, ManualClock, StimulationSettings
-from drivers.glove import registers as R
-from drivers.glove.errors import StimulationStopped
+from drivers.glove import GloveSimulator, StimulationSettings
 from drivers.glove.trace import render_trace
-from tests.unit.drivers.glove.trace_checks import pulse_charges
-
-
-class TimedBus:
-    """Records (time, op, register, data) of every transfer before passing it on."""
-
-    def __init__(self, sim: GloveSimulator, clock: ManualClock) -> None:
-        self.sim = sim
-        self.clock = clock
-        self.log: list[tuple[float, str, int, tuple[int, ...]]] = []
-
-    def read_i2c_block_data(self, a: int, reg: int, n: int, force: bool | None = None) -> list[int]:
-        self.log.append((self.clock.now(), "read", reg, ()))
-        return self.sim.read_i2c_block_data(a, reg, n)
-
-    def write_i2c_block_data(
-        self, a: int, reg: int, data: Sequence[int], force: bool | None = None
-    ) -> None:
-        self.log.append((self.clock.now(), "write", reg, tuple(data)))
-        self.sim.write_i2c_block_data(a, reg, data)
-
-    def read_byte_data(self, a: int, reg: int, force: bool | None = None) -> int:
-        return self.sim.read_byte_data(a, reg)
-
-    def write_byte_data(self, a: int, reg: int, value: int, force: bool | None = None) -> None:
-        self.sim.write_byte_data(a, reg, value)
-
-    def write_byte(self, a: int, value: int, force: bool | None = None) -> None:
-        self.sim.write_byte(a, value)
-
-    def close(self) -> None:
-        pass
-
+from drivers.glove.trace_checks import (
+    SequenceRun,
+    next_arm_after,
+    pulse_charges,
+    run_sequence,
+    wire_deadlines,
+)
 
 profile_settings = st.builds(
     StimulationSettings,
@@ -88,114 +59,8 @@ command = st.one_of(
 )
 
 
-def run(s: StimulationSettings, commands: list[tuple[Any, ...]]) -> dict[str, Any]:
-    clock = ManualClock()
-    sim = GloveSimulator(clock, sweat_drop=0.0)
-    bus = TimedBus(sim, clock)
-    driver = GloveDriver(bus, s, clock=clock, background=False)
-    # Moments after which the output must be zero: (time, transfers on the wire before it).
-    deadlines: list[tuple[float, int]] = []
-    injected: list[tuple[str, float, int]] = []  # kind, time, transfers logged before it
-    t_start = clock.now()
-    limit_changes: list[tuple[float, float]] = [(t_start, s.max_current_ma)]
-    driver.open()
-    for cmd in commands:
-        name = cmd[0]
-        try:
-            if name == "cell":
-                driver.present_cell(cmd[1], cmd[2])
-            elif name == "intensity":
-                if cmd[1] >= 0:
-                    driver.set_intensity(cmd[1])
-            elif name == "stronger":
-                driver.stronger()
-            elif name == "weaker":
-                driver.weaker()
-            elif name == "level":
-                driver.set_level(cmd[1])
-            elif name == "wait":
-                driver.wait(cmd[1])
-            elif name == "stall":
-                clock.advance(cmd[1])  # the driver's thread is starved: no heartbeat
-            elif name == "fault":
-                sim.inject(cmd[1], clock.now())
-                injected.append((cmd[1], clock.now(), len(bus.log)))
-                driver.wait(0.03)
-            elif name == "recover":
-                sim.inject("recover", clock.now())
-                injected.append(("recover", clock.now(), len(bus.log)))
-            elif name == "rearm":
-                driver.rearm()
-            elif name == "stop":
-                deadlines.append((clock.now(), len(bus.log)))
-                driver.emergency_stop("test")
-            elif name == "blank":
-                driver.blank()
-            elif name == "settings":
-                # A clinician or profile change of the limits (timing kept as it was).
-                new = StimulationSettings(
-                    **{**vars(driver.settings), "profile_intensity_ma": cmd[1].profile_intensity_ma,
-                       "clinician_ceiling_ma": cmd[1].clinician_ceiling_ma}
-                )  # fmt: skip
-                limit_changes.append((clock.now(), new.max_current_ma))
-                driver.update_settings(new)
-        except StimulationStopped:
-            pass  # stopped is a correct answer to anything after a fault
-    driver.wait(0.05)
-    deadlines.append((clock.now(), len(bus.log)))
-    driver.close()
-    clock.advance(0.2)
-    return {
-        "sim": sim,
-        "bus": bus,
-        "t0": t_start,
-        "t1": clock.now(),
-        "deadlines": deadlines,
-        "injected": injected,
-        "limits": limit_changes,
-    }
-
-
-def wire_deadlines(out: dict[str, Any]) -> list[tuple[float, int]]:
-    """Fault moments visible on the wire: heartbeat gaps over 100 ms, bus errors, corruption."""
-    log = out["bus"].log
-    found: list[tuple[float, int]] = []
-    armed = False
-    last_beat = 0.0
-    for i, (t, op, reg, data) in enumerate(log):
-        if op == "write" and reg == R.ARM.address:
-            armed = data[0] == R.ARM_KEY
-            last_beat = t
-        if op == "write" and reg == R.HEARTBEAT.address and armed:
-            if t - last_beat > 0.1:
-                found.append((last_beat + 0.1, i))
-            last_beat = t
-    if armed and out["t1"] - last_beat > 0.1:
-        found.append((last_beat + 0.1, len(log)))
-    for kind, t_inj, logged in out["injected"]:
-        if kind in ("i2c", "crc") and len(log) > logged:
-            found.append((log[logged][0], logged))  # the first transfer after it is the bad one
-        if kind == "short":
-            # Detected by the first pulse on the shorted skin, unless contact recovered first.
-            healed = [t for k, t, _n in out["injected"] if k == "recover" and t >= t_inj]
-            until = min(healed, default=out["t1"])
-            starts = [
-                r.start_us / 1e6
-                for r in out["sim"].pulse_records(t_inj, until)
-                if r.start_us / 1e6 >= t_inj  # a pulse already running is not the one that meets it
-            ]
-            if starts and starts[0] < until:
-                t_fault = starts[0]
-                found.append((t_fault, sum(1 for t, *_ in log if t <= t_fault)))
-    return found
-
-
-def next_arm_after(out: dict[str, Any], index: int) -> float:
-    """When the board was next armed after the given point on the wire (else the end)."""
-    for tw, op, reg, data in out["bus"].log[index:]:
-        if op == "write" and reg == R.ARM.address and data[0] == R.ARM_KEY:
-            return tw
-    return out["t1"]
+def run(s: StimulationSettings, commands: list[tuple[Any, ...]]) -> SequenceRun:
+    return run_sequence(s, commands)
 
 
 def activity(
@@ -225,13 +90,13 @@ def test_no_command_sequence_breaks_the_limits(
 ) -> None:
     # Start stimulating so that most sequences have pulses for the faults to interrupt.
     out = run(s, [("cell", 0x3F, None), ("wait", 0.25), *commands])
-    sim = out["sim"]
+    sim = out.sim
     # 1. Never more than min(profile, ceiling, 10 mA, charge and density limits), nor +-300 V;
     #    a new limit holds from one pulse after it was set (the pulse in progress completes).
-    changes = out["limits"]
+    changes = out.limits
     pulse_s = s.pulse_length_us / 1e6 + 10e-6
     for k, (t, limit_ma) in enumerate(changes):
-        t_end = changes[k + 1][0] if k + 1 < len(changes) else out["t1"]
+        t_end = changes[k + 1][0] if k + 1 < len(changes) else out.t1
         earlier = max(lim for _t, lim in changes[: k + 1])  # the pulse in progress may use it
         if k and t_end > t:
             edge_ma, _v = activity(sim, t, min(t + pulse_s, t_end), 1_000_000)
@@ -243,19 +108,19 @@ def test_no_command_sequence_breaks_the_limits(
             assert max_v <= 300.0
         assert limit_ma <= min(10.0, s.charge_per_phase_limit_uc / s.phase_width_us * 1000)
     # 2. Every biphasic pulse is charge-balanced within 1% (a sample of up to 150 pulses).
-    charges = pulse_charges(sim, out["t0"], out["t1"])
+    charges = pulse_charges(sim, out.t0, out.t1)
     event(f"pulses: {'none' if not charges else 'some' if len(charges) < 500 else 'many'}")
-    event(f"faults injected: {len(out['injected'])}")
+    event(f"faults injected: {len(out.injected)}")
     event(f"wire fault moments: {len(wire_deadlines(out))}")
     for net, phase in charges[:: max(1, len(charges) // 150)]:
         assert abs(net) <= 0.01 * phase + 1e-9
     # 3. Zero output within one pulse after a fault, a missed heartbeat, a stop or close,
     #    until the board is armed again.
-    for t, index in out["deadlines"] + wire_deadlines(out):
+    for t, index in out.deadlines + wire_deadlines(out):
         t_from, t_to = t + pulse_s, next_arm_after(out, index)
         if t_to > t_from:
             ma, v = activity(sim, t_from, t_to)
-            assert ma == 0.0 and v == 0.0, f"output {ma} mA after a fault at {t - out['t0']:.4f}"
+            assert ma == 0.0 and v == 0.0, f"output {ma} mA after a fault at {t - out.t0:.4f}"
 
 
 @settings(
@@ -281,13 +146,13 @@ def test_every_fault_zeroes_the_output_within_one_pulse(
         ("stall", 0.15) if kind == "stall" else ("stop",) if kind == "stop" else ("fault", kind)
     )
     out = run(s, [("cell", cell, None), ("wait", 0.25 + before_s), trigger, ("wait", 0.2), *after])
-    moments = out["deadlines"] + wire_deadlines(out)
+    moments = out.deadlines + wire_deadlines(out)
     event(f"fault moments: {len(moments)}")
     pulse_s = s.pulse_length_us / 1e6 + 10e-6
     for t, index in moments:
         t_from, t_to = t + pulse_s, next_arm_after(out, index)
         if t_to > t_from:
-            ma, v = activity(out["sim"], t_from, t_to)
-            assert ma == 0.0 and v == 0.0, f"output {ma} mA after a fault at {t - out['t0']:.4f}"
-    max_ma, _ = activity(out["sim"], out["t0"], out["t1"], 1_000_000)
+            ma, v = activity(out.sim, t_from, t_to)
+            assert ma == 0.0 and v == 0.0, f"output {ma} mA after a fault at {t - out.t0:.4f}"
+    max_ma, _ = activity(out.sim, out.t0, out.t1, 1_000_000)
     assert max_ma <= s.max_current_ma + 1e-9
