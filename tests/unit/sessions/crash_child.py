@@ -1,6 +1,6 @@
 """A process that logs a reading session until it is killed (used by the crash test).
 
-usage: python -m tests.unit.sessions.crash_child DB RUN_ID
+usage: python -m tests.unit.sessions.crash_child DB RUN_ID [SECONDS_PER_WORD]
 Prints "ready" and then "SEQ T_UNIX_S" after each word it has handed to the log.
 """
 
@@ -15,6 +15,7 @@ from app.sessions.writer import SessionLog
 
 def main() -> None:
     db, run = sys.argv[1], sys.argv[2]
+    period_s = float(sys.argv[3]) if len(sys.argv) > 3 else 0.1
     log = SessionLog(db)
     session = log.start(SessionStart(f"crash-{run}", "simulated-glove", {"run": run}, "braille"))
     print("ready", flush=True)
@@ -27,7 +28,7 @@ def main() -> None:
                 session.record(ElectrodeSummary(electrode, 1.5, 2.0, 80.0, 40.0, t_unix_s=t))
         print(seq, repr(t), flush=True)
         seq += 1
-        time.sleep(0.1)  # 10 words a second, as a fast braille reader
+        time.sleep(period_s)  # 10 words a second by default, as a fast braille reader
 
 
 if __name__ == "__main__":
