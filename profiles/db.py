@@ -2,6 +2,12 @@
 
 WAL journal so a crash loses at most the last uncommitted transaction, file mode 0600, and
 per-component schema versions so each part of the program migrates its own tables.
+
+``synchronous=FULL``: the WAL is synced at every commit, so a commit that returned survives a
+power cut too (with NORMAL a power cut could lose every commit since the last checkpoint). The
+session log commits about twice a second from its own thread; FULL measured 8-16 ms a commit
+(median, a loaded shared disk) against 0.3 ms, and +0.06 points of one core
+(benchmarks/sessions_sync.py, docs/clinician.md).
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ def connect(path: str | os.PathLike[str], timeout_s: float = 5.0) -> sqlite3.Con
     conn = sqlite3.connect(p, timeout=timeout_s, isolation_level=None, check_same_thread=False)
     conn.row_factory = sqlite3.Row
     conn.execute("PRAGMA journal_mode=WAL")
-    conn.execute("PRAGMA synchronous=NORMAL")
+    conn.execute("PRAGMA synchronous=FULL")  # a power cut keeps every commit that returned
     conn.execute("PRAGMA foreign_keys=ON")
     conn.execute(
         "CREATE TABLE IF NOT EXISTS schema_version ("

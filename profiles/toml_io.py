@@ -114,7 +114,7 @@ def _check_target(target: Path) -> None:
 def read(path: str | os.PathLike[str]) -> Profile:
     """A profile from a TOML file (a regular file of at most :data:`MAX_FILE_BYTES`)."""
     try:
-        data = read_regular(path, "profile", MAX_FILE_BYTES)
+        data = read_regular(path, "profile file", MAX_FILE_BYTES)
     except InputFileError as exc:
         raise BadProfileFile(str(exc)) from None
     try:

@@ -328,7 +328,7 @@ def test_a_huge_voice_name_is_not_echoed_back_whole(tmp_path: Path) -> None:
     toml.write_text(f'format = 1\n[profile]\nname = "a"\nspeech_voice = "{"x" * 10_000_000}"\n')
     run = fingereye("profiles", "import", str(toml))
     assert run.code == 5
-    assert "more than the 1.0 MB a profile may be" in one_line(run)
+    assert "more than the 1.0 MB a profile file may be" in one_line(run)
 
 
 # --- numbers finite and in range; JSON never Infinity ------------------------------------------

@@ -39,5 +39,5 @@ def test_bad_files_give_one_clear_error(tmp_path: Path) -> None:
         toml_io.loads('[profile]\nname = "a"\ncolour = "red"\n')
     with pytest.raises(InvalidSetting, match="braille_grade must be one of 1, 2"):
         toml_io.loads('[profile]\nname = "a"\nbraille_grade = 7\n')
-    with pytest.raises(BadProfileFile, match="cannot read"):
+    with pytest.raises(BadProfileFile, match="no such profile file"):
         toml_io.read(tmp_path / "missing.toml")

@@ -6,7 +6,8 @@ copied as they are at that instant, and it goes on. Each copy is then reopened t
 was; with the WAL cut at a random byte (what a power cut does to writes the disk had not yet
 made durable: with synchronous=NORMAL the WAL's tail is not synced at each commit); and without
 its -shm (rebuilt on open). Every reopened copy must pass SQLite's integrity check and hold a
-prefix of the words, with no holes.
+prefix of the words, with no holes. (The program runs with synchronous=FULL, so a real power cut
+keeps every commit that returned; the cut WAL is the worse case of NORMAL, and still whole.)
 """
 
 from __future__ import annotations
@@ -66,6 +67,16 @@ def _variant(snap: Path, name: str, rng: random.Random) -> Path:
     if name == "no-shm":
         (out / "fe.sqlite3-shm").unlink(missing_ok=True)
     return out
+
+
+@pytest.mark.slow
+def test_the_database_syncs_every_commit(tmp_path: Path) -> None:
+    conn = open_database(tmp_path / "fe.sqlite3")
+    try:
+        assert conn.execute("PRAGMA synchronous").fetchone()[0] == 2  # FULL
+        assert conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    finally:
+        conn.close()
 
 
 @pytest.mark.slow
