@@ -129,9 +129,36 @@ def run_in_process(argv: list[str], stdin: bytes = b"", home: Path | None = None
     )  # fmt: skip
 
 
+# The child reports its own peak (VmHWM, which exec resets; ru_maxrss from wait4 does not: a
+# child forked from a 400 MB parent "peaks" at 400 MB whatever it does after exec).
+_MEASURED = (
+    "import atexit, runpy, sys\n"
+    "out = sys.argv.pop(1)\n"
+    "def report():\n"
+    "    with open('/proc/self/status') as s, open(out, 'w') as f:\n"
+    "        f.write(next(ln for ln in s if ln.startswith('VmHWM:')).split()[1])\n"
+    "atexit.register(report)\n"
+    "sys.argv[0] = 'fingereye'\n"
+    "runpy.run_module('app', run_name='__main__', alter_sys=True)\n"
+)
+
+
+def measured_command(argv: list[str], report: Path) -> list[str]:
+    """A command line running ``fingereye ARGV`` that writes its own peak RSS (kB) to REPORT."""
+    return [sys.executable, "-c", _MEASURED, str(report), *argv]
+
+
+def peak_rss_mb(report: Path) -> float:
+    try:
+        return int(report.read_text()) / 1024
+    except (OSError, ValueError):
+        return 0.0
+
+
 def run_process(argv: list[str], stdin: bytes = b"", home: Path | None = None) -> Outcome:
     """``fingereye ARGV`` as a real process; memory is the child's own peak RSS."""
-    full = [sys.executable, "-m", "app", *(["--home", str(home)] if home else []), *argv]
+    report = Path(tempfile.mkstemp(prefix="fe-rss-")[1])
+    full = measured_command([*(["--home", str(home)] if home else []), *argv], report)
     env = {**os.environ, "OMP_THREAD_LIMIT": "1"}
     t0 = time.perf_counter()
     with tempfile.TemporaryFile() as o, tempfile.TemporaryFile() as e:
@@ -142,15 +169,15 @@ def run_process(argv: list[str], stdin: bytes = b"", home: Path | None = None) -
         proc.stdin.close()
         timer = threading.Timer(MAX_CASE_S * 2, proc.kill)
         timer.start()
-        _, status, usage = os.wait4(proc.pid, 0)
+        proc.wait()
         timer.cancel()
-        proc.returncode = os.waitstatus_to_exitcode(status)
         o.seek(0)
         e.seek(0)
         out, err = o.read().decode("utf-8", "replace"), e.read().decode("utf-8", "replace")
+    rss = peak_rss_mb(report)
+    report.unlink(missing_ok=True)
     return Outcome(
-        argv[0], list(argv), proc.returncode, out, err, time.perf_counter() - t0,
-        usage.ru_maxrss / 1024,
+        argv[0], list(argv), proc.returncode, out, err, time.perf_counter() - t0, rss
     )  # fmt: skip
 
 

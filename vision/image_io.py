@@ -29,7 +29,7 @@ from vision.errors import BadImage
 log = logging.getLogger(__name__)
 
 # A 12 MP phone photo and a 300-dpi A3 scan (17.4 MP) fit; a 600-dpi A4 scan (34.8 MP) needs
-# the limit raised. Peak memory of `read` grows by about 17.5 MB per megapixel (docs/hostile.md).
+# the limit raised. Peak memory of `read` grows by about 17.5 MB per megapixel (docs/robustness.md).
 MAX_PIXELS = 18_000_000
 MAX_PIXELS_ENV = "FINGEREYE_MAX_PIXELS"
 MAX_FILE_BYTES = 200_000_000
