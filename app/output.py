@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
 import sys
+from pathlib import Path
 from typing import Any
+
+from app.errors import BadInput
+from drivers.files import shown
 
 
 def emit_json(document: Any) -> None:
@@ -41,3 +47,26 @@ def say(line: str = "") -> None:
 def warn(line: str) -> None:
     sys.stderr.write(line + "\n")
     sys.stderr.flush()
+
+
+def writable_target(path: str | os.PathLike[str]) -> Path:
+    """An output path that is new or a regular file (never a device, FIFO, link or folder)."""
+    out = Path(path)
+    name = shown(out)
+    try:
+        st = os.lstat(out)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise BadInput(f"cannot write {name}: {exc.strerror or exc}") from None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        kind = "a link" if stat.S_ISLNK(st.st_mode) else "a folder" if stat.S_ISDIR(
+            st.st_mode) else "not a regular file"  # fmt: skip
+        raise BadInput(f"{name} is {kind}: only a new path or a regular file is written")
+    try:
+        parent_ok = out.parent.is_dir()
+    except OSError:
+        parent_ok = False
+    if not parent_ok:
+        raise BadInput(f"cannot write {name}: no folder {shown(out.parent)}")
+    return out

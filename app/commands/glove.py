@@ -16,7 +16,7 @@ from typing import Any
 
 from app import paths
 from app.errors import BadInput, ExitCode, UsageError
-from app.output import emit_json, say
+from app.output import emit_json, say, writable_target
 from drivers.braille_out.glove import GloveBraille
 from drivers.bus import I2CBus, available_buses, open_bus
 from drivers.cells import dots_label, to_unicode
@@ -305,6 +305,8 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
     words = translator.translate_words(args.text)
     settings, intensity_ma = _stimulate_settings(args)
     bus, sim = _open(args)
+    if args.trace:
+        writable_target(args.trace)  # checked before any stimulation, not after it
     if sim is None and (inject or args.trace):
         bus.close()
         raise UsageError("--inject and --trace need the simulator (--sim)")

@@ -7,7 +7,7 @@ import time
 
 from app.braille import BrailleTranslator
 from app.errors import BadInput, ExitCode
-from app.output import emit_json, say, warn
+from app.output import emit_json, say, warn, writable_target
 from drivers.speech.synth import Pyttsx3Synth, write_wav
 from vision.image_io import MAX_PIXELS_ENV, load_image_noted, max_pixels_default
 from vision.ocr import best_engine
@@ -87,6 +87,7 @@ def _speak(text: str, rate: int, wav: str | None) -> dict[str, object]:
     finally:
         synth.close()
     if wav:
+        writable_target(wav)  # never over a device, a FIFO or a link
         try:
             write_wav(clip, wav)
         except OSError as exc:

@@ -8,15 +8,12 @@ from __future__ import annotations
 
 import argparse
 import getpass
-import os
-import stat
 import sys
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app import paths
 from app.errors import BadInput, ExitCode, UsageError
-from app.output import emit_json, say
+from app.output import emit_json, say, writable_target
 from app.sessions.access import ClinicianAccess
 from app.sessions.cli_trials import register_trials
 from app.sessions.errors import AccessDenied
@@ -24,7 +21,7 @@ from app.sessions.events import ADVERSE_KINDS, AdverseEvent
 from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list
 from app.sessions.schema import open_database
 from app.sessions.store import SessionStore, Viewer, iso, parse_since
-from drivers.files import shorten, shown
+from drivers.files import shorten
 from profiles.db import transaction
 
 if TYPE_CHECKING:
@@ -117,29 +114,6 @@ def register(sub: _SubParsers) -> None:
 # --- helpers ---------------------------------------------------------------------------------
 
 MAX_LIMIT_MIN = 24 * 60
-
-
-def writable_target(path: str) -> Path:
-    """An output path that is new or a regular file (never a device, FIFO, link or folder)."""
-    out = Path(path)
-    name = shown(out)
-    try:
-        st = os.lstat(out)
-    except FileNotFoundError:
-        st = None
-    except OSError as exc:
-        raise BadInput(f"cannot write {name}: {exc.strerror or exc}") from None
-    if st is not None and not stat.S_ISREG(st.st_mode):
-        kind = "a link" if stat.S_ISLNK(st.st_mode) else "a folder" if stat.S_ISDIR(
-            st.st_mode) else "not a regular file"  # fmt: skip
-        raise BadInput(f"{name} is {kind}: only a new path or a regular file is written")
-    try:
-        parent_ok = out.parent.is_dir()
-    except OSError:
-        parent_ok = False
-    if not parent_ok:
-        raise BadInput(f"cannot write {name}: no folder {shown(out.parent)}")
-    return out
 
 
 def _read_secret(args: argparse.Namespace, prompt: str) -> str:

@@ -469,3 +469,17 @@ def test_braille_refuses_more_than_its_limit_with_one_line() -> None:
     run = fingereye("braille", "-", stdin="a" * 200_001)
     assert run.code == 5
     assert one_line(run) == "fingereye: the text is over 200000 characters: translate it in parts"
+
+
+@pytest.mark.parametrize("command", ["read", "glove"])
+def test_speech_and_trace_outputs_refuse_a_fifo(tmp_path: Path, command: str) -> None:
+    out = tmp_path / "out.wav"
+    os.mkfifo(out)
+    if command == "read":
+        args = ["read", str(page_png(tmp_path / "p.png")), "--wav", str(out)]
+    else:
+        args = ["glove", "stimulate", "--sim", "--text", "a", "--trace", str(out)]
+    run = fingereye(*args, timeout=60)  # writing into a FIFO nobody reads blocked forever
+    assert run.code == 5
+    assert "only a new path or a regular file is written" in one_line(run)
+    assert stat.S_ISFIFO(os.lstat(out).st_mode)
