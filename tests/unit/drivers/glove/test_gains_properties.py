@@ -21,7 +21,7 @@ from drivers.glove import registers as R
 from drivers.glove.errors import StimulationStopped
 from drivers.glove.safety import PROBE_MAX_MA
 from drivers.glove.settings import MAX_RAMP_MA_PER_S
-from tests.unit.drivers.glove.test_safety_properties import TimedBus
+from drivers.glove.trace_checks import TimedBus
 from tests.unit.drivers.glove.trace_checks import pulse_peaks
 
 TICK_S = 2e-6  # a pulse this close after a change may still be scheduled with the old values
