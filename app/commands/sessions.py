@@ -9,13 +9,12 @@ from __future__ import annotations
 import argparse
 import getpass
 import sys
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app import paths
 from app.commands.sessions_trials import register_trials
 from app.errors import BadInput, ExitCode, UsageError
-from app.output import emit_json, say
+from app.output import emit_json, say, writable_target
 from app.sessions.access import ClinicianAccess
 from app.sessions.errors import AccessDenied
 from app.sessions.events import ADVERSE_KINDS, AdverseEvent
@@ -23,6 +22,7 @@ from app.sessions.limits import UsageLimits, load_limits, save_limits, warn_list
 from app.sessions.repository.clinician import add_adverse_event
 from app.sessions.schema import open_database
 from app.sessions.store import SessionStore, Viewer, iso, parse_since
+from drivers.files import shorten
 from profiles.db import transaction
 
 if TYPE_CHECKING:
@@ -125,6 +125,8 @@ def register(sub: _SubParsers) -> None:
 
 # --- helpers ---------------------------------------------------------------------------------
 
+MAX_LIMIT_MIN = 24 * 60
+
 
 def _read_secret(args: argparse.Namespace, prompt: str) -> str:
     if getattr(args, "pin_stdin", False):
@@ -217,9 +219,7 @@ def run_export(args: argparse.Namespace) -> ExitCode:
     from app.sessions.export import export_csv, export_json
 
     store, access = _clinician(args)
-    out = Path(args.out)
-    if not out.parent.is_dir():
-        raise BadInput(f"cannot write {out}: no folder {out.parent}")
+    out = writable_target(args.out)
     fn = export_csv if args.format == "csv" else export_json
     try:
         counts = fn(store, out, args.user, _since(args))
@@ -236,9 +236,7 @@ def run_report(args: argparse.Namespace) -> ExitCode:
     from app.sessions.report import write_report
 
     store, access = _clinician(args)
-    out = Path(args.out)
-    if not out.parent.is_dir():
-        raise BadInput(f"cannot write {out}: no folder {out.parent}")
+    out = writable_target(args.out)
     try:
         n = write_report(store, args.user, out)
     except OSError as exc:
@@ -271,8 +269,8 @@ def run_limits(args: argparse.Namespace) -> ExitCode:
         ("--max-session-min", args.max_session_min),
         ("--daily-min", args.daily_min),
     ):
-        if value is not None and not value > 0:
-            raise BadInput(f"{flag} must be a positive number of minutes")
+        if value is not None and not 0 < value <= MAX_LIMIT_MIN:  # False for NaN and 1e400 too
+            raise BadInput(f"{flag} must be a number of minutes, more than 0, at most 1440 (a day)")
     if changing:
         old = limits or UsageLimits()
         try:
@@ -282,7 +280,11 @@ def run_limits(args: argparse.Namespace) -> ExitCode:
                 else old.warn_before_s
             )
         except ValueError as exc:
-            raise BadInput(f"--warn-min: {args.warn_min!r} is not a list of minutes") from exc
+            raise BadInput(
+                f"--warn-min: {shorten(args.warn_min)!r} is not a list of minutes"
+            ) from exc
+        if not all(0 < w <= MAX_LIMIT_MIN * 60 for w in warn):
+            raise BadInput("--warn-min: each warning is more than 0 and at most 1440 minutes ahead")
         limits = UsageLimits(
             args.max_session_min * 60 if args.max_session_min is not None else old.max_session_s,
             args.daily_min * 60 if args.daily_min is not None else old.daily_total_s,
