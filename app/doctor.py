@@ -216,10 +216,61 @@ def check_brltty() -> Check:
     return Check("BRLTTY", OK, version[0] if version else exe, required=False)
 
 
+def check_rapidocr() -> Check:
+    """RapidOCR and its bundled models, found without loading them (no side effects)."""
+    from importlib import metadata
+
+    from vision.ocr.rapidocr_engine import models_present
+
+    fix = "pip install rapidocr onnxruntime (make setup)"
+    missing = [m for m in ("rapidocr", "onnxruntime") if importlib.util.find_spec(m) is None]
+    if missing:
+        return Check(
+            "rapidocr",
+            OPTIONAL,
+            f"{' and '.join(missing)} not installed; auto reads with Tesseract alone "
+            "(weaker on small and photographed print)",
+            fix,
+            required=False,
+        )
+    absent = models_present()
+    if absent:
+        return Check(
+            "rapidocr",
+            OPTIONAL,
+            f"model {absent[0].name} missing from the rapidocr wheel; Tesseract alone is used",
+            "pip install --force-reinstall rapidocr",
+            required=False,
+        )
+    versions = (
+        f"rapidocr {metadata.version('rapidocr')}, onnxruntime {metadata.version('onnxruntime')}"
+    )
+    return Check("rapidocr", OK, f"{versions}, bundled PP-OCR models present", required=False)
+
+
+def check_ocr_engines() -> Check:
+    """Which engines `auto` will read with here."""
+    from vision.ocr.select import available_engines
+
+    names = [cls.name for cls in available_engines()]
+    tess = [n for n in names if n in ("tesserocr", "pytesseract")]
+    if not names:
+        return Check("ocr engines", MISSING, "none usable", "apt install tesseract-ocr-eng")
+    if not tess:
+        detail = "rapidocr only: no Tesseract (reading order of columns is weaker)"
+    elif "rapidocr" not in names:
+        detail = f"{tess[0]} only: auto reads with Tesseract alone"
+    else:
+        detail = f"auto = {tess[0]} + rapidocr"
+    return Check("ocr engines", OK, detail)
+
+
 CHECKS: tuple[Callable[[], Check], ...] = (
     check_tesseract,
     check_tesseract_eng,
     check_tesserocr,
+    check_rapidocr,
+    check_ocr_engines,
     check_liblouis,
     check_braille_tables,
     check_espeak,

@@ -22,6 +22,8 @@ BrailleCode = Literal["ueb", "ebae"]
 OUTPUT_MODES: tuple[str, ...] = ("braille", "audio", "both")
 BRAILLE_CODES: tuple[str, ...] = ("ueb", "ebae")
 ELECTRODE_COUNTS: tuple[int, ...] = (6, 8)
+# vision.ocr's engines a reader may choose (auto: both, each where it reads best)
+OCR_ENGINES: tuple[str, ...] = ("auto", "tesseract", "rapidocr")
 # The glove's op-amp cannot drive more than 10 mA; no setting may ask for more.
 HARDWARE_MAX_MA = 10.0
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9 ._-]{0,39}$")
@@ -55,6 +57,8 @@ SETTINGS: dict[str, Setting] = {
         Setting("reading_speed_wpm", int, "reading speed", "words per minute", 10, 400,
                 help="pace of words presented"),
         Setting("speech_voice", str, "voice", help="espeak-ng voice, e.g. en-us"),
+        Setting("ocr_engine", str, "reading engine", choices=OCR_ENGINES,
+                help="auto (both, each where it reads best), tesseract or rapidocr"),
         Setting("speech_rate_wpm", int, "speech rate", "words per minute", 80, 450),
         Setting("speech_volume", float, "speech volume", "", 0.0, 1.0, help="0 silent to 1 full"),
         Setting("intensity_ma", float, "intensity", "milliamps", 0.0, HARDWARE_MAX_MA,
@@ -87,6 +91,7 @@ class Profile:
     braille_code: str = "ueb"
     reading_speed_wpm: int = 60
     speech_voice: str = "en-us"
+    ocr_engine: str = "auto"
     speech_rate_wpm: int = 175
     speech_volume: float = 1.0
     intensity_ma: float = 1.5

@@ -72,6 +72,8 @@ MIGRATIONS: list[Migration] = [
     """,
     # 3: which profile this device starts with.
     "CREATE TABLE profile_state (key TEXT PRIMARY KEY, value TEXT NOT NULL)",
+    # 4: which OCR engine reads this user's pages.
+    "ALTER TABLE profiles ADD COLUMN ocr_engine TEXT NOT NULL DEFAULT 'auto'",
 ]
 
 

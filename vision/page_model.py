@@ -10,6 +10,7 @@ the per-frame path; only unsure words are re-read from a close view (see :mod:`v
 from __future__ import annotations
 
 import bisect
+import logging
 import multiprocessing
 import os
 from dataclasses import dataclass, field
@@ -22,6 +23,8 @@ from vision.errors import BadImage, VisionError
 from vision.image_io import to_gray
 from vision.ocr.base import OcrEngine
 from vision.read_page import PageReading
+
+log = logging.getLogger(__name__)
 
 # Close views are located on a copy of the page scaled so that text is this tall: about what a
 # 320x240 fingertip frame sees, so ORB and optical flow compare like with like.
@@ -319,33 +322,81 @@ def build_page_model(image: np.ndarray, engine: OcrEngine) -> PageModel:
     return model_from_reading(image, read_page(image, engine))
 
 
-def _build_in_child(path: str, engine_name: str | None) -> PageModel:
+def _build_in_child(path: str, engine_name: str | None) -> tuple[PageModel, int]:
+    import resource
+
     from vision.image_io import load_image
     from vision.ocr import best_engine
 
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
     engine = best_engine(engine_name)
     try:
-        return build_page_model(load_image(path), engine)
+        model = build_page_model(load_image(path), engine)
     finally:
         engine.close()
+    return model, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+class _ChildFailed(Exception):
+    """The OCR child crashed, ran out of time or its engine failed (not a bad page)."""
+
+
+# The peak RSS (kB) of the last page-model child, for benchmarks and `doctor`.
+last_child_peak_rss_kb = 0
+
+
+def _build_once(path: str, engine_name: str | None, timeout_s: float) -> PageModel:
+    global last_child_peak_rss_kb
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import TimeoutError as FutureTimeout
+    from concurrent.futures.process import BrokenProcessPool
+
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        future = pool.submit(_build_in_child, path, engine_name)
+        try:
+            model, last_child_peak_rss_kb = future.result(timeout_s)
+            return model
+        except FutureTimeout as exc:
+            raise _ChildFailed(f"took longer than {timeout_s:.0f} s") from exc
+        except BrokenProcessPool as exc:
+            raise _ChildFailed("crashed") from exc
+        except (VisionError, OSError):
+            raise  # a bad page or file: the same for every engine
+        except Exception as exc:  # the engine's own failure
+            raise _ChildFailed(f"failed ({exc})") from exc
+    finally:
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.kill()  # a child past its time limit is stopped, not waited for
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def fallback_engine(engine_name: str | None) -> str:
+    """The engine to read with when ``engine_name`` failed on a page."""
+    return "rapidocr" if engine_name in ("tesseract", "tesserocr", "pytesseract") else "tesseract"
 
 
 def build_page_model_isolated(
     path: str | os.PathLike[str], engine_name: str | None = None, timeout_s: float = 300
 ) -> PageModel:
-    """Build the page model in a child process so Tesseract's memory never weighs on the follower.
+    """Build the page model in a child process so OCR's memory never weighs on the follower.
 
-    Tesseract peaks above 250 MB on a 300 dpi page; the follower itself needs a fraction of that.
-    Errors in the child (bad image, no OCR engine) come back as the same exception.
+    Tesseract peaks above 250 MB on a 300 dpi page and RapidOCR higher; the follower itself
+    needs a fraction of that. Errors in the child (bad image, no OCR engine, no words) come back
+    as the same exception; an engine that crashes, fails or runs past ``timeout_s`` is replaced
+    by the other engine, with one logged line.
     """
-    ctx = multiprocessing.get_context("spawn")
-    with ctx.Pool(1) as pool:
-        result = pool.apply_async(_build_in_child, (os.fspath(path), engine_name))
+    try:
+        return _build_once(os.fspath(path), engine_name, timeout_s)
+    except _ChildFailed as exc:
+        other = fallback_engine(engine_name)
+        log.warning(
+            "OCR engine %s %s on the page; reading it with %s", engine_name or "auto", exc, other
+        )
         try:
-            return result.get(timeout_s)
-        except multiprocessing.TimeoutError as exc:
-            raise PageModelError(f"reading the page took longer than {timeout_s:.0f} s") from exc
+            return _build_once(os.fspath(path), other, timeout_s)
+        except _ChildFailed as again:
+            raise PageModelError(f"reading the page failed: {other} {again}") from again
 
 
 def _ocr_word_in_child(crop: np.ndarray, engine_name: str | None) -> tuple[str, float]:

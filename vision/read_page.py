@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
@@ -9,7 +10,7 @@ import cv2
 import numpy as np
 
 from vision.boxes import Box, Word, text_of
-from vision.errors import BadImage
+from vision.errors import BadImage, MissingOcrEngine
 from vision.image_io import to_gray
 from vision.ocr.base import OcrEngine, PageSegMode
 from vision.preprocess import (
@@ -20,6 +21,8 @@ from vision.preprocess import (
     word_boxes,
 )
 from vision.text_lines import TextLine, chain_lines, line_order, page_is_warped, straighten
+
+log = logging.getLogger(__name__)
 
 # Tesseract reads best with letters about 20-40 px tall; smaller print is enlarged first.
 MIN_TEXT_HEIGHT_PX = 18.0
@@ -33,6 +36,7 @@ class PageReading:
     text_height_px: float
     timings_ms: dict[str, float] = field(default_factory=dict)
     straightened: bool = False  # read line by line along fitted curves (a curled photo)
+    path: str = "tesseract"  # how it was read: tesseract, rapidocr, or auto's choice
 
     @property
     def text(self) -> str:
@@ -67,6 +71,15 @@ def read_page(
     timings["preprocess"] = (t1 - t0) * 1000
     if not boxes:
         return PageReading([], [], text_h, timings)
+    tess, rapid = engines_of(engine)
+    if rapid is not None:
+        words, path = _read_with_rapid(
+            image, gray, ink, ink_for_ocr, scale, lines, warped, text_h, tess, rapid
+        )
+        timings["ocr"] = (time.perf_counter() - t1) * 1000
+        return PageReading(words, boxes, text_h, timings, warped, path)
+    assert tess is not None
+    engine = tess
     if warped:
         # A photographed page whose lines tilt or curl: straighten and read line by line.
         words = read_straightened_lines(gray, lines, engine, text_h)
@@ -82,6 +95,90 @@ def read_page(
         return PageReading(words, boxes, text_h, timings, warped)
     timings["ocr"] = (time.perf_counter() - t1) * 1000
     return PageReading(words, boxes, text_h, timings, warped)
+
+
+def read_page_with_fallback(
+    image: np.ndarray, engine: OcrEngine, settings: PreprocessSettings | None = None
+) -> tuple[PageReading, str]:
+    """read_page, and if the engine fails on the page, the other engine (one logged line).
+
+    Returns the reading and the name of the engine(s) that produced it."""
+    from vision.ocr.auto import AutoEngine
+
+    try:
+        return read_page(image, engine, settings), getattr(engine, "parts", engine.name)
+    except (BadImage, MissingOcrEngine):
+        raise
+    except Exception as exc:  # an engine's own failure (onnxruntime, tesseract) on this page
+        other = _other_engine(engine)
+        if other is None:
+            raise MissingOcrEngine(f"OCR engine {engine.name} failed on the page: {exc}") from exc
+        log.warning(
+            "OCR engine %s failed on the page (%s); reading it with %s",
+            getattr(engine, "parts", engine.name),
+            exc,
+            other.name,
+        )
+        try:
+            return read_page(image, other, settings), other.name
+        finally:
+            if not isinstance(engine, AutoEngine):
+                other.close()
+
+
+def _other_engine(engine: OcrEngine) -> OcrEngine | None:
+    """The engine to try when ``engine`` fails: auto's Tesseract, or a newly opened other one."""
+    from vision.ocr.auto import AutoEngine
+    from vision.ocr.select import TESSERACT_PRIORITY, RapidOcrEngine, open_engine
+
+    if isinstance(engine, AutoEngine):
+        if engine.tesseract is not None and engine.rapid is not None:
+            return engine.tesseract
+        return None
+    if engine.name == "rapidocr":
+        return open_engine(TESSERACT_PRIORITY)
+    return open_engine((RapidOcrEngine,))
+
+
+def engines_of(engine: OcrEngine) -> tuple[OcrEngine | None, OcrEngine | None]:
+    """(Tesseract, RapidOCR) behind an engine: auto holds both, the others one."""
+    from vision.ocr.auto import AutoEngine
+
+    if isinstance(engine, AutoEngine):
+        return engine.tesseract, engine.rapid
+    if engine.name == "rapidocr":
+        return None, engine
+    return engine, None
+
+
+def _read_with_rapid(
+    image: np.ndarray,
+    gray: np.ndarray,
+    ink: np.ndarray,
+    ink_for_ocr: np.ndarray,
+    scale: float,
+    lines: list[TextLine],
+    warped: bool,
+    text_h: float,
+    tess: OcrEngine | None,
+    rapid: OcrEngine,
+) -> tuple[list[Word], str]:
+    """The page read by RapidOCR alone or by auto (see vision.read_auto)."""
+    from vision.ocr.gate import gate_lines
+    from vision.read_auto import read_with_rapid, reread_unsure_lines
+
+    if tess is None:
+        return read_with_rapid(image, rapid, None, 255 - ink), "rapidocr"
+    if warped:
+        words = read_straightened_lines(gray, lines, tess, text_h, second=rapid)
+        return gate_lines(words), "auto:lines"
+    if scale > 1.01:
+        # layout on the page as it is: measured better than on the enlarged page (docs/ocr.md)
+        return read_with_rapid(image, rapid, tess, 255 - ink), "auto:rapidocr"
+    result = tess.recognize(255 - ink_for_ocr, PageSegMode.AUTO)
+    words = [w for w in result.words if _is_text(w)]
+    words = reread_unsure_lines(gray, words, rapid)
+    return gate_lines(reread_unsure_words(gray, words, tess)), "auto:tesseract"
 
 
 UNSURE_CONF = 70.0
@@ -125,9 +222,15 @@ STRAIGHTEN_PAD = 0.5  # strip height above and below the line, in line heights
 
 
 def read_straightened_lines(
-    gray: np.ndarray, lines: list[TextLine], engine: OcrEngine, text_height_px: float = 0.0
+    gray: np.ndarray,
+    lines: list[TextLine],
+    engine: OcrEngine,
+    text_height_px: float = 0.0,
+    second: OcrEngine | None = None,
 ) -> list[Word]:
-    """OCR each text line straightened along its fitted curve; boxes mapped back to the page."""
+    """OCR each text line straightened along its fitted curve; boxes mapped back to the page.
+
+    With a ``second`` engine each line is read by both and the surer reading is kept."""
     words: list[Word] = []
     line_no = 0
     for line in line_order(lines):
@@ -136,6 +239,13 @@ def read_straightened_lines(
         strip = cv2.resize(strip, None, fx=factor, fy=factor, interpolation=cv2.INTER_CUBIC)
         result = engine.recognize(strip, PageSegMode.SINGLE_LINE)
         found = [w for w in result.words if any(ch.isalnum() for ch in w.text)]
+        if second is not None:
+            other = second.recognize(strip, PageSegMode.SINGLE_LINE)
+            other_found = [w for w in other.words if any(ch.isalnum() for ch in w.text)]
+            if other_found and (
+                not found or _mean_conf(other_found) > _mean_conf(found) + SECOND_MARGIN
+            ):
+                found = other_found
         # A "line" chained through a picture reads as a string of unsure fragments: a whole
         # line that Tesseract is unsure of is left out rather than read to the user as noise.
         if not found or float(np.mean([w.conf for w in found])) < MIN_LINE_CONF:
@@ -153,6 +263,13 @@ def read_straightened_lines(
             words.append(Word(w.text, strip_box_to_page(w.box, line, factor), w.conf, line_no))
         line_no += 1
     return words
+
+
+SECOND_MARGIN = 0.0
+
+
+def _mean_conf(words: list[Word]) -> float:
+    return float(np.mean([w.conf for w in words]))
 
 
 def strip_box_to_page(box: Box, line: TextLine, factor: float) -> Box:

@@ -23,6 +23,7 @@ from typing import Protocol, TextIO
 import cv2
 import numpy as np
 
+from app.commands.read import add_engine_options, engine_name
 from app.errors import BadInput, ExitCode
 from app.output import emit_json, say
 from drivers.camera import CameraSource, ImageFolderSource, VideoFileSource, open_live_camera
@@ -112,6 +113,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--realtime", action="store_true", help="pace simulated frames at 30 fps")
     p.add_argument("--no-close-ocr", action="store_true", help="never re-read unsure words")
     p.add_argument("--json", action="store_true", help="events as JSON lines")
+    add_engine_options(p)
     p.set_defaults(handler=run)
 
 
@@ -143,7 +145,7 @@ def run(args: argparse.Namespace) -> ExitCode:
         source, model = _open(args, frame_size)
     except PageModelError as exc:
         raise BadInput(f"cannot follow this page: {exc}") from exc
-    reader = None if args.no_close_ocr else WordOcrWorker()
+    reader = None if args.no_close_ocr else WordOcrWorker(engine_name(args))
     presenter = _presenter_for(args) if args.mode else None
     follower = Follower(model, FollowSettings(), word_reader=reader)
     words = 0
@@ -203,7 +205,7 @@ def _presenter_for(args: argparse.Namespace) -> Presenter:
 def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[CameraSource, PageModel]:
     if args.simulate:
         page = load_image(args.simulate)
-        model = build_page_model_isolated(args.simulate)
+        model = build_page_model_isolated(args.simulate, engine_name(args))
         sim = SimulatedCamera(
             page,
             model,
@@ -222,13 +224,13 @@ def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[Camera
         source = open_live_camera(args.camera)
     if args.page:
         load_image(args.page)  # a clear message for a bad page before the child reads it
-        model = build_page_model_isolated(args.page)
+        model = build_page_model_isolated(args.page, engine_name(args))
         source.open()
         return source, model
-    return source, _model_from_first_frame(source)
+    return source, _model_from_first_frame(source, engine_name(args))
 
 
-def _model_from_first_frame(source: CameraSource) -> PageModel:
+def _model_from_first_frame(source: CameraSource, engine: str | None = None) -> PageModel:
     """The research's way: the camera first sees the whole page from a distance."""
     gate = QualityGate()
     source.open()  # stays open: the frames after the page shot are the close views
@@ -240,7 +242,7 @@ def _model_from_first_frame(source: CameraSource) -> PageModel:
             with tempfile.TemporaryDirectory() as tmp:
                 path = Path(tmp) / "page.png"
                 cv2.imwrite(str(path), np.ascontiguousarray(frame.image))
-                return build_page_model_isolated(path)
+                return build_page_model_isolated(path, engine)
     raise BadInput("no usable whole-page frame at the start; give the page with --page IMAGE")
 
 

@@ -18,6 +18,7 @@ from app.output import emit_json, say
 from drivers.cells import dots_of
 from drivers.ptz.base import PtzCamera
 from vision.ocr import best_engine
+from vision.ocr.select import ENGINE_CHOICES
 from vision.ptz.annotate import demo_view
 from vision.ptz.calibrate import LAYOUTS, Calibration, calibrate, calibrate_frames
 from vision.ptz.frames import capture_views, load_frames, save_frames
@@ -62,7 +63,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     r.add_argument("--calib", required=True, metavar="FILE", help="the calibration file")
     r.add_argument("--lighting", choices=LIGHTINGS, default="even", help="virtual lighting")
     r.add_argument("--annotate", metavar="DIR", help="write the demo view of each word here")
-    r.add_argument("--engine", choices=["tesserocr", "pytesseract"], help="OCR engine")
+    r.add_argument("--engine", choices=ENGINE_CHOICES, help="OCR engine (default auto)")
     r.add_argument("--grade", type=int, choices=[1, 2], default=2, help="braille grade")
     r.add_argument("--code", choices=["ueb", "ebae"], default="ueb", help="braille code")
     _camera_options(r)

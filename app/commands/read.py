@@ -11,7 +11,8 @@ from app.output import emit_json, say
 from drivers.speech.synth import Pyttsx3Synth, write_wav
 from vision.image_io import load_image
 from vision.ocr import best_engine
-from vision.read_page import read_page
+from vision.ocr.select import ENGINE_CHOICES
+from vision.read_page import read_page_with_fallback
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -22,7 +23,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--code", choices=["ueb", "ebae"], default="ueb", help="braille code")
     p.add_argument("--wav", metavar="FILE", help="write the speech to FILE instead of playing it")
     p.add_argument("--rate", type=int, default=175, metavar="WPM", help="speech rate")
-    p.add_argument("--engine", choices=["tesserocr", "pytesseract"], help="OCR engine")
+    add_engine_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(handler=run)
 
@@ -31,10 +32,10 @@ def run(args: argparse.Namespace) -> ExitCode:
     if not 80 <= args.rate <= 450:
         raise BadInput(f"speech rate {args.rate} wpm is outside 80-450")
     image = load_image(args.image)
-    engine = best_engine(args.engine)
+    engine = best_engine(engine_name(args))
     try:
         t0 = time.perf_counter()
-        reading = read_page(image, engine)
+        reading, engine_used = read_page_with_fallback(image, engine)
     finally:
         engine.close()
     text = reading.text
@@ -51,7 +52,8 @@ def run(args: argparse.Namespace) -> ExitCode:
             "braille": braille,
             "grade": args.grade,
             "code": args.code,
-            "engine": engine.name,
+            "engine": engine_used,
+            "path": reading.path,
             "timings_ms": {k: round(v, 1) for k, v in reading.timings_ms.items()},
             "total_ms": round((time.perf_counter() - t0) * 1000, 1),
         }
@@ -68,6 +70,36 @@ def run(args: argparse.Namespace) -> ExitCode:
         else:
             say(text)
     return ExitCode.OK
+
+
+def add_engine_options(p: argparse.ArgumentParser) -> None:
+    """--engine, and --profile whose ocr_engine setting applies when --engine is not given."""
+    p.add_argument(
+        "--engine",
+        choices=ENGINE_CHOICES,
+        help="OCR engine: auto (default: Tesseract and RapidOCR, each where it reads best), "
+        "tesseract, rapidocr (tesserocr, pytesseract: one way of running Tesseract)",
+    )
+    if not any(a.dest == "profile" for a in p._actions):
+        p.add_argument("--profile", metavar="NAME", help="read with this profile's OCR engine")
+
+
+def engine_name(args: argparse.Namespace) -> str:
+    """The OCR engine asked for: --engine, else the profile's ocr_engine, else auto."""
+    if getattr(args, "engine", None):
+        return str(args.engine)
+    name = getattr(args, "profile", None)
+    if name:
+        from app import paths
+        from profiles.errors import ProfileError
+        from profiles.store import ProfileStore
+
+        try:
+            with ProfileStore.open(paths.database_path()) as store:
+                return store.get(name).ocr_engine
+        except ProfileError as exc:
+            raise BadInput(f"profile {name}: {exc}") from None
+    return "auto"
 
 
 def _speak(text: str, rate: int, wav: str | None) -> dict[str, object]:

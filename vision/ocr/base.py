@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vision.boxes import Word, text_of
+from vision.boxes import Box, Word, text_of
 from vision.errors import MissingOcrEngine
 
 
@@ -43,7 +43,8 @@ class OcrResult:
 
 
 class OcrEngine(ABC):
-    """One way of running Tesseract. ``check()`` has no side effects."""
+    """One OCR engine (a way of running Tesseract, or RapidOCR). ``check()`` has no side
+    effects."""
 
     name: str = "ocr"
 
@@ -64,6 +65,10 @@ class OcrEngine(ABC):
         """Text and mean confidence of a small crop (a word or a line)."""
         result = self.recognize(image, psm)
         return " ".join(w.text for w in result.words), result.mean_conf
+
+    def layout_blocks(self, image: np.ndarray) -> list[Box]:
+        """Text blocks (columns, paragraphs) in reading order; empty if the engine has none."""
+        return []
 
     def close(self) -> None:  # noqa: B027 - engines without resources need nothing
         """Free the engine's resources."""

@@ -78,6 +78,29 @@ class TesserocrEngine(OcrEngine):
             api.Clear()
         return OcrResult(words)
 
+    def layout_blocks(self, image: np.ndarray) -> list[Box]:
+        """Tesseract's layout analysis alone (no recognition): its blocks in reading order."""
+        t = self._tesserocr
+        img = np.ascontiguousarray(image if image.ndim == 2 else image[:, :, ::-1])
+        h, w = img.shape[:2]
+        bpp = 1 if img.ndim == 2 else img.shape[2]
+        blocks: list[Box] = []
+        with self._lock:
+            api = self._api
+            api.SetPageSegMode(int(PageSegMode.AUTO))
+            api.SetImageBytes(img.tobytes(), w, h, bpp, w * bpp)
+            it = api.AnalyseLayout()
+            if it is not None and not it.Empty(t.RIL.BLOCK):
+                while True:
+                    bbox = it.BoundingBox(t.RIL.BLOCK)
+                    if bbox is not None:
+                        x1, y1, x2, y2 = bbox
+                        blocks.append(Box(x1, y1, x2 - x1, y2 - y1))
+                    if not it.Next(t.RIL.BLOCK):
+                        break
+            api.Clear()
+        return blocks
+
     def close(self) -> None:
         with self._lock:
             self._api.End()

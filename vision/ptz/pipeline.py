@@ -13,12 +13,14 @@ import numpy as np
 from vision.boxes import Box, Word, text_of
 from vision.errors import BadImage
 from vision.image_io import to_gray
-from vision.ocr.base import OcrEngine, PageSegMode
+from vision.ocr.base import OcrEngine, OcrResult, PageSegMode
 from vision.preprocess import PreprocessSettings, binarize, word_boxes
 from vision.ptz import geometry as g
 from vision.ptz.calibrate import Calibration
 from vision.ptz.order import mend_capital_i, restore_column_order
 from vision.ptz.pictures import mask_pictures, picture_map
+from vision.read_auto import reread_words_with
+from vision.read_page import engines_of
 
 BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
 CUT_PAD_PX = 6  # frame pixels around each cut
@@ -337,8 +339,16 @@ def read_ptz(
     layout = drop_non_text(layout, calib.frame_px_per_mm)
     lap("layout")
     dpi = round(calib.frame_px_per_mm * 25.4)
-    result = engine.recognize(layout, PageSegMode.AUTO, dpi=dpi)
+    # auto: Tesseract lays the words out and reads them; RapidOCR re-reads the unsure ones
+    # (the word cuts need only its recognition, not its detection)
+    tess, rapid = engines_of(engine)
+    first = tess or rapid
+    assert first is not None
+    result = first.recognize(layout, PageSegMode.AUTO, dpi=dpi)
     lap("ocr")
+    if tess is not None and rapid is not None:
+        result = OcrResult(reread_words_with(layout, result.words, rapid))
+        lap("reread")
     # Not in the paper: a column Tesseract read out of turn is put back (vision/ptz/order.py).
     ocr_words, ocr_boxes = restore_column_order(result.words, [w.box for w in result.words])
     ocr_words = mend_capital_i(ocr_words)
