@@ -79,8 +79,8 @@ def precision(truth: str, got: str, ws) -> float:  # type: ignore[no-untyped-def
     return sum((collections.Counter(ws.words(truth, True)) & emitted).values()) / n
 
 
-def _run_engine(engine_name: str, items: list[tuple[str, str, int | None]]) -> dict[str, object]:
-    """In a child: load the engine once, read every input, report figures and peak RSS."""
+def _read_one(engine_name: str, path: str, width: int | None) -> dict[str, object]:
+    """In a fresh child: load the engine, read one input; figures and the child's peak RSS."""
     import cv2
 
     from benchmarks import wordscore as ws
@@ -91,32 +91,27 @@ def _run_engine(engine_name: str, items: list[tuple[str, str, int | None]]) -> d
     t0 = time.perf_counter()
     engine = best_engine(engine_name)
     load_s = time.perf_counter() - t0
-    pages: dict[str, object] = {}
-    for label, path, width in items:
-        image = load_image(path)
-        if width is not None:
-            h = round(image.shape[0] * width / image.shape[1])
-            image = cv2.resize(image, (width, h), interpolation=cv2.INTER_AREA)
-        t1 = time.perf_counter()
-        reading = read_page(image, engine)
-        seconds = time.perf_counter() - t1
-        truth = truth_for(Path(path)) or ""
-        pages[label] = {
-            "recall": round(ws.recall(truth, reading.text), 4),
-            "in_order": round(ws.accuracy(truth, reading.text), 4),
-            "precision": round(precision(truth, reading.text, ws), 4),
-            "words_read": len(reading.words),
-            "truth_words": len(ws.words(truth, True)),
-            "path": reading.path,
-            "seconds": round(seconds, 2),
-            "size": [image.shape[1], image.shape[0]],
-        }
+    image = load_image(path)
+    if width is not None:
+        h = round(image.shape[0] * width / image.shape[1])
+        image = cv2.resize(image, (width, h), interpolation=cv2.INTER_AREA)
+    t1 = time.perf_counter()
+    reading = read_page(image, engine)
+    seconds = time.perf_counter() - t1
     engine.close()
+    truth = truth_for(Path(path)) or ""
     return {
+        "recall": round(ws.recall(truth, reading.text), 4),
+        "in_order": round(ws.accuracy(truth, reading.text), 4),
+        "precision": round(precision(truth, reading.text, ws), 4),
+        "words_read": len(reading.words),
+        "truth_words": len(ws.words(truth, True)),
+        "path": reading.path,
         "engine": getattr(engine, "parts", engine.name),
+        "seconds": round(seconds, 2),
         "load_seconds": round(load_s, 2),
         "child_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
-        "pages": pages,
+        "size": [image.shape[1], image.shape[0]],
     }
 
 
@@ -159,16 +154,28 @@ def _summary(pages: dict[str, dict[str, float]]) -> dict[str, object]:
 def main(argv: list[str] | None = None) -> dict[str, object]:
     p = argparse.ArgumentParser(prog="python -m benchmarks.ocr_engines")
     p.add_argument("--engines", nargs="+", default=["auto", "tesseract", "rapidocr"])
+    p.add_argument(
+        "--only", nargs="+", metavar="LABEL", help="inputs whose label holds one of these"
+    )
     p.add_argument("--no-cli", action="store_true", help="skip the timed `fingereye read` runs")
     args = p.parse_args(argv or [])
-    items = [(label, str(path), width) for label, path, width in inputs()]
+    items = [
+        (label, str(path), width)
+        for label, path, width in inputs()
+        if not args.only or any(o in label for o in args.only)
+    ]
     ctx = multiprocessing.get_context("spawn")
     results: dict[str, object] = {"loadavg_before": Path("/proc/loadavg").read_text().strip()}
     for name in args.engines:
-        with ctx.Pool(1) as pool:
-            run = pool.apply(_run_engine, (name, items))
-        run["summary"] = _summary(run["pages"])  # type: ignore[arg-type]
-        results[name] = run
+        pages: dict[str, dict[str, object]] = {}
+        for label, path, width in items:
+            with ctx.Pool(1) as pool:  # one child per page: its peak RSS is that page's
+                pages[label] = pool.apply(_read_one, (name, path, width))
+        results[name] = {
+            "summary": _summary(pages),  # type: ignore[arg-type]
+            "max_child_peak_rss_mb": max(float(p["child_peak_rss_mb"]) for p in pages.values()),  # type: ignore[arg-type]
+            "pages": pages,
+        }
     if not args.no_cli:
         timed: dict[str, object] = {}
         phototest = _find("scans/phototest.tif")

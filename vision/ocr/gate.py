@@ -18,7 +18,7 @@ from vision.boxes import Word
 MIN_WORD_CONF = 50.0
 MIN_LINE_CONF = 65.0
 MIN_PLAUSIBLE_SHARE = 0.6  # of a line's words
-SHORT_LINE_CONF = 85.0  # a line of one or two short words must be read this surely
+SHORT_LINE_CONF = 80.0  # a line of one or two short words must be read this surely
 
 # Print: words, numbers, prices, dates, codes; with the punctuation around and inside them.
 _CORE = re.compile(
@@ -45,7 +45,10 @@ def looks_like_print(text: str) -> bool:
     letters = [ch for ch in core if ch.isalpha()]
     if len(letters) >= 5 and not any(ch in _VOWELS for ch in letters) and not core.isupper():
         return False  # "rnnstk": a long run of consonants is texture read as letters
-    return not (len(letters) >= 3 and _case_flips(letters) >= 3)  # "aBcDe"
+    # "aBcDe" (each part of "Greco-Roman" on its own)
+    return all(
+        _case_flips([ch for ch in part if ch.isalpha()]) < 4 for part in re.split(r"\W", core)
+    )
 
 
 def _case_flips(letters: list[str]) -> int:

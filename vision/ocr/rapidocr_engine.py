@@ -62,9 +62,9 @@ class RapidOcrEngine(OcrEngine):
         except ImportError as exc:  # onnxruntime or a dependency broken
             raise MissingOcrEngine(f"RapidOCR cannot be imported: {exc}") from exc
         # rapidocr logs every model it loads at INFO on its own handler
-        logging.getLogger("RapidOCR").setLevel(logging.WARNING)
+        logging.getLogger("RapidOCR").setLevel(logging.ERROR)
         params: dict[str, Any] = {
-            "Global.log_level": "warning",
+            "Global.log_level": "error",
             "Global.use_cls": use_angle_cls,
             "Global.max_side_len": MAX_SIDE_PX,
             "Det.model_path": str(folder / DET_MODEL),

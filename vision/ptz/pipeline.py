@@ -345,10 +345,9 @@ def read_ptz(
     first = tess or rapid
     assert first is not None
     result = first.recognize(layout, PageSegMode.AUTO, dpi=dpi)
-    lap("ocr")
     if tess is not None and rapid is not None:
         result = OcrResult(reread_words_with(layout, result.words, rapid))
-        lap("reread")
+    lap("ocr")
     # Not in the paper: a column Tesseract read out of turn is put back (vision/ptz/order.py).
     ocr_words, ocr_boxes = restore_column_order(result.words, [w.box for w in result.words])
     ocr_words = mend_capital_i(ocr_words)
