@@ -119,6 +119,7 @@ def reread_unsure_lines(
     for w in words:
         lines.setdefault(w.line, []).append(w)
     out: list[Word] = []
+    failed = False
     for line_no, members in lines.items():
         conf = float(np.mean([w.conf for w in members]))
         if conf >= below_conf:
@@ -131,10 +132,14 @@ def reread_unsure_lines(
         if crop.size == 0:
             out.extend(members)
             continue
+        if failed:
+            out.extend(members)
+            continue
         try:
             result = rapid.recognize(crop, PageSegMode.SINGLE_LINE)
-        except Exception as exc:  # keep Tesseract's reading
+        except Exception as exc:  # keep Tesseract's reading of this line and the rest
             log.warning("RapidOCR failed on a line (%s); Tesseract's reading kept", exc)
+            failed = True
             out.extend(members)
             continue
         if result.words and result.mean_conf >= conf + RAPID_OVER_TESS_MARGIN:
@@ -157,6 +162,7 @@ def reread_words_with(
     """Each word read unsurely, read again alone by a second engine (recognition only);
     its reading is kept when it is one word and surer by a margin."""
     out = []
+    failed = False
     for w in words:
         if w.conf >= below_conf:
             out.append(w)
@@ -167,10 +173,14 @@ def reread_words_with(
         if crop.size == 0:
             out.append(w)
             continue
+        if failed:
+            out.append(w)
+            continue
         try:
             result = second.recognize(crop, PageSegMode.SINGLE_WORD)
-        except Exception as exc:  # keep the first engine's reading
+        except Exception as exc:  # keep the first engine's reading of this word and the rest
             log.warning("%s failed on a word (%s); the first reading kept", second.name, exc)
+            failed = True
             out.append(w)
             continue
         text = " ".join(x.text for x in result.words)

@@ -6,6 +6,7 @@ import logging
 from collections.abc import Iterator
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
@@ -61,7 +62,7 @@ def test_rapidocr_reads_the_page_with_a_box_for_every_word(rapid: RapidOcrEngine
     xs = [wd.box.x for wd in first_line]
     assert xs == sorted(xs) and len(set(xs)) == len(xs)  # words side by side, not one line box
     for word in result.words:
-        assert 0 <= word.box.x and word.box.x2 <= w + 2 and 0 <= word.box.y and word.box.y2 <= h
+        assert word.box.x >= 0 and word.box.x2 <= w + 2 and word.box.y >= 0 and word.box.y2 <= h
         assert word.box.w < 0.5 * w and 0 <= word.conf <= 100
     # "point" sits where the page has it: its box holds ink
     point = next(wd for wd in first_line if wd.text == "point")
@@ -88,12 +89,13 @@ def test_auto_reads_the_receipt_photo_tesseract_cannot(auto: AutoEngine, wordsco
 def test_the_table_under_the_receipt_gives_silence(
     auto: AutoEngine, tess: OcrEngine, receipt: np.ndarray
 ) -> None:
-    # strips of the photo holding only the wooden table (and a smear of paint) beside the paper
-    table_only = [receipt[0:560, 700:], receipt[600:, 0:150]]
-    for strip in table_only:
-        assert read_page(strip, auto).words == []
-    # Tesseract alone reads the same wood as syllables: the gate is what makes the silence
-    assert any(read_page(strip, tess).words for strip in table_only)
+    # Above y=110 the photo holds the wooden table and the receipt's torn top edge, no print
+    def on_the_table(words: list[Word]) -> list[str]:
+        return [w.text for w in words if w.box.cy < 110]
+
+    assert on_the_table(read_page(receipt, auto).words) == []
+    # Tesseract alone reads the wood as syllables ("is a ace _ —"): the gate makes the silence
+    assert len(on_the_table(read_page(receipt, tess).words)) >= 5
 
 
 def test_a_page_with_no_print_gives_no_words(auto: AutoEngine) -> None:
@@ -144,11 +146,12 @@ class _Broken(OcrEngine):
 def test_a_failing_engine_falls_back_to_the_other_with_one_logged_line(
     tess: OcrEngine, caplog: pytest.LogCaptureFixture
 ) -> None:
-    page = load_image(SCANS / "phototest.tif")
+    # small print, which auto gives to RapidOCR
+    page = cv2.resize(load_image(SCANS / "phototest.tif"), (400, 300), interpolation=cv2.INTER_AREA)
     with caplog.at_level(logging.WARNING):
         reading, used = read_page_with_fallback(page, AutoEngine(tess, _Broken()))
     assert used == tess.name
-    assert reading.text.startswith("This is a lot of 12 point text")
+    assert "point text" in reading.text
     warnings = [r for r in caplog.records if r.levelno >= logging.WARNING]
     assert len(warnings) == 1 and "failed on the page" in warnings[0].getMessage()
 
