@@ -107,7 +107,7 @@ def read_page_with_fallback(
 
     try:
         return read_page(image, engine, settings), getattr(engine, "parts", engine.name)
-    except (BadImage, MissingOcrEngine):
+    except BadImage:
         raise
     except Exception as exc:  # an engine's own failure (onnxruntime, tesseract) on this page
         other = _other_engine(engine)

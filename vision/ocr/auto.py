@@ -19,6 +19,44 @@ from vision.ocr.base import OcrEngine, OcrResult, PageSegMode
 log = logging.getLogger(__name__)
 
 
+class LazyEngine(OcrEngine):
+    """An engine loaded on its first use: `auto` on clean print may never need RapidOCR, and
+    then never pays its ~120 MB and its load time."""
+
+    def __init__(self, cls: type[OcrEngine]) -> None:
+        self._cls = cls
+        self.name = cls.name
+        self._engine: OcrEngine | None = None
+
+    @classmethod
+    def check(cls) -> bool:
+        return True
+
+    @property
+    def loaded(self) -> bool:
+        return self._engine is not None
+
+    def engine(self) -> OcrEngine:
+        if self._engine is None:
+            self._engine = self._cls()  # MissingOcrEngine if its models cannot load
+        return self._engine
+
+    def recognize(
+        self, image: np.ndarray, psm: PageSegMode = PageSegMode.AUTO, dpi: int = 300
+    ) -> OcrResult:
+        return self.engine().recognize(image, psm, dpi)
+
+    def recognize_text(
+        self, image: np.ndarray, psm: PageSegMode = PageSegMode.SINGLE_WORD
+    ) -> tuple[str, float]:
+        return self.engine().recognize_text(image, psm)
+
+    def close(self) -> None:
+        if self._engine is not None:
+            self._engine.close()
+            self._engine = None
+
+
 class AutoEngine(OcrEngine):
     """Both engines; either may be missing (then the other does everything)."""
 

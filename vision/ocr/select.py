@@ -39,7 +39,7 @@ def open_engine(classes: tuple[type[OcrEngine], ...]) -> OcrEngine | None:
 def best_engine(name: str | None = None) -> OcrEngine:
     """The engine asked for (see ENGINE_CHOICES; None means auto), or the other if it is
     missing or fails to load (one logged line); MissingOcrEngine when none works."""
-    from vision.ocr.auto import AutoEngine
+    from vision.ocr.auto import AutoEngine, LazyEngine
 
     wanted = name or DEFAULT_ENGINE
     if wanted not in ENGINE_CHOICES:
@@ -48,7 +48,8 @@ def best_engine(name: str | None = None) -> OcrEngine:
         )
     if wanted == "auto":
         tess = open_engine(TESSERACT_PRIORITY)
-        rapid = open_engine((RapidOcrEngine,))
+        # RapidOCR is loaded when a page first needs it
+        rapid = LazyEngine(RapidOcrEngine) if RapidOcrEngine.check() else None
         if tess is None and rapid is None:
             raise MissingOcrEngine(
                 "no OCR engine is available: install tesseract-ocr and tesseract-ocr-eng"
