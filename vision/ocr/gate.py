@@ -13,7 +13,7 @@ import re
 
 import numpy as np
 
-from vision.boxes import Word
+from vision.boxes import Box, Word
 
 MIN_WORD_CONF = 50.0
 MIN_LINE_CONF = 65.0
@@ -73,8 +73,33 @@ def plausible_line(words: list[Word]) -> bool:
     return not (chars <= 3 and conf < SHORT_LINE_CONF)
 
 
+# Print run together by the recogniser (it drops the space after a full stop, and between a
+# small word and a capitalised one): "mode.To", "ofWhite". Two lower-case letters at least
+# before the cut, so "McDonald", "iPhone", "U.S." and "e.g." stay whole.
+_RUN_TOGETHER = re.compile(r"(?<=[a-z]{2}[.,;:!?])(?=[A-Z][a-z])|(?<=[a-z]{2})(?=[A-Z][a-z]{2})")
+
+
+def split_run_together(words: list[Word]) -> list[Word]:
+    """Words the recogniser ran together, split, each with its share of the box."""
+    out: list[Word] = []
+    for w in words:
+        parts = [p for p in _RUN_TOGETHER.split(w.text) if p]
+        if len(parts) == 1:
+            out.append(w)
+            continue
+        px_per_char = w.box.w / max(len(w.text), 1)
+        x = float(w.box.x)
+        for part in parts:
+            width = max(1, round(len(part) * px_per_char))
+            out.append(Word(part, Box(round(x), w.box.y, width, w.box.h), w.conf, w.line))
+            x += len(part) * px_per_char
+    return out
+
+
 def gate_lines(words: list[Word]) -> list[Word]:
-    """Words of the plausible lines that are themselves plausible, order kept."""
+    """Words of the plausible lines that are themselves plausible, order kept (words run
+    together are split first)."""
+    words = split_run_together(words)
     lines: dict[int, list[Word]] = {}
     for w in words:
         lines.setdefault(w.line, []).append(w)

@@ -177,3 +177,16 @@ def test_asking_for_a_missing_engine_gives_the_other(
         assert isinstance(auto, AutoEngine) and auto.rapid is None and auto.tesseract is not None
     finally:
         auto.close()
+
+
+def test_words_run_together_are_split_with_their_share_of_the_box() -> None:
+    from vision.boxes import Box
+    from vision.ocr.gate import split_run_together
+
+    words = [
+        Word("mode.To", Box(100, 10, 70, 20), 98, 0),
+        Word("McDonald", Box(180, 10, 80, 20), 97, 0),
+    ]
+    out = split_run_together(words)
+    assert [w.text for w in out] == ["mode.", "To", "McDonald"]
+    assert out[0].box.x == 100 and out[1].box.x == 150 and out[1].box.x2 == 170
