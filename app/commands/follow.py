@@ -19,6 +19,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol, TextIO
 
+from app.commands.read import add_engine_options, engine_name
 from app.errors import BadInput, ExitCode
 from app.output import emit_json, say
 from app.reading.page import FollowPage, FrameSources, PageBraille, PageUnreadable, open_page
@@ -116,6 +117,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--realtime", action="store_true", help="pace simulated frames at 30 fps")
     p.add_argument("--no-close-ocr", action="store_true", help="never re-read unsure words")
     p.add_argument("--json", action="store_true", help="events as JSON lines")
+    add_engine_options(p)
     p.set_defaults(handler=run)
 
 
@@ -148,7 +150,7 @@ def run(args: argparse.Namespace) -> ExitCode:
     except PageUnreadable as exc:
         raise BadInput(f"cannot follow this page: {exc}") from exc
     source, model = page.source, page.model
-    reader = None if args.no_close_ocr else WordOcrWorker()
+    reader = None if args.no_close_ocr else WordOcrWorker(engine_name(args))
     try:
         presenter = _presenter_for(args) if args.mode else None
     except BaseException:
@@ -246,7 +248,7 @@ def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> FollowPage:
         frame_size=frame_size,
         max_lines=args.max_lines,
     )
-    page = open_page(sources, BrailleTranslator(), args.wpm)
+    page = open_page(sources, BrailleTranslator(), args.wpm, engine=engine_name(args))
     if isinstance(page.source, SimulatedCamera):
         page.source.realtime = args.realtime
     return page

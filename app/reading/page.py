@@ -97,11 +97,12 @@ def sample_page_path() -> Path:
     return sample()
 
 
-def build_model(path: Path) -> PageModel:
-    """The page model of an image (OCR in a child process), or ``PageUnreadable``."""
+def build_model(path: Path, engine: str | None = None) -> PageModel:
+    """The page model of an image (OCR in a child process, ``engine`` by name), or
+    ``PageUnreadable``."""
     try:
         load_image(path)  # a clear message for a bad image before the child reads it
-        return build_page_model_isolated(path)
+        return build_page_model_isolated(path, engine)
     except PageModelError as exc:
         raise PageUnreadable(f"this page has no print I can follow ({exc})") from exc
     except VisionError as exc:
@@ -112,6 +113,7 @@ def open_page(
     sources: FrameSources,
     translator: BrailleTranslator,
     reading_speed_wpm: float,
+    engine: str | None = None,
 ) -> FollowPage:
     """Open the frame source and read its page once. Blocks (OCR): call it in a worker.
 
@@ -123,7 +125,7 @@ def open_page(
         from vision.synth.trajectory import TrajectorySettings
 
         path = sources.page or sample_page_path()
-        model = build_model(path)
+        model = build_model(path, engine)
         fingertip = SimulatedFingertip(
             load_image(path),
             model,
@@ -145,7 +147,11 @@ def open_page(
         source = open_live_camera(sources.camera)
     try:
         source.open()
-        model = build_model(sources.page) if sources.page else model_from_first_frame(source)
+        model = (
+            build_model(sources.page, engine)
+            if sources.page
+            else model_from_first_frame(source, engine)
+        )
     except DriverError as exc:  # not there, or opens and gives nothing in time
         source.close()
         raise PageUnreadable(f"{sources.description} gives no pictures: {exc}") from exc
@@ -156,7 +162,7 @@ def open_page(
     return FollowPage(model, source, PageBraille.from_model(model, translator), not live, not live)
 
 
-def model_from_first_frame(source: CameraSource) -> PageModel:
+def model_from_first_frame(source: CameraSource, engine: str | None = None) -> PageModel:
     """The research's way: the camera first sees the whole page from a distance."""
     gate = QualityGate()
     for _ in range(FIRST_FRAMES):
@@ -167,7 +173,7 @@ def model_from_first_frame(source: CameraSource) -> PageModel:
             with tempfile.TemporaryDirectory() as tmp:
                 path = Path(tmp) / "page.png"
                 cv2.imwrite(str(path), np.ascontiguousarray(frame.image))
-                return build_model(path)
+                return build_model(path, engine)
     raise PageUnreadable("no usable picture of the whole page at the start; give it with --page")
 
 
