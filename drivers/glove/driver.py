@@ -71,6 +71,7 @@ class GloveDriver:
         clock: Clock | None = None,
         background: bool = True,
         identify_hv_on_open: bool = True,
+        loop_setup: Callable[[], object] | None = None,
     ) -> None:
         self.link = BoardLink(bus, address)
         self.settings = settings or StimulationSettings()
@@ -78,6 +79,8 @@ class GloveDriver:
         self.calibration = calibration
         self.background = background
         self._identify_on_open = identify_hv_on_open
+        # run first on the heartbeat thread (the glove service puts it on SCHED_FIFO)
+        self._loop_setup = loop_setup
         self._map = electrode_map
         self.identity: R.Identity | None = None
         self._lock = threading.RLock()
@@ -481,6 +484,11 @@ class GloveDriver:
 
     # ----------------------------------------------------------------- the service loop
     def _run(self) -> None:
+        if self._loop_setup is not None:
+            try:
+                self._loop_setup()
+            except Exception:
+                log.exception("glove heartbeat setup failed; running without it")
         while not self._closing.wait(HEARTBEAT_S):
             try:
                 self.service()

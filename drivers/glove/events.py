@@ -73,6 +73,32 @@ class TelemetrySecond:
     electrodes: tuple[ElectrodeSecond, ...]  # only electrodes that were pulsed
 
 
+@dataclass(frozen=True)
+class UsageWarning:
+    """The glove service: a prolonged-use limit is near (the front end speaks it)."""
+
+    t_s: float
+    user: str
+    limit: str  # "session" or "daily"
+    left_s: float
+
+
+@dataclass(frozen=True)
+class UsageLimitReached:
+    """The glove service reached a prolonged-use limit: ramped to zero and stopped."""
+
+    t_s: float
+    user: str
+    limit: str  # "session" or "daily"
+
+
 GloveEvent = (
-    CellPresented | IntensityChanged | FaultEvent | EmergencyStop | Rearmed | TelemetrySecond
+    CellPresented
+    | IntensityChanged
+    | FaultEvent
+    | EmergencyStop
+    | Rearmed
+    | TelemetrySecond
+    | UsageWarning
+    | UsageLimitReached
 )

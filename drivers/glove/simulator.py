@@ -8,6 +8,8 @@ Faults can be injected at given times for tests and demos.
 
 from __future__ import annotations
 
+import collections
+
 import errno
 import math
 import random
@@ -109,6 +111,9 @@ class GloveSimulator:
         # the longest time between heartbeats while armed: the margin left to the 100 ms
         # watchdog, as the board sees it (benchmarks report it)
         self.max_heartbeat_gap_us = 0
+        # every such gap (the latest million: 5.5 hours of heartbeats), and the watchdog's trips
+        self.heartbeat_gaps_us: collections.deque[int] = collections.deque(maxlen=1_000_000)
+        self.watchdog_trips = 0
         self.phase_width_us = 100
         self.pulse_rate_hz = 350
         self.burst_pulses = 6
@@ -340,6 +345,7 @@ class GloveSimulator:
                 if self.armed:
                     gap_us = now - self._last_heartbeat_us
                     self.max_heartbeat_gap_us = max(self.max_heartbeat_gap_us, gap_us)
+                    self.heartbeat_gaps_us.append(gap_us)
                 self._last_heartbeat_value = value
                 self._last_heartbeat_us = now
         elif reg is R.ARM:
@@ -532,6 +538,7 @@ class GloveSimulator:
             if expiry <= now:
                 self._sense_until(expiry)
                 if self.armed:
+                    self.watchdog_trips += 1
                     self._fault(R.FaultFlag.WATCHDOG, None, expiry)
         self._sense_until(now)
 

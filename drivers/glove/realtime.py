@@ -1,0 +1,82 @@
+"""Real-time scheduling, locked memory and systemd's sd_notify for the glove service.
+
+Each is tried and, where the system refuses it, the service carries on with a logged warning:
+the board's watchdog still stops the output if the heartbeat is late.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import socket
+
+log = logging.getLogger(__name__)
+
+FIFO_PRIORITY = 20  # above ordinary and most kernel threads' default, below the IRQ threads
+MCL_CURRENT = 1
+MCL_FUTURE = 2
+
+
+def realtime_thread(priority: int = FIFO_PRIORITY) -> bool:
+    """Put the calling thread on SCHED_FIFO; False (and a warning) where not allowed."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError) as exc:
+        log.warning("glove heartbeat without real-time scheduling (SCHED_FIFO refused: %s)", exc)
+        return False
+    log.info("glove heartbeat on SCHED_FIFO priority %d", priority)
+    return True
+
+
+def ordinary_thread() -> None:
+    """Back to SCHED_OTHER for the calling thread (work that must never delay the heartbeat)."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except (OSError, AttributeError):
+        pass  # it was never raised
+
+
+def lock_memory() -> bool:
+    """mlockall(MCL_CURRENT | MCL_FUTURE): no page fault stalls the heartbeat; False if refused."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.mlockall(MCL_CURRENT | MCL_FUTURE) != 0:
+            err = ctypes.get_errno()
+            log.warning("glove service memory not locked (mlockall: %s)", os.strerror(err))
+            return False
+    except (OSError, AttributeError) as exc:
+        log.warning("glove service memory not locked (%s)", exc)
+        return False
+    log.info("glove service memory locked")
+    return True
+
+
+def sd_notify(state: str) -> bool:
+    """Send ``state`` (e.g. "READY=1", "WATCHDOG=1") to systemd, if it started us with
+    ``$NOTIFY_SOCKET``; the protocol is one datagram, so no library is needed."""
+    address = os.environ.get("NOTIFY_SOCKET")
+    if not address:
+        return False
+    if address.startswith("@"):
+        address = "\0" + address[1:]  # abstract namespace
+    try:
+        with socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM | socket.SOCK_CLOEXEC) as sock:
+            sock.connect(address)
+            sock.sendall(state.encode("utf-8"))
+    except OSError as exc:
+        log.warning("sd_notify %s failed: %s", state, exc)
+        return False
+    return True
+
+
+def watchdog_period_s() -> float | None:
+    """Half of systemd's ``WatchdogSec=`` (``$WATCHDOG_USEC``), if it is watching this process."""
+    usec = os.environ.get("WATCHDOG_USEC")
+    pid = os.environ.get("WATCHDOG_PID")
+    if not usec or (pid and pid.isdigit() and int(pid) != os.getpid()):
+        return None
+    try:
+        return int(usec) / 2e6
+    except ValueError:
+        return None
