@@ -41,3 +41,17 @@ def log_dir() -> Path:
 
 def database_path() -> Path:
     return data_dir() / "fingereye.sqlite3"
+
+
+def runtime_dir() -> Path:
+    """Sockets of running services (the glove service): FINGEREYE_RUNTIME_DIR, else
+    <home>/run with FINGEREYE_HOME or --home, else $XDG_RUNTIME_DIR/finger-eye, else
+    /tmp/finger-eye-UID."""
+    env = os.environ.get("FINGEREYE_RUNTIME_DIR")
+    if env:
+        return _ensure(Path(env))
+    base = home()
+    if base:
+        return _ensure(base / "run")
+    xdg = os.environ.get("XDG_RUNTIME_DIR")
+    return _ensure(Path(xdg) / APP_NAME if xdg else Path(f"/tmp/{APP_NAME}-{os.getuid()}"))

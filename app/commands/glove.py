@@ -9,19 +9,27 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from app import paths
-from app.errors import BadInput, ExitCode, UsageError
+from app.errors import BadInput, ExitCode, HardwareError, UsageError
 from app.output import emit_json, say
 from drivers.braille_out.glove import GloveBraille
 from drivers.bus import I2CBus, available_buses, open_bus
 from drivers.cells import dots_label, to_unicode
 from drivers.glove import registers as R
-from drivers.glove.driver import GloveDriver
+from drivers.glove.client import (
+    GloveBusy,
+    GloveClient,
+    ServiceAddress,
+    ServiceUnavailable,
+    UnknownUser,
+    socket_path_for,
+)
 from drivers.glove.errors import CalibrationError, GloveNotFound, StimulationStopped
 from drivers.glove.events import (
     CellPresented,
@@ -35,7 +43,7 @@ from drivers.glove.link import BoardLink
 from drivers.glove.selftest import selftest
 from drivers.glove.settings import OPAMP_LIMIT_MA, SettingsError, StimulationSettings
 from drivers.glove.simulator import GloveSimulator
-from drivers.glove.trace import MIN_RATE_HZ, render_trace, write_trace_csv
+from drivers.glove.trace import MIN_RATE_HZ
 
 FAULTS = ("open", "short", "overcurrent", "i2c", "crc", "watchdog")
 DEFAULT_CEILING_MA = 6.0
@@ -231,18 +239,59 @@ def profile_stimulation(name: str) -> tuple[StimulationSettings, float]:
     return stim, min(reading.intensity_ma, stim.max_current_ma)
 
 
-def open_glove(bus_number: int | None, profile: str | None = None) -> GloveBraille:
-    """The glove as a braille output (the simulator unless a bus), with a stored profile's
-    limits, intensity and electrode gains when ``profile`` names one."""
-    if profile is None:
-        return GloveBraille.open(bus_number)
-    settings, intensity_ma = profile_stimulation(profile)
+def glove_service_address(bus_number: int | None) -> ServiceAddress:
+    """Where this device's glove service listens, and what it opens when the app starts it."""
+    idle = os.environ.get("FINGEREYE_GLOVE_IDLE_EXIT_S")
+    return ServiceAddress(
+        socket_path_for(paths.runtime_dir(), bus_number),
+        db_path=paths.database_path(),
+        calibration_dir=paths.data_dir() / "glove",
+        log_path=paths.log_dir() / "glove-service.log",
+        idle_exit_s=float(idle) if idle else 10.0,
+    )
+
+
+def stored_user(name: str | None) -> str | None:
+    """The stored profile's name (its limits apply in the glove service), None if not stored."""
+    if name is None:
+        return None
+    from profiles.store import ProfileStore
+
+    with ProfileStore.open(paths.database_path()) as store:
+        return store.get(name).name if store.exists(name) else None
+
+
+def open_glove(
+    bus_number: int | None,
+    profile: str | None = None,
+    *,
+    settings: StimulationSettings | None = None,
+    intensity_ma: float | None = None,
+) -> GloveBraille:
+    """The glove as a braille output, through the glove service (started on demand): the
+    simulator unless a bus, with a stored profile's limits, intensity and electrode gains when
+    ``profile`` names one. The app's one way to the glove: the service clamps whatever is asked
+    to the profile's clinician ceiling and comfort maximum (no profile: the device's default
+    ceiling) and watches its prolonged-use limits."""
+    if profile is not None:
+        stim, profile_ma = profile_stimulation(profile)
+        settings = settings or stim
+        intensity_ma = profile_ma if intensity_ma is None else intensity_ma
     try:
-        glove = GloveBraille.open(bus_number, settings)
-    except SettingsError as exc:  # e.g. eight electrode gains for a six-electrode glove
-        raise BadInput(f"profile {profile}: {exc}") from None
-    glove.driver.set_intensity(intensity_ma)
-    return glove
+        return GloveBraille.open(
+            bus_number,
+            settings,
+            service=glove_service_address(bus_number),
+            user=stored_user(profile),
+            intensity_ma=intensity_ma,
+        )
+    except (SettingsError, UnknownUser) as exc:  # e.g. eight gains for a six-electrode glove
+        where = f"profile {profile}: " if profile else ""
+        raise BadInput(f"{where}{exc}") from None
+    except ServiceUnavailable as exc:
+        raise HardwareError(str(exc)) from None
+    except GloveBusy as exc:
+        raise HardwareError(f"the glove is in use: {exc}") from None
 
 
 def parse_gains(text: str) -> tuple[float, ...]:
@@ -255,7 +304,12 @@ def parse_gains(text: str) -> tuple[float, ...]:
 
 
 def _stimulate_settings(args: argparse.Namespace) -> tuple[StimulationSettings, float]:
-    """The settings and intensity for a run: the profile's, then the options on top."""
+    """The settings and intensity asked for: the profile's, then the options on top.
+
+    These are requests: the glove service clamps them to the profile's clinician ceiling and
+    comfort maximum, or without a profile to the device's default ceiling (which only a
+    clinician raises), so no option here can pass a ceiling.
+    """
     if args.profile:
         settings, intensity = profile_stimulation(args.profile)
         if args.intensity is not None:
@@ -264,13 +318,11 @@ def _stimulate_settings(args: argparse.Namespace) -> tuple[StimulationSettings, 
         intensity = DEFAULT_INTENSITY_MA if args.intensity is None else args.intensity
         settings = StimulationSettings(
             profile_intensity_ma=min(intensity, OPAMP_LIMIT_MA),
-            clinician_ceiling_ma=DEFAULT_CEILING_MA,
+            clinician_ceiling_ma=OPAMP_LIMIT_MA,
         )
     changes: dict[str, Any] = {}
     if args.ceiling is not None:
-        # With a profile, a ceiling given here can only lower the clinician's.
-        ceiling = settings.clinician_ceiling_ma if args.profile else OPAMP_LIMIT_MA
-        changes["clinician_ceiling_ma"] = min(args.ceiling, ceiling)
+        changes["clinician_ceiling_ma"] = min(args.ceiling, settings.clinician_ceiling_ma)
     if args.gains is not None:
         changes["electrode_gains"] = parse_gains(args.gains)
     try:
@@ -296,42 +348,43 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
         raise BadInput(f"trace rate must be at least {MIN_RATE_HZ} Hz")
     if not args.text.strip():
         raise BadInput("nothing to present: --text is empty")
+    if args.address != R.DEFAULT_ADDRESS:
+        raise UsageError("the glove service drives the board at its default address only")
     translator = BrailleTranslator(args.grade)
     words = translator.translate_words(args.text)
-    settings, intensity_ma = _stimulate_settings(args)
-    bus, sim = _open(args)
-    if sim is None and (inject or args.trace):
-        bus.close()
+    requested, intensity_ma = _stimulate_settings(args)
+    bus_number = _bus_number(args)
+    if bus_number is not None and (inject or args.trace):
         raise UsageError("--inject and --trace need the simulator (--sim)")
     events: list[GloveEvent] = []
     t_open = time.monotonic()
     shown: list[dict[str, Any]] = []
+    if args.profile:
+        glove = open_glove(bus_number, args.profile, settings=requested, intensity_ma=intensity_ma)
+    else:
+        glove = open_glove(bus_number, settings=requested, intensity_ma=intensity_ma)
+    driver = glove.driver
+    assert isinstance(driver, GloveClient)
     try:
-        link = BoardLink(bus, args.address)
-        calibration = stored_calibration(_identity(link).serial)
-        driver = GloveDriver(bus, settings, address=args.address, calibration=calibration)
         driver.add_listener(events.append)
-        try:
-            try:
-                driver.open()
-            except SettingsError as exc:  # gains for another number of electrodes
-                raise BadInput(str(exc)) from None
-            driver.set_intensity(intensity_ma)
-            t_start = driver.clock.now()
-            if inject and sim is not None:
-                sim.inject(inject[0], t_start + inject[1])
-            _present_words(driver, words, args.wpm, shown, t_start)
-        finally:
-            driver.close()
+        settings = driver.settings  # what the service allows this user
+        intensity_ma = driver.target_ma
+        t_start = driver.clock.now()
+        if inject:
+            driver.inject(inject[0], t_start + inject[1])
+        _present_words(driver, words, args.wpm, shown, t_start)
+        if driver.fault is None:
+            driver.blank()
         t_end = driver.clock.now()
+        driver.drain_events()
+        doc = _stimulate_doc(
+            args, settings, intensity_ma, driver, events, shown, t_start, t_end - t_start
+        )
+        if driver.simulated:
+            doc["trace"] = _trace_doc(driver, args, t_open, t_end + 0.01, t_start)
     finally:
-        bus.close()
-    doc = _stimulate_doc(
-        args, settings, intensity_ma, driver, events, shown, t_start, t_end - t_start
-    )
-    if sim is not None:
-        doc["trace"] = _trace_doc(sim, args, t_open, t_end + 0.01, t_start)
-    stopped = driver.fault is not None
+        glove.close()
+    stopped = doc["stopped"]
     if args.json:
         emit_json(doc)
     else:
@@ -346,13 +399,23 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
         for fault in doc["faults"]:
             where = "" if fault["electrode"] is None else f" on electrode {fault['electrode']}"
             say(f"SAFETY STOP at {fault['t_s']:.3f} s: {fault['kind']}{where} ({fault['detail']})")
-        if sim is not None and args.trace:
+        if driver.simulated and args.trace:
             say(f"trace: {doc['trace']['rows']} rows in {args.trace}")
     return ExitCode.SAFETY_STOP if stopped else ExitCode.OK
 
 
+def _bus_number(args: argparse.Namespace) -> int | None:
+    """--bus N, --sim (None), else the first I2C bus, else the simulator (None)."""
+    if args.sim:
+        return None
+    if args.bus is not None:
+        return int(args.bus)
+    buses = available_buses()
+    return buses[0] if buses else None
+
+
 def _present_words(
-    driver: GloveDriver, words: list[Any], wpm: float, shown: list[dict[str, Any]], t0: float
+    driver: GloveClient, words: list[Any], wpm: float, shown: list[dict[str, Any]], t0: float
 ) -> None:
     word_s = 60.0 / wpm
     for word in words:
@@ -386,7 +449,7 @@ def _stimulate_doc(
     args: argparse.Namespace,
     settings: StimulationSettings,
     intensity_ma: float,
-    driver: GloveDriver,
+    driver: GloveClient,
     events: list[GloveEvent],
     shown: list[dict[str, Any]],
     t0: float,
@@ -412,7 +475,7 @@ def _stimulate_doc(
     return {
         "text": args.text,
         "grade": args.grade,
-        "simulated": isinstance(driver.link.bus, GloveSimulator),
+        "simulated": driver.simulated,
         "glove": _identity_json(driver.identity) if driver.identity else None,
         "cells": shown,
         "profile": args.profile,
@@ -421,6 +484,7 @@ def _stimulate_doc(
             "ceiling_ma": settings.clinician_ceiling_ma,
             "limit_ma": round(settings.max_current_ma, 4),
             "used_ma": round(intensity_ma, 4),
+            "user": driver.user,
             "max_ramped_ma": round(max(levels), 4) if levels else 0.0,
             "changes": len(changes),
         },
@@ -433,35 +497,34 @@ def _stimulate_doc(
         },
         "faults": faults,
         "emergency_stops": stops,
-        "stopped": driver.fault is not None,
+        "stopped": driver.fault is not None or bool(faults) or bool(stops),
         "duration_s": round(duration_s, 3),
     }
 
 
 def _trace_doc(
-    sim: GloveSimulator, args: argparse.Namespace, t0_s: float, t1_s: float, origin_s: float
+    driver: GloveClient, args: argparse.Namespace, t0_s: float, t1_s: float, origin_s: float
 ) -> dict[str, Any]:
-    """Limits seen on the simulator's trace, and the CSV (t_s from the start of stimulation)."""
+    """Limits seen on the simulator's trace (the service renders it), and the CSV (t_s from the
+    start of stimulation)."""
     doc: dict[str, Any] = {"rate_hz": args.trace_rate, "t0_s": round(t0_s - origin_s, 4)}
-    by_electrode = [0.0] * sim.electrodes
-    max_v = 0.0
-    t = t0_s
-    while t < t1_s:  # in chunks: a long session never needs its whole trace in memory
-        trace = render_trace(sim, t, min(t1_s, t + 0.5), args.trace_rate)
-        if trace.current_ma.size:
-            for k, e in enumerate(trace.electrodes):
-                by_electrode[e] = max(by_electrode[e], float(abs(trace.current_ma[k]).max()))
-            max_v = max(max_v, float(abs(trace.voltage_v).max()))
-        t += 0.5
-    doc["max_abs_current_ma"] = round(max(by_electrode), 4)
-    doc["max_abs_current_ma_by_electrode"] = [round(ma, 4) for ma in by_electrode]
-    doc["max_abs_voltage_v"] = round(max_v, 3)
-    if args.trace:
+    path = Path(args.trace) if args.trace else None
+    if path is not None:
         try:
-            doc["rows"] = write_trace_csv(
-                sim, args.trace, t0_s, t1_s, args.trace_rate, origin_s=origin_s
-            )
+            path.parent.resolve(strict=True)
+            path.touch()
         except OSError as exc:
             raise BadInput(f"cannot write {args.trace}: {exc.strerror or exc}") from exc
+    try:
+        seen = driver.trace(t0_s, t1_s, args.trace_rate, path=path, origin_s=origin_s)
+    except StimulationStopped as exc:
+        raise HardwareError(f"no trace from the glove service: {exc}") from None
+    doc["max_abs_current_ma"] = round(seen["max_abs_current_ma"], 4)
+    doc["max_abs_current_ma_by_electrode"] = [
+        round(ma, 4) for ma in seen["max_abs_current_ma_by_electrode"]
+    ]
+    doc["max_abs_voltage_v"] = round(seen["max_abs_voltage_v"], 3)
+    if path is not None:
+        doc["rows"] = seen["rows"]
         doc["path"] = args.trace
     return doc

@@ -90,6 +90,7 @@ def _sources(
         p = SimulatedParticipant(seed=args.seed)
         yield p, p
         return
+    from app.commands.glove import glove_service_address
     from app.sessions.glove_stimulator import GloveStimulator
 
     profile = _profile(args.user)
@@ -98,6 +99,8 @@ def _sources(
         args.bus,
         None if profile is None else profile.phase_width_us,
         None if profile is None else profile.pulse_rate_hz,
+        service=glove_service_address(args.bus),
+        user=None if profile is None else profile.name,
     )
     try:
         yield glove, KeyboardAnswers(_read_answer, prompt)

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 
-from drivers.braille_out.glove import GloveBraille
-from drivers.glove.driver import HEARTBEAT_S, GloveDriver
+from drivers.braille_out.glove import GloveBraille, GloveHandle
+from drivers.glove.client import ServiceAddress
+from drivers.glove.driver import HEARTBEAT_S
 from drivers.glove.errors import StimulationStopped
 from drivers.glove.settings import MAX_RAMP_MA_PER_S, StimulationSettings
 
@@ -39,7 +40,7 @@ class DriverStimulator:
     """Set the current and present cells through a glove driver another part owns (the TUI's
     reading backend); satisfies ``Stimulator``. It never closes the driver."""
 
-    def __init__(self, driver: GloveDriver) -> None:
+    def __init__(self, driver: GloveHandle) -> None:
         self.driver = driver
 
     def set_intensity_ma(self, intensity_ma: float, electrode: int | None = None) -> None:
@@ -98,10 +99,17 @@ class GloveStimulator(DriverStimulator):
         bus_number: int | None = None,
         phase_width_us: int | None = None,
         pulse_rate_hz: float | None = None,
+        *,
+        service: ServiceAddress | None = None,
+        user: str | None = None,
     ) -> GloveStimulator:
-        """The glove on I2C bus ``bus_number``, or the board simulator when None."""
+        """The glove on I2C bus ``bus_number``, or the board simulator when None; through the
+        glove service when ``service`` is given, which holds the run under ``user``'s clinician
+        ceiling whatever ``ceiling_ma`` asks."""
         settings = calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz)
-        return cls(GloveBraille.open(bus_number, settings))
+        return cls(
+            GloveBraille.open(bus_number, settings, service=service, user=user, calibration=True)
+        )
 
     def close(self) -> None:
         """Leave every output at zero and release the glove (and its bus)."""

@@ -29,7 +29,7 @@ from app.sessions.schema import open_database
 from app.sessions.store import used_today_s
 from app.sessions.writer import SessionHandle
 from app.tui.backend import ReadingSettings, ReadingState
-from drivers.glove.driver import GloveDriver
+from drivers.braille_out.glove import GloveHandle
 from drivers.speech.base import SpeechOutput
 
 log = logging.getLogger(__name__)
@@ -54,7 +54,7 @@ class SessionConfig:
 class _GloveStimulator:
     """The glove as :func:`ramp_down_and_stop` wants it; ``stop`` ends reading."""
 
-    def __init__(self, driver: GloveDriver, stop: Callable[[], None]) -> None:
+    def __init__(self, driver: GloveHandle, stop: Callable[[], None]) -> None:
         self._driver = driver
         self._stop = stop
 
@@ -106,7 +106,7 @@ class LiveSession:
         state: ReadingState,
         settings: ReadingSettings,
         presenter: Presenter,
-        driver: GloveDriver | None,
+        driver: GloveHandle | None,
         speech: SpeechOutput,
         glove_name: str,
         on_limit: Callable[[], None],

@@ -37,9 +37,9 @@ from app.tui.backend import (
 )
 from app.tui.live_session import LiveSession, SessionConfig
 from drivers.braille_out.base import BrailleOutput
+from drivers.braille_out.glove import GloveHandle
 from drivers.cells import Cell
 from drivers.glove import events as ge
-from drivers.glove.driver import GloveDriver
 from drivers.glove.errors import GloveError, StimulationStopped
 from drivers.glove.settings import SettingsError, StimulationSettings
 from drivers.speech.base import SpeechOutput
@@ -131,7 +131,7 @@ class PresenterReadingBackend(CalibrationHost):
         braille: BrailleOutput,
         speech: SpeechOutput,
         *,
-        driver: GloveDriver | None = None,
+        driver: GloveHandle | None = None,
         settings: ReadingSettings | None = None,
         presenter_settings: PresenterSettings | None = None,
         session: SessionConfig | None = None,
@@ -183,7 +183,7 @@ class PresenterReadingBackend(CalibrationHost):
         return self._presenter
 
     @property
-    def driver(self) -> GloveDriver | None:
+    def driver(self) -> GloveHandle | None:
         return self._driver
 
     @property

@@ -8,11 +8,15 @@ from collections.abc import Sequence
 from drivers.braille_out.base import BrailleOutput
 from drivers.bus import I2CBus, available_buses, open_bus
 from drivers.cells import Cell, check_cell
+from drivers.glove.client import GloveClient, ServiceAddress, connect_glove
 from drivers.glove.driver import GloveDriver
 from drivers.glove.settings import StimulationSettings
 from drivers.glove.simulator import GloveSimulator
 
 log = logging.getLogger(__name__)
+
+# The glove as the app holds it: through the glove service (the app), or in-process (tests).
+GloveHandle = GloveDriver | GloveClient
 
 
 class GloveBraille(BrailleOutput):
@@ -24,7 +28,7 @@ class GloveBraille(BrailleOutput):
 
     def __init__(
         self,
-        driver: GloveDriver,
+        driver: GloveHandle,
         cell_s: float = 0.5,
         owns_driver: bool = True,
         bus: I2CBus | None = None,
@@ -41,12 +45,36 @@ class GloveBraille(BrailleOutput):
 
     @classmethod
     def open(
-        cls, bus_number: int | None = None, settings: StimulationSettings | None = None
+        cls,
+        bus_number: int | None = None,
+        settings: StimulationSettings | None = None,
+        *,
+        service: ServiceAddress | None = None,
+        user: str | None = None,
+        intensity_ma: float | None = None,
+        calibration: bool = False,
     ) -> GloveBraille:
-        """The glove on an I2C bus, or the board simulator when ``bus_number`` is None."""
+        """The glove on an I2C bus, or the board simulator when ``bus_number`` is None.
+
+        With ``service`` (what the app does), through the glove service, which clamps
+        ``settings`` to ``user``'s limits (None: the device's default ceiling); without it the
+        driver runs in this process (tests of the driver itself).
+        """
+        if service is not None:
+            client = connect_glove(
+                service,
+                bus_number,
+                user=user,
+                settings=settings,
+                intensity_ma=intensity_ma,
+                calibration=calibration,
+            )
+            return cls(client)
         bus = GloveSimulator() if bus_number is None else open_bus(bus_number)
         try:
             driver = GloveDriver(bus, settings).open()
+            if intensity_ma is not None:
+                driver.set_intensity(intensity_ma)
         except BaseException:
             bus.close()  # e.g. settings the glove cannot take: nothing was started
             raise
@@ -69,6 +97,9 @@ class GloveBraille(BrailleOutput):
         self.driver.emergency_stop(source)
 
     def close(self) -> None:
+        if isinstance(self.driver, GloveClient) and self._owns:
+            self._close_client(self.driver)
+            return
         try:
             if self._owns:
                 self.driver.close()
@@ -84,3 +115,14 @@ class GloveBraille(BrailleOutput):
                     )
                 self._bus.close()
                 self._bus = None
+
+    @staticmethod
+    def _close_client(client: GloveClient) -> None:
+        if client.simulated:
+            try:
+                gap_us = client.board()["max_heartbeat_gap_us"]
+            except Exception:  # the service may be gone: closing must still work
+                log.debug("no heartbeat figure from the glove service", exc_info=True)
+            else:
+                log.info("simulated glove: longest heartbeat gap while armed %.1f ms", gap_us / 1e3)
+        client.close()

@@ -28,7 +28,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from drivers.bus import available_buses
 from drivers.cells import Cell, ElectrodeMap, check_cell, electrode_map_for
+from drivers.errors import DeviceNotFound
 from drivers.glove import protocol as P
 from drivers.glove import registers as R
 from drivers.glove.clock import RealClock
@@ -226,9 +228,12 @@ class GloveClient:
         )
         ident = result["identity"]
         self.identity = R.Identity(
-            ident["who_am_i"], ident["fw_major"], ident["fw_minor"], ident["electrodes"],
+            ident["who_am_i"],
+            ident["fw_major"],
+            ident["fw_minor"],
+            ident["electrodes"],
             ident["serial"],
-        )  # fmt: skip
+        )
         self._map = electrode_map_for(self.identity.electrodes)
         self.simulated = bool(result["simulated"])
         self.user = result["user"]
@@ -263,6 +268,10 @@ class GloveClient:
     # ----------------------------------------------------------------- listeners and state
     def add_listener(self, callback: Listener) -> None:
         self._dispatch.add(callback)
+
+    def drain_events(self, timeout_s: float = 1.0) -> bool:
+        """Deliver to the listeners every event the service sent before its last answer."""
+        return self._dispatch.drain(timeout_s)
 
     def remove_listener(self, callback: Listener) -> None:
         self._dispatch.remove(callback)
@@ -471,6 +480,8 @@ def _connect(address: ServiceAddress, bus_number: int | None) -> socket.socket:
         return sock
     if not address.spawn:
         raise ServiceUnavailable(f"no glove service on {path}")
+    if bus_number is not None and bus_number not in available_buses():
+        raise DeviceNotFound(f"no I2C bus {bus_number} (/dev/i2c-{bus_number} does not exist)")
     path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
     # One starter at a time: a second client waits for the first one's service.
     with open(str(path) + ".lock", "a+") as lock:
@@ -487,8 +498,21 @@ def _connect(address: ServiceAddress, bus_number: int | None) -> socket.socket:
             if proc.poll() is not None:
                 break
             time.sleep(0.02)
-    where = f" (see {address.log_path})" if address.log_path else ""
-    raise ServiceUnavailable(f"the glove service did not start{where}")
+    raise ServiceUnavailable(f"the glove service did not start{_why(address.log_path)}")
+
+
+def _why(log_path: Path | None) -> str:
+    """The service's own last word on why it could not start, from its log."""
+    if log_path is None:
+        return ""
+    try:
+        lines = log_path.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return ""
+    for line in reversed(lines[-20:]):
+        if "cannot start:" in line:
+            return ": " + line.split("cannot start:", 1)[1].strip()
+    return f" (see {log_path})"
 
 
 def _spawn(address: ServiceAddress, bus_number: int | None) -> subprocess.Popen[bytes]:

@@ -19,6 +19,9 @@ class EventDispatcher:
         self._queue: queue.SimpleQueue[GloveEvent | None] = queue.SimpleQueue()
         self._listeners: list[Listener] = []
         self._thread: threading.Thread | None = None
+        self._emitted = 0
+        self._delivered = 0
+        self._done = threading.Condition()
 
     def add(self, callback: Listener) -> None:
         self._listeners.append(callback)
@@ -28,7 +31,18 @@ class EventDispatcher:
             self._listeners.remove(callback)
 
     def emit(self, event: GloveEvent) -> None:
+        with self._done:
+            self._emitted += 1
         self._queue.put(event)
+
+    def drain(self, timeout_s: float = 1.0) -> bool:
+        """Wait until every event emitted so far has been delivered (False on a timeout)."""
+        if self._thread is None or self._thread is threading.current_thread():
+            self.flush()
+            return True
+        with self._done:
+            target = self._emitted
+            return self._done.wait_for(lambda: self._delivered >= target, timeout_s)
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._loop, name="glove-events", daemon=True)
@@ -62,8 +76,13 @@ class EventDispatcher:
             self._deliver(event)
 
     def _deliver(self, event: GloveEvent) -> None:
-        for callback in list(self._listeners):
-            try:
-                callback(event)
-            except Exception:  # a broken listener must not stop the glove's safety loop
-                log.exception("glove event listener failed on %s", type(event).__name__)
+        try:
+            for callback in list(self._listeners):
+                try:
+                    callback(event)
+                except Exception:  # a broken listener must not stop the glove's safety loop
+                    log.exception("glove event listener failed on %s", type(event).__name__)
+        finally:
+            with self._done:
+                self._delivered += 1
+                self._done.notify_all()

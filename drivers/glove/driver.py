@@ -406,8 +406,13 @@ class GloveDriver:
             raise ValueError(f"intensity level {level} is outside 0-{levels}")
         return self.set_intensity(self.limit_ma * level / levels, "level")
 
-    def update_settings(self, settings: StimulationSettings) -> None:
-        """New limits (a profile or clinician change); the target is clamped to them."""
+    def update_settings(self, settings: StimulationSettings, calibration: bool = False) -> None:
+        """New limits (a profile or clinician change); the target is clamped to them.
+
+        ``calibration`` matters to the glove service only (which then allows up to the user's
+        clinician ceiling rather than their comfort maximum); in-process the settings apply as
+        given.
+        """
         try:
             with self._lock:
                 gains = settings.gains_for(len(self._electrodes)) if self._electrodes else None

@@ -6,6 +6,7 @@ the board's watchdog still stops the output if the heartbeat is late.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import logging
 import os
@@ -31,10 +32,8 @@ def realtime_thread(priority: int = FIFO_PRIORITY) -> bool:
 
 def ordinary_thread() -> None:
     """Back to SCHED_OTHER for the calling thread (work that must never delay the heartbeat)."""
-    try:
+    with contextlib.suppress(OSError, AttributeError):  # it was never raised
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    except (OSError, AttributeError):
-        pass  # it was never raised
 
 
 def lock_memory() -> bool:

@@ -32,7 +32,7 @@ from drivers.bus import I2CBus, open_bus
 from drivers.glove import protocol as P
 from drivers.glove import realtime
 from drivers.glove.driver import GloveDriver
-from drivers.glove.errors import GloveError, GloveFault, GloveNotFound, StimulationStopped
+from drivers.glove.errors import GloveError, GloveNotFound, StimulationStopped
 from drivers.glove.events import UsageLimitReached, UsageWarning
 from drivers.glove.hv_identification import HvCalibration
 from drivers.glove.settings import SettingsError, StimulationSettings
@@ -65,11 +65,9 @@ class _Client:
 
     def send(self, message: dict[str, Any]) -> None:
         data = P.encode(message)
-        with self.write_lock:
-            try:
-                self.sock.sendall(data)
-            except OSError:
-                pass  # gone: its reader thread sees the close and releases the glove
+        # a client gone: its reader thread sees the close and releases the glove
+        with self.write_lock, contextlib.suppress(OSError):
+            self.sock.sendall(data)
 
 
 class GloveService:
@@ -77,15 +75,20 @@ class GloveService:
 
     def __init__(
         self,
-        driver: GloveDriver,
+        bus: I2CBus,
         socket_path: str | Path,
         limits: LimitStore,
         *,
         simulator: GloveSimulator | None = None,
+        calibration: HvCalibration | None = None,
         idle_exit_s: float | None = None,
+        use_realtime: bool = True,
         realtime_info: dict[str, bool] | None = None,
     ) -> None:
-        self.driver = driver
+        self.bus = bus
+        self.calibration = calibration
+        self.use_realtime = use_realtime
+        self._driver: GloveDriver | None = None
         self.socket_path = Path(socket_path)
         self.limits = limits
         self.simulator = simulator
@@ -99,7 +102,41 @@ class GloveService:
         self._clients = 0
         self._idle_since = time.monotonic()
         self._listener: socket.socket | None = None
+
+    # ----------------------------------------------------------------- the driver
+    @property
+    def driver(self) -> GloveDriver:
+        """The open glove (a client holds it); ``StimulationStopped`` when none does."""
+        driver = self._driver
+        if driver is None:
+            raise StimulationStopped("the glove is not open")
+        return driver
+
+    def _open_driver(self, settings: StimulationSettings) -> GloveDriver:
+        """Open the glove for one client: identity, HV line (identified once), impedance probe
+        with the user's gains (a gain-0 electrode is never probed), armed from zero."""
+        setup_ok: list[bool] = []
+
+        def loop_setup() -> None:
+            setup_ok.append(realtime.realtime_thread() if self.use_realtime else False)
+
+        driver = GloveDriver(
+            self.bus, settings, calibration=self.calibration, loop_setup=loop_setup
+        )
         driver.add_listener(self._forward)
+        driver.open()  # GloveError/SettingsError: nothing was armed
+        self.calibration = driver.calibration
+        deadline = time.monotonic() + 1.0
+        while not setup_ok and time.monotonic() < deadline:
+            time.sleep(0.002)
+        self.realtime["heartbeat_fifo"] = bool(setup_ok and setup_ok[0])
+        self._driver = driver
+        return driver
+
+    def _close_driver(self) -> None:
+        driver, self._driver = self._driver, None
+        if driver is not None:
+            driver.close()  # outputs at zero, heartbeat stopped: the board disarmed
 
     # ----------------------------------------------------------------- life cycle
     def listen(self) -> None:
@@ -148,9 +185,11 @@ class GloveService:
                 self._clients += 1
                 client = _Client(conn, self._clients)
                 threading.Thread(
-                    target=self._serve_client, args=(client,), name=f"glove-client-{client.number}",
+                    target=self._serve_client,
+                    args=(client,),
+                    name=f"glove-client-{client.number}",
                     daemon=True,
-                ).start()  # fmt: skip
+                ).start()
         finally:
             self.shutdown()
 
@@ -163,7 +202,9 @@ class GloveService:
         if self._usage is not None:
             self._usage.halt()
         with contextlib.suppress(Exception):
-            self.driver.close()
+            self._close_driver()
+        with contextlib.suppress(Exception):
+            self.bus.close()
         if self._listener is not None:
             self._listener.close()
             self._listener = None
@@ -176,7 +217,9 @@ class GloveService:
             busy = self._owner is not None
         if busy:
             self._idle_since = time.monotonic()
-        elif self.idle_exit_s is not None and time.monotonic() - self._idle_since > self.idle_exit_s:
+        elif (
+            self.idle_exit_s is not None and time.monotonic() - self._idle_since > self.idle_exit_s
+        ):
             log.info("glove service idle for %.0f s: exiting", self.idle_exit_s)
             self._stop.set()
         if not self.socket_path.exists():
@@ -184,11 +227,12 @@ class GloveService:
             self._stop.set()
 
     def _systemd_watchdog(self, period_s: float) -> None:
-        thread_alive = self.driver._thread  # noqa: SLF001 - the heartbeat must be running
         while not self._stop.wait(period_s):
-            if thread_alive is not None and not thread_alive.is_alive():
+            driver = self._driver
+            thread = None if driver is None else driver._thread
+            if driver is not None and (thread is None or not thread.is_alive()):
                 log.error("glove heartbeat thread died: no systemd watchdog ping")
-                return
+                return  # systemd restarts the service; the board's watchdog has zeroed it
             realtime.sd_notify("WATCHDOG=1")
 
     # ----------------------------------------------------------------- one client
@@ -223,10 +267,16 @@ class GloveService:
             usage, self._usage = self._usage, None
         if usage is not None:
             usage.halt()
-        with contextlib.suppress(GloveError):
-            self.driver.blank()
-        with contextlib.suppress(GloveError, ValueError):
-            self.driver.set_intensity(0.0, "released")
+        driver = self._driver
+        if driver is not None:
+            # Blank at once (the board finishes the pulse in progress and stops: zero within
+            # one pulse period, no step up), then close: disarmed, heartbeat stopped.
+            with contextlib.suppress(GloveError):
+                driver.blank()
+            with contextlib.suppress(GloveError, ValueError):
+                driver.set_intensity(0.0, "released")
+            with contextlib.suppress(GloveError):
+                self._close_driver()
         log.info("glove released by client %d (%s)", client.number, why)
 
     def _handle(self, client: _Client, message: dict[str, Any]) -> dict[str, Any]:
@@ -240,20 +290,34 @@ class GloveService:
             if handler is None:
                 raise BadRequest(f"unknown request {op!r}")
             result = handler(self, client, args)
+            # the events this request caused reach the client before its answer
+            self._drain()
         except P.VersionError as exc:
-            return {"id": request_id, "ok": False, "error": _error("VersionMismatch", exc),
-                    "close": True}  # fmt: skip
+            return {
+                "id": request_id,
+                "ok": False,
+                "error": _error("VersionMismatch", exc),
+                "close": True,
+            }
         except (GloveError, ValueError, TypeError, KeyError) as exc:
+            self._drain()
             return {"id": request_id, "ok": False, "error": _error(_error_type(exc), exc)}
         return {"id": request_id, "ok": True, "result": result, "state": self._state()}
+
+    def _drain(self) -> None:
+        driver = self._driver
+        if driver is not None:
+            driver._dispatch.drain()
 
     def _forward(self, event: object) -> None:
         owner = self._owner
         if owner is not None:
             owner.send({"event": P.event_to_json(event)})
 
-    def _state(self) -> dict[str, Any]:
-        d = self.driver
+    def _state(self) -> dict[str, Any] | None:
+        d = self._driver
+        if d is None:
+            return None
         fault = d.fault
         return {
             "limit_ma": d.limit_ma,
@@ -282,12 +346,13 @@ class GloveService:
             self._owner = client
         client.user, client.calibration, client.requested = limits.user, calibration, requested
         self._user_limits = limits
-        d = self.driver
-        d.blank()
-        d.set_intensity(0.0, "settings")
-        d.update_settings(clamp_settings(requested, limits, calibration))
-        if d.fault is not None:
-            d.rearm()  # a new client is an explicit request for stimulation (soft start)
+        try:
+            self._close_driver()  # the same client again: a fresh start
+            d = self._open_driver(clamp_settings(requested, limits, calibration))
+        except BaseException:
+            with self._owner_lock:
+                self._owner = None
+            raise
         intensity = args.get("intensity_ma")
         if intensity is not None:
             d.set_intensity(float(intensity))
@@ -300,10 +365,12 @@ class GloveService:
             "ceiling_ma": limits.clinician_ceiling_ma,
             "comfort_max_ma": limits.comfort_max_ma,
             "identity": {
-                "who_am_i": ident.who_am_i, "fw_major": ident.fw_major,
-                "fw_minor": ident.fw_minor, "electrodes": ident.electrodes,
+                "who_am_i": ident.who_am_i,
+                "fw_major": ident.fw_major,
+                "fw_minor": ident.fw_minor,
+                "electrodes": ident.electrodes,
                 "serial": ident.serial,
-            },  # fmt: skip
+            },
             "simulated": self.simulator is not None,
             "realtime": self.realtime,
             "pid": os.getpid(),
@@ -319,14 +386,17 @@ class GloveService:
 
         def warn(limit: str, left_s: float) -> None:
             log.info("usage: %s, %s limit in %.0f s", user, limit, left_s)
-            client.send({"event": P.event_to_json(UsageWarning(time.monotonic(), user, limit,
-                                                                left_s))})  # fmt: skip
+            client.send(
+                {"event": P.event_to_json(UsageWarning(time.monotonic(), user, limit, left_s))}
+            )
 
         def reached(limit: str) -> None:
-            log.warning("usage: %s reached the %s limit; stimulation ramped down and stopped",
-                        user, limit)  # fmt: skip
-            client.send({"event": P.event_to_json(UsageLimitReached(time.monotonic(), user,
-                                                                     limit))})  # fmt: skip
+            log.warning(
+                "usage: %s reached the %s limit; stimulation ramped down and stopped", user, limit
+            )
+            client.send(
+                {"event": P.event_to_json(UsageLimitReached(time.monotonic(), user, limit))}
+            )
             self._ramp_down_and_stop(f"{limit} time limit")
 
         self._usage = UsageWatch(limits, warn, reached)
@@ -379,7 +449,9 @@ class GloveService:
         return {"user": limits.user, "ceiling_ma": limits.clinician_ceiling_ma}
 
     def _emergency_stop(self, _c: _Client, args: dict[str, Any]) -> None:
-        self.driver.emergency_stop(str(args.get("source", "client")))
+        driver = self._driver
+        if driver is not None:  # else nothing is armed
+            driver.emergency_stop(str(args.get("source", "client")))
 
     def _rearm(self, _c: _Client, _a: dict[str, Any]) -> None:
         self._require_not_limited()
@@ -428,7 +500,7 @@ class GloveService:
     def _board(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
         """What the simulated board saw: heartbeat gaps while armed, watchdog trips."""
         sim = self._sim()
-        with sim._lock:  # noqa: SLF001 - a consistent copy
+        with sim._lock:
             gaps = list(sim.heartbeat_gaps_us)
         return {
             "max_heartbeat_gap_us": sim.max_heartbeat_gap_us,
@@ -438,8 +510,12 @@ class GloveService:
         }
 
     def _status(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
-        return {"pid": os.getpid(), "busy": self._owner is not None, "realtime": self.realtime,
-                "simulated": self.simulator is not None}  # fmt: skip
+        return {
+            "pid": os.getpid(),
+            "busy": self._owner is not None,
+            "realtime": self.realtime,
+            "simulated": self.simulator is not None,
+        }
 
     def _bye(self, client: _Client, _a: dict[str, Any]) -> None:
         self._release(client, "closed")
@@ -493,31 +569,25 @@ def open_service(
     use_realtime: bool = True,
     simulator: GloveSimulator | None = None,
 ) -> GloveService:
-    """Open the glove (bus N, else the simulator) with the device's default limits."""
+    """Open the bus (N, else the simulator) and check the glove answers; the driver is opened
+    for each client that takes the glove."""
     info = {"memory_locked": realtime.lock_memory() if use_realtime else False}
     sim = (simulator or GloveSimulator()) if bus_number is None else None
     bus: I2CBus = sim if sim is not None else open_bus(bus_number)  # type: ignore[arg-type]
-    limits = LimitStore(db_path)
-    setup_ok: list[bool] = []
-
-    def loop_setup() -> None:
-        setup_ok.append(realtime.realtime_thread() if use_realtime else False)
-
-    calibration = _stored_calibration(bus, calibration_dir)
-    start = clamp_settings(StimulationSettings(), limits.for_user(None))
-    driver = GloveDriver(bus, start, calibration=calibration, loop_setup=loop_setup)
     try:
-        driver.open()
+        calibration = _stored_calibration(bus, calibration_dir)
     except BaseException:
         bus.close()
         raise
-    driver.set_intensity(0.0, "settings")
-    deadline = time.monotonic() + 1.0
-    while not setup_ok and time.monotonic() < deadline:
-        time.sleep(0.005)
-    info["heartbeat_fifo"] = bool(setup_ok and setup_ok[0])
     return GloveService(
-        driver, socket_path, limits, simulator=sim, idle_exit_s=idle_exit_s, realtime_info=info
+        bus,
+        socket_path,
+        LimitStore(db_path),
+        simulator=sim,
+        calibration=calibration,
+        idle_exit_s=idle_exit_s,
+        use_realtime=use_realtime,
+        realtime_info=info,
     )
 
 
@@ -527,10 +597,9 @@ def _stored_calibration(bus: I2CBus, directory: str | Path | None) -> HvCalibrat
     from drivers.glove import registers as R
     from drivers.glove.link import BoardLink
 
-    try:
-        ident = R.parse_identity(BoardLink(bus, R.DEFAULT_ADDRESS).read(R.IDENTITY))
-    except GloveFault:
-        return None
+    ident = R.parse_identity(BoardLink(bus, R.DEFAULT_ADDRESS).read(R.IDENTITY))
+    if ident.who_am_i != R.WHO_AM_I_VALUE:
+        raise GloveNotFound(f"no Finger-Eye glove at 0x{R.DEFAULT_ADDRESS:02X}")
     path = Path(directory) / f"FE-{ident.serial:08X}.hv.json"
     if not path.exists():
         return None
@@ -559,6 +628,7 @@ def main(argv: list[str] | None = None) -> int:
         format="%(asctime)s glove-service[%(process)d] %(levelname)s %(message)s",
     )
     sys.setswitchinterval(0.001)  # the heartbeat thread gets the interpreter back quickly
+    threading.stack_size(512 * 1024)  # locked memory: small thread stacks
     try:
         service = open_service(
             args.socket,

@@ -9,7 +9,6 @@ Faults can be injected at given times for tests and demos.
 from __future__ import annotations
 
 import collections
-
 import errno
 import math
 import random
