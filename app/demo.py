@@ -73,8 +73,10 @@ def run_demo(
     settings: PresenterSettings,
     seconds: float | None = None,
     listeners: Sequence[Callable[[PresenterEvent], None]] = (),
+    stop: threading.Event | None = None,
 ) -> int:
-    """Present the words through the presenter until the page ends or ``seconds`` pass.
+    """Present the words through the presenter until the page ends, ``seconds`` pass or
+    ``stop`` is set (a prolonged-use limit).
 
     Returns how many words were presented.
     """
@@ -96,7 +98,7 @@ def run_demo(
     deadline = None if seconds is None else time.monotonic() + seconds
     with presenter:
         presenter.load_page(page)
-        while not ended.is_set():
+        while not ended.is_set() and not (stop is not None and stop.is_set()):
             remaining = None if deadline is None else deadline - time.monotonic()
             if remaining is not None and remaining <= 0:
                 break

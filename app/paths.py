@@ -55,3 +55,16 @@ def runtime_dir() -> Path:
         return _ensure(base / "run")
     xdg = os.environ.get("XDG_RUNTIME_DIR")
     return _ensure(Path(xdg) / APP_NAME if xdg else Path(f"/tmp/{APP_NAME}-{os.getuid()}"))
+
+
+def pin_key_path() -> Path:
+    """The device-held key that peppers the clinician PIN's hash: FINGEREYE_PIN_KEY, else
+    <home>/device/pin.key with FINGEREYE_HOME or --home (tests, development), else
+    /var/lib/finger-eye/pin.key (created by the installer, outside every reader's home)."""
+    env = os.environ.get("FINGEREYE_PIN_KEY")
+    if env:
+        return Path(env)
+    base = home()
+    if base:
+        return base / "device" / "pin.key"
+    return Path("/var/lib") / APP_NAME / "pin.key"

@@ -23,5 +23,10 @@ class CeilingExceeded(InvalidSetting):
     """A user-level change that would raise or pass a clinician's ceiling."""
 
 
+class ClinicianOnly(ProfileError):
+    """A change only a clinician may make (deleting a profile that carries clinician settings,
+    the device's default ceiling)."""
+
+
 class BadProfileFile(ProfileError):
     """A TOML profile file that cannot be read or does not describe a profile."""

@@ -23,10 +23,20 @@ from pathlib import Path
 from typing import Any
 
 from profiles.db import Migration, connect, migrate, transaction
-from profiles.errors import CeilingExceeded, ProfileExists, ProfileNotFound
-from profiles.model import CEILINGS, SETTINGS, Profile
+from profiles.errors import (
+    CeilingExceeded,
+    ClinicianOnly,
+    InvalidSetting,
+    ProfileExists,
+    ProfileNotFound,
+)
+from profiles.model import CEILINGS, HARDWARE_MAX_MA, SETTINGS, Profile
 
 COMPONENT = "profiles"
+# A new profile's clinician ceiling, and the glove's without a profile, until a clinician sets
+# the device's own (profile_state key DEVICE_CEILING_KEY).
+DEVICE_DEFAULT_CEILING_MA = Profile(name="default").max_intensity_ma
+DEVICE_CEILING_KEY = "device_ceiling_ma"
 
 _COLUMNS = ("name", *SETTINGS)
 
@@ -154,13 +164,73 @@ class ProfileStore:
 
     # changing
 
+    # the device's clinician defaults
+
+    def device_ceiling_ma(self) -> float:
+        """The device's default clinician ceiling: a new profile's, and the glove's without one."""
+        row = self.conn.execute(
+            "SELECT value FROM profile_state WHERE key = ?", (DEVICE_CEILING_KEY,)
+        ).fetchone()
+        if row is None:
+            return DEVICE_DEFAULT_CEILING_MA
+        try:
+            value = float(row[0])
+        except ValueError:
+            return 0.0  # unreadable: nothing flows until a clinician sets it again
+        return min(max(value, 0.0), HARDWARE_MAX_MA)
+
+    def set_device_ceiling_ma(self, ceiling_ma: float, role: Role = Role.USER) -> float:
+        """Set the device's default ceiling (a clinician's change, audited)."""
+        if role is not Role.CLINICIAN:
+            raise ClinicianOnly("only a clinician may set the device's default ceiling")
+        if not 0.0 <= ceiling_ma <= HARDWARE_MAX_MA:
+            raise InvalidSetting(f"device ceiling {ceiling_ma:g} mA is outside 0-10 mA")
+        with transaction(self.conn):
+            old = self.device_ceiling_ma()
+            self.conn.execute(
+                "INSERT INTO profile_state(key, value) VALUES (?, ?) "
+                "ON CONFLICT(key) DO UPDATE SET value = excluded.value",
+                (DEVICE_CEILING_KEY, repr(float(ceiling_ma))),
+            )
+            self._audit("(device)", "set", DEVICE_CEILING_KEY, old, float(ceiling_ma), role)
+        return float(ceiling_ma)
+
+    def new_profile(self, name: str) -> Profile:
+        """A new profile at the device's clinician defaults (its ceiling; comfort and intensity
+        lowered to fit under it)."""
+        ceiling = self.device_ceiling_ma()
+        base = Profile(name=name)
+        comfort = min(base.comfort_max_ma, ceiling)
+        return base.replace(
+            max_intensity_ma=ceiling,
+            comfort_max_ma=comfort,
+            intensity_ma=min(base.intensity_ma, comfort),
+            perception_threshold_ma=min(base.perception_threshold_ma, comfort),
+        )
+
+    def has_clinician_settings(self, name: str) -> bool:
+        """Whether a clinician changed this profile, or its ceilings differ from the device's
+        defaults (then deleting it needs the clinician)."""
+        profile = self.get(name)
+        reference = self.new_profile(profile.name)
+        if any(getattr(profile, c) != getattr(reference, c) for c in CEILINGS):
+            return True
+        row = self.conn.execute(
+            "SELECT 1 FROM profile_changes WHERE profile_name = ? COLLATE NOCASE AND role = ?"
+            " LIMIT 1",
+            (profile.name, Role.CLINICIAN.value),
+        ).fetchone()
+        return row is not None
+
+    # changing
+
     def create(self, profile: Profile, role: Role = Role.USER) -> Profile:
-        """Store a new profile. A user may not choose ceilings other than the defaults."""
+        """Store a new profile. A user may not choose ceilings other than the device's."""
         with transaction(self.conn):
             if self._row(profile.name) is not None:
                 raise ProfileExists(f"a profile named {profile.name!r} already exists")
             if role is not Role.CLINICIAN:
-                _refuse_ceiling_changes(Profile(name=profile.name), profile)
+                _refuse_ceiling_changes(self.new_profile(profile.name), profile)
             self._insert(profile)
             self._audit(profile.name, "create", None, None, profile.as_dict(), role)
         return profile
@@ -185,7 +255,7 @@ class ProfileStore:
             row = self._row(profile.name)
             if row is None:
                 if role is not Role.CLINICIAN:
-                    _refuse_ceiling_changes(Profile(name=profile.name), profile)
+                    _refuse_ceiling_changes(self.new_profile(profile.name), profile)
                 self._insert(profile)
                 self._audit(profile.name, "import", None, None, profile.as_dict(), role)
             else:
@@ -198,8 +268,15 @@ class ProfileStore:
         return profile
 
     def delete(self, name: str, role: Role = Role.USER) -> Profile:
+        """Delete a profile; one with clinician settings only by a clinician (or deleting and
+        creating it again would reset its ceilings)."""
         with transaction(self.conn):
             old = self.get(name)
+            if role is not Role.CLINICIAN and self.has_clinician_settings(old.name):
+                raise ClinicianOnly(
+                    f"profile {old.name} carries clinician settings: deleting it needs the"
+                    " clinician PIN"
+                )
             self.conn.execute("DELETE FROM profiles WHERE name = ? COLLATE NOCASE", (name,))
             if (self._state("active") or "").lower() == old.name.lower():
                 self.conn.execute("DELETE FROM profile_state WHERE key = 'active'")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 
 from app.commands.tui import add_interface_options, is_terminal, run_interface
 from app.errors import BadInput, ExitCode
@@ -53,7 +54,7 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     from app.demo import page_words, run_demo, sample_page_path, word_printer
     from app.presenter import PresenterSettings
     from app.sessions.adapters import logged_session
-    from app.sessions.live import glove_listener, presenter_listener
+    from app.sessions.live import glove_listener, presenter_listener, usage_speaker
     from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
     page = args.page or sample_page_path()
@@ -72,18 +73,21 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
         speech = EspeakSpeech(rate_wpm=settings.speech_rate_wpm)
         if getattr(getattr(speech, "player", None), "name", "") == "null":
             warn("No sound card found: speech goes to a silent sink.")
+    user = args.user or args.profile or "guest"
     try:
-        glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains
+        # the profile's settings and gains, within the user's limits (held by the glove service)
+        glove = open_glove(args.bus, args.profile, user=user)
     except BaseException:
         speech.close()
         raise
+    limit_reached = threading.Event()
+    glove.driver.add_listener(usage_speaker(speech, limit_reached.set))
     profile = {"reading_speed_wpm": args.wpm, "grade": args.grade, "page": str(page)}
     if args.profile:
         profile |= {"profile": args.profile, "electrode_gains": list(glove.driver.electrode_gains)}
     listeners = [] if args.json else [word_printer(sys.stdout)]
     try:
         # Every reading session goes to the session log, the demo's too.
-        user = args.user or args.profile or "guest"
         with logged_session(paths.database_path(), user, profile, mode, speech) as session:
             glove.driver.add_listener(glove_listener(session))
             presented = run_demo(
@@ -93,6 +97,7 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
                 settings,
                 args.seconds,
                 [*listeners, presenter_listener(session)],
+                stop=limit_reached,
             )
     finally:
         glove.close()  # every electrode at zero, whatever happened
@@ -104,6 +109,7 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
                 "words_on_page": len(words),
                 "words_presented": presented,
                 "glove": "simulated" if args.bus is None else f"i2c-{args.bus}",
+                "limit_reached": limit_reached.is_set(),
             }
         )
     return ExitCode.OK

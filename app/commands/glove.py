@@ -251,28 +251,22 @@ def glove_service_address(bus_number: int | None) -> ServiceAddress:
     )
 
 
-def stored_user(name: str | None) -> str | None:
-    """The stored profile's name (its limits apply in the glove service), None if not stored."""
-    if name is None:
-        return None
-    from profiles.store import ProfileStore
-
-    with ProfileStore.open(paths.database_path()) as store:
-        return store.get(name).name if store.exists(name) else None
-
-
 def open_glove(
     bus_number: int | None,
     profile: str | None = None,
     *,
+    user: str | None = None,
     settings: StimulationSettings | None = None,
     intensity_ma: float | None = None,
 ) -> GloveBraille:
     """The glove as a braille output, through the glove service (started on demand): the
     simulator unless a bus, with a stored profile's limits, intensity and electrode gains when
-    ``profile`` names one. The app's one way to the glove: the service clamps whatever is asked
-    to the profile's clinician ceiling and comfort maximum (no profile: the device's default
-    ceiling) and watches its prolonged-use limits."""
+    ``profile`` names one. The app's one way to the glove.
+
+    The service holds every request to the limits of ``user`` (else ``profile``): that
+    profile's clinician ceiling and comfort maximum (a user without a profile, or none: the
+    device's default ceiling) and that user's prolonged-use limits.
+    """
     if profile is not None:
         stim, profile_ma = profile_stimulation(profile)
         settings = settings or stim
@@ -282,7 +276,7 @@ def open_glove(
             bus_number,
             settings,
             service=glove_service_address(bus_number),
-            user=stored_user(profile),
+            user=user or profile,
             intensity_ma=intensity_ma,
         )
     except (SettingsError, UnknownUser) as exc:  # e.g. eight gains for a six-electrode glove

@@ -10,7 +10,7 @@ from app.errors import BadInput, ExitCode, UsageError
 from app.output import emit_json, say
 from profiles import toml_io
 from profiles.model import CEILINGS, SETTINGS, Profile, describe, parse_value
-from profiles.store import ProfileStore
+from profiles.store import ProfileStore, Role
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -39,7 +39,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     q = add("delete", "delete a profile (its change history is kept)")
     q.add_argument("name")
     q.add_argument("--yes", action="store_true", help="do not ask for confirmation")
+    q.add_argument(
+        "--pin-stdin", action="store_true",
+        help="read the clinician PIN from stdin (a profile with clinician settings needs it)",
+    )  # fmt: skip
     q.set_defaults(handler=run_delete)
+    q = add(
+        "device-ceiling",
+        "show or set (clinician PIN) the device's default clinician ceiling: a new profile's,"
+        " and the glove's without a profile",
+    )
+    q.add_argument("ceiling_ma", nargs="?", type=float, metavar="MA")
+    q.add_argument("--pin-stdin", action="store_true", help="read the clinician PIN from stdin")
+    q.set_defaults(handler=run_device_ceiling)
     q = add("export", "write a profile as TOML to FILE (or to standard output)")
     q.add_argument("name")
     q.add_argument("file", nargs="?")
@@ -108,8 +120,9 @@ def run_show(args: argparse.Namespace) -> ExitCode:
 
 def run_create(args: argparse.Namespace) -> ExitCode:
     changes = parse_assignments(args.settings)
-    profile = Profile(name=args.name).replace(**changes)
     with open_store() as store:
+        # a new profile starts at the device's clinician defaults
+        profile = store.new_profile(args.name).replace(**changes)
         store.create(profile)
         if store.active_name() is None:
             store.set_active(profile.name)
@@ -147,7 +160,11 @@ def run_delete(args: argparse.Namespace) -> ExitCode:
             if sys.stdin.readline().strip().lower() not in ("y", "yes"):
                 say("Kept.")
                 return ExitCode.OK
-        store.delete(profile.name)
+        role = Role.USER
+        if store.has_clinician_settings(profile.name):
+            _verify_clinician(args)
+            role = Role.CLINICIAN
+        store.delete(profile.name, role)
     if args.json:
         emit_json({"deleted": profile.name})
     else:
@@ -188,3 +205,30 @@ def run_import(args: argparse.Namespace) -> ExitCode:
 
 def _jsonable(d: dict[str, object]) -> dict[str, object]:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+
+def _verify_clinician(args: argparse.Namespace) -> None:
+    """The clinician PIN (``--pin-stdin``, else asked on the terminal), counted and audited."""
+    from app.commands.sessions import _read_secret
+    from app.sessions.access import ClinicianAccess
+    from app.sessions.schema import open_database
+
+    conn = open_database(paths.database_path())
+    try:
+        ClinicianAccess(conn).verify(_read_secret(args, "Clinician PIN: "))
+    finally:
+        conn.close()
+
+
+def run_device_ceiling(args: argparse.Namespace) -> ExitCode:
+    with open_store() as store:
+        if args.ceiling_ma is None:
+            ceiling = store.device_ceiling_ma()
+        else:
+            _verify_clinician(args)
+            ceiling = store.set_device_ceiling_ma(args.ceiling_ma, Role.CLINICIAN)
+    if args.json:
+        emit_json({"device_ceiling_ma": ceiling})
+    else:
+        say(f"device ceiling {ceiling:g} milliamps")
+    return ExitCode.OK

@@ -114,6 +114,17 @@ def _minutes(seconds: float) -> str:
     return f"{s} second" + ("s" if s != 1 else "")
 
 
+def warning_phrase(limit: str, left_s: float) -> str:
+    """What is said ahead of a limit ("session" or "daily")."""
+    which = "this session" if limit == "session" else "today"
+    return f"Reading time: {_minutes(left_s)} left {which}."
+
+
+def limit_reached_phrase(limit: str) -> str:
+    which = "Session" if limit == "session" else "Daily reading"
+    return f"{which} time limit reached. Stimulation is stopping now."
+
+
 @dataclass
 class UsageMonitor:
     """Watches one running session against the user's limits."""
@@ -173,8 +184,7 @@ class UsageMonitor:
         if left <= 0:
             notice = ev.LimitNotice(limit, 0.0, reached=True)
             self.stopped = notice
-            which = "Session" if limit == "session" else "Daily reading"
-            self.speech.speak(f"{which} time limit reached. Stimulation is stopping now.")
+            self.speech.speak(limit_reached_phrase(limit))
             self.record(notice)
             log.info("usage limit %s reached; stopping stimulation", limit)
             self.on_limit(notice)
@@ -184,8 +194,7 @@ class UsageMonitor:
                 # One warning per threshold; a later, nearer one supersedes the farther ones.
                 self._warned.update((limit, a) for a in self.limits.warn_before_s if a >= ahead)
                 notice = ev.LimitNotice(limit, left)
-                which = "this session" if limit == "session" else "today"
-                self.speech.speak(f"Reading time: {_minutes(left)} left {which}.")
+                self.speech.speak(warning_phrase(limit, left))
                 self.record(notice)
                 return notice
         return None

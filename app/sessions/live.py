@@ -9,6 +9,7 @@ from app.presenter import events as pe
 from app.sessions import events as ev
 from app.sessions.writer import SessionHandle
 from drivers.glove import events as ge
+from drivers.speech.base import SpeechOutput
 
 
 def glove_listener(session: SessionHandle) -> Callable[[object], None]:
@@ -36,6 +37,27 @@ def glove_listener(session: SessionHandle) -> Callable[[object], None]:
             session.record(ev.EmergencyStop(event.source))
         elif isinstance(event, ge.IntensityChanged):
             session.record(ev.IntensityChanged(event.target_ma))
+        elif isinstance(event, ge.UsageWarning):
+            session.record(ev.LimitNotice(event.limit, event.left_s))
+        elif isinstance(event, ge.UsageLimitReached):
+            session.record(ev.LimitNotice(event.limit, 0.0, reached=True))
+
+    return listen
+
+
+def usage_speaker(
+    speech: SpeechOutput, on_limit: Callable[[], None] = lambda: None
+) -> Callable[[object], None]:
+    """A glove listener that speaks the glove service's prolonged-use warnings and, at the
+    limit, says so and calls ``on_limit`` (the service has ramped the glove down already)."""
+    from app.sessions.limits import limit_reached_phrase, warning_phrase
+
+    def listen(event: object) -> None:
+        if isinstance(event, ge.UsageWarning):
+            speech.speak(warning_phrase(event.limit, event.left_s))
+        elif isinstance(event, ge.UsageLimitReached):
+            speech.speak(limit_reached_phrase(event.limit))
+            on_limit()
 
     return listen
 

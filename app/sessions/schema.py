@@ -119,6 +119,11 @@ MIGRATIONS: list[str] = [
         via TEXT NOT NULL
     )
     """,
+    # The clinician PIN's hash is peppered with the device-held key (NULL: an older, unpeppered
+    # hash, re-hashed with the key at its next correct entry).
+    """
+    ALTER TABLE clinician_pin ADD COLUMN pepper_id TEXT
+    """,
 ]
 
 

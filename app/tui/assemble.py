@@ -126,12 +126,12 @@ def default_seams(
     anything is opened.
     """
     from app import paths
+    from app.commands.glove import open_glove
     from app.presenter import PresenterSettings
     from app.tui.clinician import StoredPin
     from app.tui.live_session import DEFAULT_COMFORT_INTERVAL_S, SessionConfig
     from app.tui.presenter_backend import PresenterReadingBackend, glove_settings
     from app.tui.store_profiles import StoreProfiles
-    from drivers.braille_out.glove import GloveBraille
     from drivers.glove.settings import SettingsError, StimulationSettings
 
     db_path = paths.database_path()
@@ -166,8 +166,9 @@ def default_seams(
             voice_parts = prepare_voice()  # its recogniser loads in a process of its own
     speech = open_speech(speech_enabled, speech_log)
     try:
-        glove = GloveBraille.open(bus, stim)
-    except SettingsError as exc:  # e.g. eight electrode gains for a six-electrode glove
+        # through the glove service, which holds every request to the profile's limits
+        glove = open_glove(bus, name, user=user, settings=stim)
+    except BaseException:  # e.g. eight electrode gains for a six-electrode glove (BadInput)
         speech.close()
         if voice_parts is not None:
             source, recognizer = voice_parts
@@ -175,7 +176,7 @@ def default_seams(
             close = getattr(recognizer, "close", None)  # the child process, when there is one
             if close is not None:
                 close()
-        raise BadInput(f"profile {name}: {exc}") from None
+        raise
     braille: BrailleOutput = glove
     if braille_log:
         braille = TeeBraille(glove, RecordingBraille(braille_log))

@@ -107,7 +107,7 @@ class StoreProfiles:
                 return names[0]
             # A device without any profile: one with the model's safe defaults, stored so the
             # clinician can set its ceilings (the first profile becomes the active one).
-            self._store.create(Profile(name=DEFAULT_NAME))
+            self._store.create(self._store.new_profile(DEFAULT_NAME))
             if self._store.active_name() is None:
                 self._store.set_active(DEFAULT_NAME)
             return DEFAULT_NAME

@@ -21,13 +21,10 @@ from drivers.glove.errors import GloveError
 from drivers.glove.settings import OPAMP_LIMIT_MA, StimulationSettings
 from profiles.errors import ProfileNotFound
 from profiles.model import Profile
-from profiles.store import ProfileStore
+from profiles.store import DEVICE_DEFAULT_CEILING_MA, ProfileStore
 
 log = logging.getLogger(__name__)
 
-# A new profile's clinician ceiling, and the ceiling with no profile, until a clinician sets one.
-DEVICE_DEFAULT_CEILING_MA = Profile(name="default").max_intensity_ma
-DEVICE_CEILING_KEY = "device_ceiling_ma"
 DEFAULT_WARN_BEFORE_S = (300.0, 60.0)
 
 
@@ -70,47 +67,30 @@ class LimitStore:
         if self.db_path is None or not self.db_path.exists():
             return DEVICE_DEFAULT_CEILING_MA
         with ProfileStore.open(self.db_path) as store:
-            return device_ceiling_ma(store.conn)
+            return store.device_ceiling_ma()
 
     def for_user(self, user: str | None) -> UserLimits:
-        """The limits for ``user``; ``UnknownUser`` when there is no such profile."""
-        if user is None:
+        """The limits for ``user``: their profile's ceiling and comfort maximum, or without a
+        profile the device's default ceiling; their prolonged-use limits either way."""
+        if user is None or self.db_path is None or not self.db_path.exists():
             ceiling = self.device_ceiling_ma()
-            return UserLimits(None, ceiling, ceiling)
-        if self.db_path is None or not self.db_path.exists():
-            raise UnknownUser(f"no profile named {user!r} on this device")
+            return UserLimits(user, ceiling, ceiling)
         with ProfileStore.open(self.db_path) as store:
             try:
-                profile = store.get(user)
+                profile: Profile | None = store.get(user)
             except ProfileNotFound:
-                raise UnknownUser(f"no profile named {user!r} on this device") from None
-            session_s, daily_s, warn = _usage_limits(store.conn, profile.name)
-            profile_s = profile.max_session_minutes * 60.0
-            session_s = profile_s if session_s is None else min(session_s, profile_s)
+                profile = None
+            name = user if profile is None else profile.name
+            session_s, daily_s, warn = _usage_limits(store.conn, name)
+            if profile is None:
+                ceiling = comfort = store.device_ceiling_ma()
+            else:
+                ceiling, comfort = profile.max_intensity_ma, profile.comfort_max_ma
+                profile_s = profile.max_session_minutes * 60.0
+                session_s = profile_s if session_s is None else min(session_s, profile_s)
             return UserLimits(
-                profile.name,
-                profile.max_intensity_ma,
-                profile.comfort_max_ma,
-                session_s,
-                daily_s,
-                warn,
-                _used_today_s(store.conn, profile.name),
+                name, ceiling, comfort, session_s, daily_s, warn, _used_today_s(store.conn, name)
             )
-
-
-def device_ceiling_ma(conn: sqlite3.Connection) -> float:
-    """The device's default clinician ceiling (the store's, else the built-in default)."""
-    row = conn.execute(
-        "SELECT value FROM profile_state WHERE key = ?", (DEVICE_CEILING_KEY,)
-    ).fetchone()
-    if row is None:
-        return DEVICE_DEFAULT_CEILING_MA
-    try:
-        value = float(row[0])
-    except ValueError:
-        log.error("device ceiling %r is not a number; using the default", row[0])
-        return DEVICE_DEFAULT_CEILING_MA
-    return min(max(value, 0.0), OPAMP_LIMIT_MA)
 
 
 def _usage_limits(

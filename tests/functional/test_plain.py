@@ -18,7 +18,7 @@ from profiles.store import ProfileStore, Role
 from tests.cli_helpers import fingereye
 
 ROOT = Path(__file__).resolve().parents[2]
-PIN = "97531"
+PIN = "975310"
 
 
 def set_pin(home: Path, pin: str) -> None:

@@ -155,9 +155,9 @@ def test_limits_set_and_shown(home: Path) -> None:
 
 
 def test_changing_the_pin(home: Path) -> None:
-    r = fe("pin", "--pin-stdin", stdin=f"{PIN}\n2468\n", home=home)
+    r = fe("pin", "--pin-stdin", stdin=f"{PIN}\n246813\n", home=home)
     assert r.returncode == 0, r.stderr
-    assert fe("list", "--pin-stdin", stdin="2468\n", home=home).returncode == 0
+    assert fe("list", "--pin-stdin", stdin="246813\n", home=home).returncode == 0
     assert fe("list", "--pin-stdin", stdin=PIN + "\n", home=home).returncode == 2
 
 

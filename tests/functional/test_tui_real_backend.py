@@ -236,16 +236,16 @@ def test_stored_pin_tells_how_to_set_one_then_checks_the_hash(tmp_path: Path) ->
     result = check.verify("1234")
     assert not result.ok and "fingereye sessions pin" in result.message
     conn = open_database(db)
-    ClinicianAccess(conn).set_pin("24680")
+    ClinicianAccess(conn).set_pin("246801")
     conn.close()
     assert check.setup_message() is None
     assert check.verify("1111").message == "wrong PIN, 2 tries left"
-    assert check.verify("24680").ok
+    assert check.verify("246801").ok
     assert not check.verify("1111").ok
     assert not check.verify("2222").ok
     locked = check.verify("3333")
     assert not locked.ok and locked.message.startswith("locked")
-    assert not check.verify("24680").ok  # even the right PIN waits out the lockout
+    assert not check.verify("246801").ok  # even the right PIN waits out the lockout
 
 
 SIZE = (100, 40)
