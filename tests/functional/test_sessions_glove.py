@@ -81,6 +81,7 @@ def participant(monkeypatch: pytest.MonkeyPatch) -> Iterator[Participant]:
         bus_number: int | None = None,
         phase_width_us: int | None = None,
         pulse_rate_hz: float | None = None,
+        **_service: object,  # the glove service's address and user: here the driver in-process
     ) -> GloveStimulator:
         assert bus_number is None
         clock = ManualClock()

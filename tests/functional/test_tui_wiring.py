@@ -28,6 +28,7 @@ from app.voice import commands as vc
 from app.voice.listener import VoiceListener
 from drivers.audio_in import ArraySource, NullSource, quiet_room
 from drivers.glove import GloveDriver
+from drivers.glove.client import GloveClient
 from drivers.speech.base import RecordingSpeech
 from profiles.model import Profile
 from profiles.store import ProfileStore, Role
@@ -120,8 +121,8 @@ def test_profile_option_loads_presenter_speech_and_glove(home_db: Path) -> None:
             2.5,
         )
         driver = backend.driver
-        assert isinstance(driver, GloveDriver)
-        s = driver.settings
+        assert isinstance(driver, GloveClient)  # the glove service's, as every front end
+        s = driver.settings  # what the service applied within Ana's limits
         assert (s.profile_intensity_ma, s.clinician_ceiling_ma) == (2.5, 3.0)
         assert (s.phase_width_us, s.pulse_rate_hz) == (150, 200)
         presenter = backend.presenter.settings
