@@ -73,6 +73,10 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
         speech = EspeakSpeech(rate_wpm=settings.speech_rate_wpm)
         if getattr(getattr(speech, "player", None), "name", "") == "null":
             warn("No sound card found: speech goes to a silent sink.")
+    if getattr(args, "speech_log", None):
+        from app.tui.speech_log import LoggedSpeech
+
+        speech = LoggedSpeech(speech, args.speech_log)  # what was said, for tests
     user = args.user or args.profile or "guest"
     try:
         # the profile's settings and gains, within the user's limits (held by the glove service)
