@@ -463,6 +463,15 @@ def connect_glove(
     return client
 
 
+def observe_glove(address: ServiceAddress) -> GloveClient:
+    """A connection that does not take the glove: status, the simulated board's trace and
+    heartbeat gaps, the emergency stop (any client may stop the glove)."""
+    sock = _try_connect(address.socket_path)
+    if sock is None:
+        raise ServiceUnavailable(f"no glove service on {address.socket_path}")
+    return GloveClient(sock, address)
+
+
 def _try_connect(path: Path) -> socket.socket | None:
     sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:

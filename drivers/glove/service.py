@@ -36,8 +36,9 @@ from drivers.glove.errors import GloveError, GloveNotFound, StimulationStopped
 from drivers.glove.events import UsageLimitReached, UsageWarning
 from drivers.glove.hv_identification import HvCalibration
 from drivers.glove.settings import SettingsError, StimulationSettings
+from drivers.glove.sim_board import RemoteBus, board_summary, trace_summary
 from drivers.glove.simulator import GloveSimulator
-from drivers.glove.trace import MIN_RATE_HZ, render_trace, write_trace_csv
+from drivers.glove.trace import MIN_RATE_HZ
 from drivers.glove.usage import UsageWatch
 from drivers.glove.user_limits import LimitStore, UnknownUser, UserLimits, clamp_settings
 
@@ -102,6 +103,7 @@ class GloveService:
         self._clients = 0
         self._idle_since = time.monotonic()
         self._listener: socket.socket | None = None
+        self.released_at_s: list[float] = []  # when each client let go or was seen gone
 
     # ----------------------------------------------------------------- the driver
     @property
@@ -264,6 +266,7 @@ class GloveService:
                 return
             self._owner = None
             self._idle_since = time.monotonic()
+            self.released_at_s.append(self._idle_since)
             usage, self._usage = self._usage, None
         if usage is not None:
             usage.halt()
@@ -371,7 +374,7 @@ class GloveService:
                 "electrodes": ident.electrodes,
                 "serial": ident.serial,
             },
-            "simulated": self.simulator is not None,
+            "simulated": self.simulator is not None or isinstance(self.bus, RemoteBus),
             "realtime": self.realtime,
             "pid": os.getpid(),
         }
@@ -461,58 +464,45 @@ class GloveService:
         return self.driver.measure_impedances()
 
     def _inject(self, _c: _Client, args: dict[str, Any]) -> None:
-        sim = self._sim()
         duration = args.get("duration_s")
-        sim.inject(
+        call = (
             str(args["kind"]),
             float(args["at_s"]),
-            electrode=args.get("electrode"),
-            duration_s=None if duration is None else float(duration),
+            args.get("electrode"),
+            None if duration is None else float(duration),
         )
+        if isinstance(self.bus, RemoteBus):
+            self.bus.call("inject", *call)
+        else:
+            self._sim().inject(*call)
 
     def _trace(self, _c: _Client, args: dict[str, Any]) -> dict[str, Any]:
         """The simulator's own record of a window: peaks, and the CSV when ``path`` is given."""
-        sim = self._sim()
         realtime.ordinary_thread()
-        t0, t1 = float(args["t0_s"]), float(args["t1_s"])
-        rate = int(args.get("rate_hz", MIN_RATE_HZ))
-        origin = float(args.get("origin_s", t0))
-        by_electrode = [0.0] * sim.electrodes
-        max_v = 0.0
-        t = t0
-        while t < t1:  # in chunks: a long window never needs its whole trace in memory
-            trace = render_trace(sim, t, min(t1, t + 0.5), rate)
-            if trace.current_ma.size:
-                for k, e in enumerate(trace.electrodes):
-                    by_electrode[e] = max(by_electrode[e], float(abs(trace.current_ma[k]).max()))
-                max_v = max(max_v, float(abs(trace.voltage_v).max()))
-            t += 0.5
-        doc: dict[str, Any] = {
-            "rate_hz": rate,
-            "max_abs_current_ma": max(by_electrode),
-            "max_abs_current_ma_by_electrode": by_electrode,
-            "max_abs_voltage_v": max_v,
-        }
-        if args.get("path"):
-            doc["rows"] = write_trace_csv(sim, str(args["path"]), t0, t1, rate, origin_s=origin)
-        return doc
+        call = (
+            float(args["t0_s"]),
+            float(args["t1_s"]),
+            int(args.get("rate_hz", MIN_RATE_HZ)),
+            None if not args.get("path") else str(args["path"]),
+            float(args.get("origin_s", args["t0_s"])),
+        )
+        if isinstance(self.bus, RemoteBus):
+            doc: dict[str, Any] = self.bus.call("trace", *call)
+            return doc
+        return trace_summary(self._sim(), *call)
 
     def _board(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
-        """What the simulated board saw: heartbeat gaps while armed, watchdog trips."""
-        sim = self._sim()
-        with sim._lock:
-            gaps = list(sim.heartbeat_gaps_us)
-        return {
-            "max_heartbeat_gap_us": sim.max_heartbeat_gap_us,
-            "heartbeat_gaps_us": gaps,
-            "watchdog_trips": sim.watchdog_trips,
-            "now_s": sim.now_s(),
-        }
+        """What the simulated board saw: heartbeat gaps (while armed), watchdog trips."""
+        if isinstance(self.bus, RemoteBus):
+            doc: dict[str, Any] = self.bus.call("board")
+            return doc
+        return board_summary(self._sim())
 
     def _status(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
         return {
             "pid": os.getpid(),
             "busy": self._owner is not None,
+            "released_at_s": self.released_at_s[-10:],
             "realtime": self.realtime,
             "simulated": self.simulator is not None,
         }
@@ -568,12 +558,19 @@ def open_service(
     idle_exit_s: float | None = None,
     use_realtime: bool = True,
     simulator: GloveSimulator | None = None,
+    sim_board: str | Path | None = None,
 ) -> GloveService:
-    """Open the bus (N, else the simulator) and check the glove answers; the driver is opened
-    for each client that takes the glove."""
+    """Open the bus (N, else the simulator, in here or the ``sim_board`` process) and check the
+    glove answers; the driver is opened for each client that takes the glove."""
     info = {"memory_locked": realtime.lock_memory() if use_realtime else False}
-    sim = (simulator or GloveSimulator()) if bus_number is None else None
-    bus: I2CBus = sim if sim is not None else open_bus(bus_number)  # type: ignore[arg-type]
+    sim = (simulator or GloveSimulator()) if bus_number is None and not sim_board else None
+    bus: I2CBus
+    if sim_board:
+        bus = RemoteBus(sim_board)
+    elif sim is not None:
+        bus = sim
+    else:
+        bus = open_bus(bus_number)  # type: ignore[arg-type]
     try:
         calibration = _stored_calibration(bus, calibration_dir)
     except BaseException:
@@ -616,6 +613,9 @@ def main(argv: list[str] | None = None) -> int:
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument("--sim", action="store_true", help="the board simulator")
     where.add_argument("--bus", type=int, metavar="N", help="I2C bus N")
+    where.add_argument(
+        "--sim-board", metavar="PATH", help="the board simulator in its own process (sim_board)"
+    )
     p.add_argument("--db", help="the profile database (users' limits)")
     p.add_argument("--calibration-dir", help="stored HV calibrations (FE-XXXXXXXX.hv.json)")
     p.add_argument("--idle-exit-s", type=float, help="exit after this long without a client")
@@ -632,7 +632,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         service = open_service(
             args.socket,
-            bus_number=None if args.sim else args.bus,
+            bus_number=None if args.sim or args.sim_board else args.bus,
+            sim_board=args.sim_board,
             db_path=args.db,
             calibration_dir=args.calibration_dir,
             idle_exit_s=args.idle_exit_s,
