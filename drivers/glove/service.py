@@ -36,7 +36,7 @@ from drivers.glove.errors import GloveError, GloveNotFound, StimulationStopped
 from drivers.glove.events import UsageLimitReached, UsageWarning
 from drivers.glove.hv_identification import HvCalibration
 from drivers.glove.settings import SettingsError, StimulationSettings
-from drivers.glove.sim_board import RemoteBus, board_summary, trace_summary
+from drivers.glove.sim_board import RemoteBus, board_summary, pulse_starts, trace_summary
 from drivers.glove.simulator import GloveSimulator
 from drivers.glove.trace import MIN_RATE_HZ
 from drivers.glove.usage import UsageWatch
@@ -491,6 +491,14 @@ class GloveService:
             return doc
         return trace_summary(self._sim(), *call)
 
+    def _pulses(self, _c: _Client, args: dict[str, Any]) -> list[float]:
+        """When each pulse of a window began, on the simulated board's own schedule."""
+        call = (float(args["t0_s"]), float(args["t1_s"]))
+        if isinstance(self.bus, RemoteBus):
+            starts: list[float] = self.bus.call("pulse_starts", *call)
+            return starts
+        return pulse_starts(self._sim(), *call)
+
     def _board(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
         """What the simulated board saw: heartbeat gaps (while armed), watchdog trips."""
         if isinstance(self.bus, RemoteBus):
@@ -530,11 +538,12 @@ _OPS: dict[str, Callable[[GloveService, _Client, dict[str, Any]], Any]] = {
     "inject": GloveService._inject,
     "trace": GloveService._trace,
     "board": GloveService._board,
+    "pulses": GloveService._pulses,
     "status": GloveService._status,
     "bye": GloveService._bye,
 }
 # Anyone may stop the glove or ask how it is; the rest needs the glove (hello).
-_ANY_CLIENT = frozenset({"emergency_stop", "status", "board", "trace"})
+_ANY_CLIENT = frozenset({"emergency_stop", "status", "board", "trace", "pulses"})
 
 
 def _error_type(exc: BaseException) -> str:

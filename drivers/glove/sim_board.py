@@ -69,6 +69,11 @@ def trace_summary(
     return doc
 
 
+def pulse_starts(sim: GloveSimulator, t0_s: float, t1_s: float) -> list[float]:
+    """When each pulse in [t0_s, t1_s) began (seconds, the monotonic clock)."""
+    return [r.start_us / 1e6 for r in sim.pulse_records(t0_s, t1_s)]
+
+
 def board_summary(sim: GloveSimulator) -> dict[str, Any]:
     """What the board saw: each heartbeat gap while armed, watchdog trips, its clock."""
     with sim._lock:  # a consistent copy
@@ -172,6 +177,8 @@ class BoardServer:
                 return {"r": getattr(self.sim, method)(*args)}
             if method == "trace":
                 return {"r": trace_summary(self.sim, *args)}
+            if method == "pulse_starts":
+                return {"r": pulse_starts(self.sim, *args)}
             if method == "board":
                 return {"r": board_summary(self.sim)}
             if method == "inject":

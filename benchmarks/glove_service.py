@@ -1,0 +1,296 @@
+"""The glove service's targets (issue 13), measured on the simulated board's own record.
+
+    python -m benchmarks.glove_service heartbeat [--minutes M] [--hogs N]
+    python -m benchmarks.glove_service latency [--cells N]
+    python -m benchmarks.glove_service kills [--runs N]
+
+* heartbeat: the whole headless demo reads (``fingereye demo --headless``, through the glove
+  service it starts) for M minutes while N Python busy loops (default: one per core) load the
+  machine; the board simulator inside the service records every gap between heartbeats while
+  armed. Reports max, p99.9, p99, median and the watchdog's trips.
+* latency: a client asks for a cell over the socket -> the first pulse of it on the board's
+  schedule (the service's own simulator), N cells at 10 per second.
+* kills: a client SIGKILLed mid-cell (the last current after the service saw the close, and the
+  largest current after the kill against the one before) and the service SIGKILLed (the board,
+  in a process of its own, is disarmed by its watchdog: time from the kill, last current after).
+Prints one JSON document.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+from typing import Any
+
+from drivers.glove.client import ServiceAddress, connect_glove, observe_glove, socket_path_for
+from drivers.glove.settings import StimulationSettings
+from drivers.glove.sim_board import RemoteBus
+
+ROOT = Path(__file__).resolve().parents[1]
+HOG = "while True:\n    pass\n"
+ALL_DOTS = 0b111111
+
+
+def _quantile(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * (len(ordered) - 1) + 0.5))]
+
+
+def _loadavg() -> str:
+    return Path("/proc/loadavg").read_text().strip()
+
+
+def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
+    home = Path(tempfile.mkdtemp(prefix="fe-hb-"))
+    env = dict(os.environ, FINGEREYE_HOME=str(home), FINGEREYE_GLOVE_IDLE_EXIT_S="120")
+    env.setdefault("OMP_THREAD_LIMIT", "1")
+    hog_procs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(hogs)]
+    load_before = _loadavg()
+    try:
+        time.sleep(2.0)
+        demo = subprocess.run(
+            [sys.executable, "-m", "app", "demo", "--headless", "--no-speech", "--json",
+             "--seconds", str(minutes * 60), "--wpm", "120"],
+            capture_output=True, text=True, env=env, cwd=ROOT, timeout=minutes * 60 + 300,
+        )  # fmt: skip
+        load_during = _loadavg()
+    finally:
+        for p in hog_procs:
+            p.kill()
+    if demo.returncode != 0:
+        return {"error": demo.stderr.strip()[-500:]}
+    run_dir = home / "run"
+    address = ServiceAddress(socket_path_for(run_dir, None), spawn=False)
+    with observe_glove(address) as observer:
+        board = observer.board()
+        status = observer.request("status")
+    gaps_ms = [g / 1000 for g in board["heartbeat_gaps_us"]]
+    steady = gaps_ms[5:]  # the first gaps after arming include the open's impedance probe
+    return {
+        "minutes": minutes,
+        "cpu_hogs": hogs,
+        "demo": json.loads(demo.stdout),
+        "heartbeats": len(gaps_ms),
+        "max_gap_ms": round(max(gaps_ms), 3),
+        "p999_gap_ms": round(_quantile(gaps_ms, 0.999), 3),
+        "p99_gap_ms": round(_quantile(gaps_ms, 0.99), 3),
+        "median_gap_ms": round(statistics.median(gaps_ms), 3),
+        "max_gap_after_first_5_ms": round(max(steady), 3) if steady else None,
+        "gaps_over_20_ms": sum(g > 20 for g in gaps_ms),
+        "watchdog_trips": board["watchdog_trips"],
+        "realtime": status["realtime"],
+        "loadavg_before": load_before,
+        "loadavg_end": load_during,
+        "targets": {"max_gap_ms": 20, "p999_gap_ms": 10, "watchdog_trips": 0},
+    }
+
+
+def latency(cells: int) -> dict[str, Any]:
+    run_dir = Path(tempfile.mkdtemp(prefix="fe-lat-"))
+    address = ServiceAddress(socket_path_for(run_dir, None), idle_exit_s=5.0)
+    glove = connect_glove(address, settings=StimulationSettings(profile_intensity_ma=2.0))
+    latencies_ms: list[float] = []
+    call_ms: list[float] = []
+    cell_s = 0.1
+    try:
+        glove.set_intensity(2.0)
+        time.sleep(0.6)  # past the soft start
+        for k in range(cells):
+            cell = 1 + k % 63
+            t_request = time.monotonic()
+            glove.present_cell(cell, cell_s)
+            call_ms.append((time.monotonic() - t_request) * 1000)
+            time.sleep(cell_s)
+            starts = [
+                t
+                for t in glove.request("pulses", t0_s=t_request, t1_s=t_request + cell_s)
+                if t >= t_request
+            ]
+            if starts:
+                latencies_ms.append((min(starts) - t_request) * 1000)
+    finally:
+        glove.close()
+    return {
+        "cells": cells,
+        "cells_with_a_pulse": len(latencies_ms),
+        "median_ms": round(statistics.median(latencies_ms), 3),
+        "p95_ms": round(_quantile(latencies_ms, 0.95), 3),
+        "max_ms": round(max(latencies_ms), 3),
+        "present_cell_round_trip_median_ms": round(statistics.median(call_ms), 3),
+        "loadavg": _loadavg(),
+        "target_median_ms": 5.0,
+    }
+
+
+def _client_kill(work: Path) -> dict[str, float]:
+    address = ServiceAddress(socket_path_for(work / "run", None), idle_exit_s=5.0)
+    child = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent(f"""
+            import time
+            from pathlib import Path
+            from drivers.glove.client import ServiceAddress, connect_glove
+            from drivers.glove.settings import StimulationSettings
+            a = ServiceAddress(Path({str(address.socket_path)!r}), idle_exit_s=5.0)
+            g = connect_glove(a, settings=StimulationSettings(profile_intensity_ma=3.0),
+                              intensity_ma=3.0)
+            g.present_cell({ALL_DOTS})
+            time.sleep(1.0)
+            print("stimulating", flush=True)
+            time.sleep(60)
+        """)],
+        stdout=subprocess.PIPE, text=True, cwd=ROOT,
+    )  # fmt: skip
+    try:
+        assert child.stdout is not None and child.stdout.readline().strip() == "stimulating"
+        t_kill = time.monotonic()
+        child.send_signal(signal.SIGKILL)
+        child.wait(10)
+    finally:
+        child.kill()
+    with observe_glove(address) as observer:
+        end = time.monotonic() + 10
+        while observer.request("status")["busy"] and time.monotonic() < end:
+            time.sleep(0.01)
+        released = observer.request("status")["released_at_s"][-1]
+        csv_path = work / "client.csv"
+        t0 = t_kill - 0.5
+        observer.trace(t0, released + 0.3, 100_000, path=csv_path, origin_s=t0)
+    before, after = _split(csv_path, t0, t_kill)
+    last = max((t for t, _i in after), default=released)
+    return {
+        "service_saw_close_after_kill_ms": (released - t_kill) * 1000,
+        "last_current_after_close_ms": (last - released) * 1000,
+        "max_ma_before_kill": max(before),
+        "max_ma_after_kill": max((i for _t, i in after), default=0.0),
+    }
+
+
+def _service_kill(work: Path) -> dict[str, float]:
+    board_path = work / "board.sock"
+    board = subprocess.Popen(
+        [sys.executable, "-m", "drivers.glove.sim_board", "--socket", str(board_path)],
+        stdout=subprocess.PIPE, text=True, cwd=ROOT,
+    )  # fmt: skip
+    service = None
+    try:
+        assert board.stdout is not None and board.stdout.readline().strip() == "ready"
+        sock = socket_path_for(work / "srun", None)
+        service = subprocess.Popen(
+            [sys.executable, "-m", "drivers.glove.service", "--socket", str(sock),
+             "--sim-board", str(board_path)],
+            cwd=ROOT, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        end = time.monotonic() + 20
+        while not sock.exists() and time.monotonic() < end:
+            time.sleep(0.02)
+        glove = connect_glove(
+            ServiceAddress(sock, spawn=False),
+            settings=StimulationSettings(profile_intensity_ma=3.0),
+            intensity_ma=3.0,
+        )
+        glove.present_cell(ALL_DOTS)
+        time.sleep(1.0)
+        t_kill = time.monotonic()
+        service.send_signal(signal.SIGKILL)
+        service.wait(10)
+        time.sleep(0.4)
+        bus = RemoteBus(board_path)
+        seen = bus.call("board")
+        t0 = t_kill - 0.5
+        csv_path = work / "service.csv"
+        bus.call("trace", t0, t_kill + 0.4, 100_000, str(csv_path), t0)
+        bus.close()
+        glove.close()
+    finally:
+        if service is not None:
+            service.kill()
+        board.kill()
+    _before, after = _split(csv_path, t0, t_kill)
+    last = max((t for t, _i in after), default=t_kill)
+    return {
+        "watchdog_after_kill_ms": (seen["fault_time_s"] - t_kill) * 1000,
+        "last_current_after_kill_ms": (last - t_kill) * 1000,
+        "last_current_after_watchdog_ms": (last - seen["fault_time_s"]) * 1000,
+        "watchdog_trips": seen["watchdog_trips"],
+    }
+
+
+def _split(path: Path, t0: float, t_kill: float) -> tuple[list[float], list[tuple[float, float]]]:
+    import csv
+
+    before: list[float] = []
+    after: list[tuple[float, float]] = []
+    with path.open() as f:
+        for r in csv.DictReader(f):
+            t, i = t0 + float(r["t_s"]), abs(float(r["current_ma"]))
+            if not i:
+                continue
+            if t < t_kill:
+                before.append(i)
+            else:
+                after.append((t, i))
+    return before, after
+
+
+def kills(runs: int) -> dict[str, Any]:
+    clients, services = [], []
+    for _ in range(runs):
+        clients.append(_client_kill(Path(tempfile.mkdtemp(prefix="fe-kc-"))))
+        services.append(_service_kill(Path(tempfile.mkdtemp(prefix="fe-ks-"))))
+
+    def worst(rows: list[dict[str, float]], key: str) -> float:
+        return round(max(r[key] for r in rows), 3)
+
+    return {
+        "runs": runs,
+        "client_kill": {
+            "last_current_after_close_ms_max": worst(clients, "last_current_after_close_ms"),
+            "service_saw_close_after_kill_ms_max": worst(
+                clients, "service_saw_close_after_kill_ms"
+            ),
+            "stepped_up": any(r["max_ma_after_kill"] > r["max_ma_before_kill"] for r in clients),
+            "target": "zero within one pulse period (2.857 ms at 350 Hz), never a step up",
+        },
+        "service_kill": {
+            "watchdog_after_kill_ms_max": worst(services, "watchdog_after_kill_ms"),
+            "last_current_after_kill_ms_max": worst(services, "last_current_after_kill_ms"),
+            "last_current_after_watchdog_ms_max": worst(services, "last_current_after_watchdog_ms"),
+            "target": "zero within 100 ms + one pulse period of the kill",
+        },
+        "loadavg": _loadavg(),
+    }
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    p = argparse.ArgumentParser(prog="python -m benchmarks.glove_service")
+    sub = p.add_subparsers(dest="what", required=True)
+    h = sub.add_parser("heartbeat")
+    h.add_argument("--minutes", type=float, default=10.0)
+    h.add_argument("--hogs", type=int, default=os.cpu_count() or 2)
+    lat = sub.add_parser("latency")
+    lat.add_argument("--cells", type=int, default=200)
+    k = sub.add_parser("kills")
+    k.add_argument("--runs", type=int, default=5)
+    args = p.parse_args(argv)
+    started = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
+    if args.what == "heartbeat":
+        doc = heartbeat(args.minutes, args.hogs)
+    elif args.what == "latency":
+        doc = latency(args.cells)
+    else:
+        doc = kills(args.runs)
+    doc["started"] = started
+    return doc
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(), indent=2))
