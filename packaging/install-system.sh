@@ -20,6 +20,30 @@ $SUDO usermod -a -G fingereye,audio,video,i2c "$(id -un)" 2>/dev/null \
 $SUDO install -m 0644 "$here/packaging/udev/60-finger-eye.rules" /etc/udev/rules.d/
 $SUDO udevadm control --reload-rules 2>/dev/null || true
 
+# The glove service (its own process, real-time heartbeat) as a system unit for this user.
+user=$(id -un)
+data=$("$target/venv/bin/python" -c 'from app import paths; print(paths.data_dir())')
+$SUDO install -d -m 0755 /etc/finger-eye
+printf 'FINGEREYE_PYTHON=%s\nFINGEREYE_GLOVE_BUS=1\nFINGEREYE_DB=%s\nFINGEREYE_CALIBRATIONS=%s\n' \
+  "$target/venv/bin/python" "$data/fingereye.sqlite3" "$data/glove" \
+  | $SUDO tee "/etc/finger-eye/glove-$user.env" >/dev/null
+$SUDO install -m 0644 "$here/packaging/udev/61-finger-eye-glove.rules" /etc/udev/rules.d/
+$SUDO install -m 0644 "$here/packaging/systemd/finger-eye-glove@.service" /etc/systemd/system/
+$SUDO systemctl daemon-reload 2>/dev/null || true
+$SUDO systemctl enable "finger-eye-glove@$user.service" 2>/dev/null || true
+
+# The clinician PIN is set once, now, by whoever installs the device (it also creates the
+# device-held key that peppers its hash); afterwards it changes only with the current PIN.
+# Provisioning scripts: FINGEREYE_PIN=123456 bash packaging/install-system.sh
+# The key lives outside the reader's home (so a copy of the home or the database lacks it).
+$SUDO install -d -m 0700 -o "$user" /var/lib/finger-eye
+if [ -n "${FINGEREYE_PIN:-}" ]; then
+  printf '%s\n' "$FINGEREYE_PIN" | "$target/venv/bin/fingereye" sessions pin --pin-stdin
+else
+  echo "Set the clinician PIN (6 digits or more) now:"
+  "$target/venv/bin/fingereye" sessions pin
+fi
+
 mkdir -p "$HOME/.config/systemd/user"
 install -m 0644 "$here/packaging/systemd/finger-eye.service" "$HOME/.config/systemd/user/"
 echo "Installed. Check with: $target/venv/bin/fingereye doctor"

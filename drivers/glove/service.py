@@ -103,6 +103,7 @@ class GloveService:
         self._clients = 0
         self._idle_since = time.monotonic()
         self._listener: socket.socket | None = None
+        self.socket_mode = 0o600  # or 0o660 with a group for the device's users (systemd unit)
         self.released_at_s: list[float] = []  # when each client let go or was seen gone
 
     # ----------------------------------------------------------------- the driver
@@ -159,7 +160,7 @@ class GloveService:
             sock.bind(str(self.socket_path))
         finally:
             os.umask(old)
-        os.chmod(self.socket_path, 0o600)
+        os.chmod(self.socket_path, self.socket_mode)
         sock.listen(8)
         sock.settimeout(0.5)
         self._listener = sock
@@ -630,6 +631,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--idle-exit-s", type=float, help="exit after this long without a client")
     p.add_argument("--no-realtime", action="store_true", help="no SCHED_FIFO, no mlockall")
     p.add_argument("--log", help="log file (default: stderr)")
+    p.add_argument(
+        "--socket-mode", type=lambda v: int(v, 8), default=0o600,
+        help="the socket's permissions (0600; 0660 lets the process's group in)",
+    )  # fmt: skip
     args = p.parse_args(argv)
     logging.basicConfig(
         filename=args.log,
@@ -648,6 +653,9 @@ def main(argv: list[str] | None = None) -> int:
             idle_exit_s=args.idle_exit_s,
             use_realtime=not args.no_realtime,
         )
+        if args.socket_mode & ~0o660:
+            raise SystemExit("--socket-mode allows at most 0660")
+        service.socket_mode = args.socket_mode
         service.listen()
     except GloveBusy as exc:
         log.info("%s", exc)
