@@ -27,7 +27,6 @@ from app.tui.voice_process import ProcessRecognizer
 from app.voice import commands as vc
 from app.voice.listener import VoiceListener
 from drivers.audio_in import ArraySource, NullSource, quiet_room
-from drivers.glove import GloveDriver
 from drivers.glove.client import GloveClient
 from drivers.speech.base import RecordingSpeech
 from profiles.model import Profile

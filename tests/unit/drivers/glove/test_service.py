@@ -4,6 +4,7 @@ the simulated board's own trace; the socket's permissions; the protocol's versio
 from __future__ import annotations
 
 import csv
+import json
 import os
 import signal
 import socket
@@ -190,3 +191,24 @@ def test_the_service_clamps_what_a_client_asks_to_the_device_ceiling(
         assert 3.9 <= seen["max_abs_current_ma"] <= 4.0 + 1e-6
     finally:
         glove.close()
+
+
+def test_every_event_crosses_the_socket_unchanged() -> None:
+    from drivers.glove import events as ge
+
+    events = [
+        ge.CellPresented(1.0, 3, 3, 0.5, 2.0),
+        ge.IntensityChanged(1.0, 9.0, 4.0, 4.0, "request"),
+        ge.FaultEvent(1.0, ge.FaultKind.SHORT, 2, "sensed 150 ohm"),
+        ge.EmergencyStop(1.0, "voice"),
+        ge.Rearmed(1.0),
+        ge.TelemetrySecond(1.0, (ge.ElectrodeSecond(0, 30, 2.0, 2.1, 40.0, 41.0, 20.0),)),
+        ge.UsageWarning(1.0, "lim", "session", 60.0),
+        ge.UsageLimitReached(1.0, "lim", "daily"),
+    ]
+    for event in events:
+        line = P.encode({"event": P.event_to_json(event)})
+        again = P.event_from_json(json.loads(line)["event"])
+        assert again == event
+    settings = StimulationSettings(electrode_gains=(1, 0.5, 0, 1, 1, 1))
+    assert P.settings_from_json(P.settings_to_json(settings)) == settings
