@@ -55,30 +55,38 @@ def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
     env.setdefault("OMP_THREAD_LIMIT", "1")
     hog_procs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(hogs)]
     load_before = _loadavg()
+    runs: list[dict[str, Any]] = []
+    end = time.monotonic() + minutes * 60
     try:
         time.sleep(2.0)
-        demo = subprocess.run(
-            [sys.executable, "-m", "app", "demo", "--headless", "--no-speech", "--json",
-             "--seconds", str(minutes * 60), "--wpm", "120"],
-            capture_output=True, text=True, env=env, cwd=ROOT, timeout=minutes * 60 + 300,
-        )  # fmt: skip
+        # The demo reads its page (a minute or two at 30 wpm) again and again until the time is
+        # up: every run is a client of the same service, whose board keeps every gap.
+        while (left := end - time.monotonic()) > 1.0:
+            demo = subprocess.run(
+                [sys.executable, "-m", "app", "demo", "--headless", "--no-speech", "--json",
+                 "--seconds", f"{left:.1f}", "--wpm", "30"],
+                capture_output=True, text=True, env=env, cwd=ROOT, timeout=left + 300,
+            )  # fmt: skip
+            if demo.returncode != 0:
+                return {"error": demo.stderr.strip()[-500:], "runs": runs}
+            runs.append(json.loads(demo.stdout))
         load_during = _loadavg()
     finally:
         for p in hog_procs:
             p.kill()
-    if demo.returncode != 0:
-        return {"error": demo.stderr.strip()[-500:]}
     run_dir = home / "run"
     address = ServiceAddress(socket_path_for(run_dir, None), spawn=False)
     with observe_glove(address) as observer:
         board = observer.board()
         status = observer.request("status")
     gaps_ms = [g / 1000 for g in board["heartbeat_gaps_us"]]
-    steady = gaps_ms[5:]  # the first gaps after arming include the open's impedance probe
+    # each run's first gap after arming includes the open's impedance probe
+    steady = gaps_ms[5:]
     return {
         "minutes": minutes,
         "cpu_hogs": hogs,
-        "demo": json.loads(demo.stdout),
+        "demo_runs": len(runs),
+        "words_presented": sum(r["words_presented"] for r in runs),
         "heartbeats": len(gaps_ms),
         "max_gap_ms": round(max(gaps_ms), 3),
         "p999_gap_ms": round(_quantile(gaps_ms, 0.999), 3),

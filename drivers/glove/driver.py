@@ -72,6 +72,7 @@ class GloveDriver:
         background: bool = True,
         identify_hv_on_open: bool = True,
         loop_setup: Callable[[], object] | None = None,
+        heartbeat_s: float = HEARTBEAT_S,
     ) -> None:
         self.link = BoardLink(bus, address)
         self.settings = settings or StimulationSettings()
@@ -81,6 +82,12 @@ class GloveDriver:
         self._identify_on_open = identify_hv_on_open
         # run first on the heartbeat thread (the glove service puts it on SCHED_FIFO)
         self._loop_setup = loop_setup
+        # The watchdog is written every heartbeat_s; sensing, regulation, the ramp and telemetry
+        # run every HEARTBEAT_S (the glove service beats every 5 ms, regulating every 20 ms).
+        if not 0.001 <= heartbeat_s <= HEARTBEAT_S:
+            raise ValueError(f"heartbeat period {heartbeat_s} s must be 1-20 ms")
+        self.heartbeat_s = heartbeat_s
+        self._service_every = max(1, round(HEARTBEAT_S / heartbeat_s))
         self._map = electrode_map
         self.identity: R.Identity | None = None
         self._lock = threading.RLock()
@@ -494,13 +501,40 @@ class GloveDriver:
                 self._loop_setup()
             except Exception:
                 log.exception("glove heartbeat setup failed; running without it")
-        while not self._closing.wait(HEARTBEAT_S):
+        period = self.heartbeat_s
+        tick = 0
+        next_s = self.clock.now() + period
+        # On a schedule of deadlines, not "period after the last one": the gaps the board sees
+        # stay at the period instead of the period plus each beat's own time.
+        while not self._closing.wait(max(0.0, next_s - self.clock.now())):
+            tick += 1
             try:
-                self.service()
+                if tick % self._service_every == 0:
+                    self.service()
+                else:
+                    self._beat()
             except Exception as exc:  # never let the safety loop die silently
                 log.exception("glove service loop failed")
                 with self._lock:
                     self._latch(FaultKind.INTERNAL, None, f"driver error: {exc}")
+            next_s += period
+            now = self.clock.now()
+            if next_s < now - period:  # stalled (a suspended machine): no burst to catch up
+                next_s = now
+
+    def _beat(self) -> None:
+        """The watchdog heartbeat alone, between two full services."""
+        try:
+            with self._lock:
+                if not self._armed or self._latched is not None or self._stop_flag.is_set():
+                    return
+                self._heartbeat = (self._heartbeat + 1) & 0xFF
+                try:
+                    self.link.write(R.HEARTBEAT, self._heartbeat)
+                except GloveFault as exc:
+                    self._latch(FaultKind(exc.kind), None, str(exc))
+        finally:
+            self._dispatch_now()
 
     def service(self) -> None:
         """One heartbeat: watchdog, status, sensing, regulation, ramp, telemetry."""

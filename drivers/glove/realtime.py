@@ -19,14 +19,18 @@ MCL_CURRENT = 1
 MCL_FUTURE = 2
 
 
-def realtime_thread(priority: int = FIFO_PRIORITY) -> bool:
+def realtime_thread(priority: int = FIFO_PRIORITY, quiet: bool = False) -> bool:
     """Put the calling thread on SCHED_FIFO; False (and a warning) where not allowed."""
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except (OSError, AttributeError) as exc:
-        log.warning("glove heartbeat without real-time scheduling (SCHED_FIFO refused: %s)", exc)
+        if not quiet:
+            log.warning(
+                "glove heartbeat without real-time scheduling (SCHED_FIFO refused: %s)", exc
+            )
         return False
-    log.info("glove heartbeat on SCHED_FIFO priority %d", priority)
+    if not quiet:
+        log.info("glove heartbeat on SCHED_FIFO priority %d", priority)
     return True
 
 

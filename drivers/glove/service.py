@@ -45,6 +45,8 @@ from drivers.glove.user_limits import LimitStore, UnknownUser, UserLimits, clamp
 log = logging.getLogger(__name__)
 
 DEFAULT_IDLE_EXIT_S = 10.0
+# The watchdog written every 5 ms (20 per board watchdog window); the full service every 20 ms.
+SERVICE_HEARTBEAT_S = 0.005
 
 
 class GloveBusy(GloveError):
@@ -124,10 +126,21 @@ class GloveService:
             setup_ok.append(realtime.realtime_thread() if self.use_realtime else False)
 
         driver = GloveDriver(
-            self.bus, settings, calibration=self.calibration, loop_setup=loop_setup
+            self.bus,
+            settings,
+            calibration=self.calibration,
+            loop_setup=loop_setup,
+            heartbeat_s=SERVICE_HEARTBEAT_S,
         )
         driver.add_listener(self._forward)
-        driver.open()  # GloveError/SettingsError: nothing was armed
+        # From arming to the heartbeat thread's first beat this thread is the board's only
+        # heartbeat: on a loaded machine it must not wait behind other processes.
+        if self.use_realtime:
+            realtime.realtime_thread(quiet=True)
+        try:
+            driver.open()  # GloveError/SettingsError: nothing was armed
+        finally:
+            realtime.ordinary_thread()
         self.calibration = driver.calibration
         deadline = time.monotonic() + 1.0
         while not setup_ok and time.monotonic() < deadline:
