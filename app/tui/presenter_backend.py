@@ -579,7 +579,10 @@ class PresenterReadingBackend(CalibrationHost):
             driver.rearm()
         self._refusal_told = False
         reading = driver.settings
-        driver.update_settings(calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz))
+        # up to the run's ceiling; the glove service still holds it to the clinician's
+        driver.update_settings(
+            calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz), calibration=True
+        )
         stimulator = DriverStimulator(driver)
         try:
             yield stimulator

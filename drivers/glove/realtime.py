@@ -15,6 +15,7 @@ import socket
 log = logging.getLogger(__name__)
 
 FIFO_PRIORITY = 20  # above ordinary and most kernel threads' default, below the IRQ threads
+CLIENT_PRIORITY = 10  # the service's request threads: above ordinary, below the heartbeat
 MCL_CURRENT = 1
 MCL_FUTURE = 2
 

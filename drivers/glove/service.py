@@ -140,7 +140,8 @@ class GloveService:
         try:
             driver.open()  # GloveError/SettingsError: nothing was armed
         finally:
-            realtime.ordinary_thread()
+            if self.use_realtime:
+                realtime.realtime_thread(realtime.CLIENT_PRIORITY, quiet=True)
         self.calibration = driver.calibration
         deadline = time.monotonic() + 1.0
         while not setup_ok and time.monotonic() < deadline:
@@ -253,7 +254,11 @@ class GloveService:
 
     # ----------------------------------------------------------------- one client
     def _serve_client(self, client: _Client) -> None:
-        realtime.ordinary_thread()
+        # A request holds the driver's lock for a moment; preempted there by an ordinary
+        # process it would hold up the heartbeat thread (priority inversion): so requests run
+        # on SCHED_FIFO too, below the heartbeat.
+        if self.use_realtime:
+            realtime.realtime_thread(realtime.CLIENT_PRIORITY, quiet=True)
         reader = P.LineReader(client.sock)
         try:
             while not self._stop.is_set():
@@ -492,7 +497,14 @@ class GloveService:
 
     def _trace(self, _c: _Client, args: dict[str, Any]) -> dict[str, Any]:
         """The simulator's own record of a window: peaks, and the CSV when ``path`` is given."""
-        realtime.ordinary_thread()
+        realtime.ordinary_thread()  # rendering is long: never ahead of anything else
+        try:
+            return self._render_trace(args)
+        finally:
+            if self.use_realtime:
+                realtime.realtime_thread(realtime.CLIENT_PRIORITY, quiet=True)
+
+    def _render_trace(self, args: dict[str, Any]) -> dict[str, Any]:
         call = (
             float(args["t0_s"]),
             float(args["t1_s"]),
@@ -655,6 +667,11 @@ def main(argv: list[str] | None = None) -> int:
         format="%(asctime)s glove-service[%(process)d] %(levelname)s %(message)s",
     )
     sys.setswitchinterval(0.001)  # the heartbeat thread gets the interpreter back quickly
+    if not args.no_realtime:
+        # Every thread of this process on SCHED_FIFO (below the heartbeat's priority): one
+        # preempted by an ordinary process while holding the interpreter (the GIL) or the
+        # driver's lock would hold the heartbeat up behind it.
+        realtime.realtime_thread(realtime.CLIENT_PRIORITY, quiet=True)
     threading.stack_size(512 * 1024)  # locked memory: small thread stacks
     try:
         service = open_service(
