@@ -274,6 +274,8 @@ def kills(runs: int) -> dict[str, Any]:
             "last_current_after_watchdog_ms_max": worst(services, "last_current_after_watchdog_ms"),
             "target": "zero within 100 ms + one pulse period of the kill",
         },
+        "client_runs": [{k: round(v, 3) for k, v in r.items()} for r in clients],
+        "service_runs": [{k: round(v, 3) for k, v in r.items()} for r in services],
         "loadavg": _loadavg(),
     }
 

@@ -195,6 +195,11 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m drivers.glove.sim_board", description=__doc__)
     p.add_argument("--socket", required=True)
     args = p.parse_args(argv)
+    # The board is hardware: the machine's load must not delay its firmware. SCHED_FIFO above
+    # the glove service's heartbeat where allowed (else as an ordinary process).
+    from drivers.glove import realtime
+
+    realtime.realtime_thread(realtime.FIFO_PRIORITY + 10, quiet=True)
     server = BoardServer(GloveSimulator(), args.socket)
     print("ready", flush=True)
     with contextlib.suppress(KeyboardInterrupt):
