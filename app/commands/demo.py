@@ -56,6 +56,7 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     from app import paths
     from app.reading.engine import open_reading
     from app.reading.live_session import SessionConfig
+    from app.sessions.live import usage_speaker
 
     profile = _demo_profile(args)
     sources = reading_sources(args, speech=not args.no_speech)
@@ -69,6 +70,14 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     backend = reading.backend
     presented = 0
     done = threading.Event()
+    limit_reached = threading.Event()
+    driver = reading.outputs.driver
+    if driver is not None:
+        # The glove service's prolonged-use warnings spoken; at the limit it has ramped the
+        # glove down, and the demo ends there.
+        driver.add_listener(
+            usage_speaker(reading.outputs.speech, lambda: (limit_reached.set(), done.set()))
+        )
     failure: list[FingerEyeError] = []
 
     def listen(event: ReadingEvent) -> None:
@@ -115,6 +124,7 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
                 "words_on_page": words_on_page,
                 "words_presented": presented,
                 "glove": glove,
+                "limit_reached": limit_reached.is_set(),
             }
         )
     return ExitCode.OK

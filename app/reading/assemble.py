@@ -103,6 +103,7 @@ def default_seams(
         speech=speech_enabled,
         speech_log=speech_log,
         braille_log=braille_log,
+        user=user,
     )
     db_path = paths.database_path()
     overrides = {} if reading_speed_wpm is None else {"reading_speed_wpm": reading_speed_wpm}

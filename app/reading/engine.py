@@ -44,6 +44,7 @@ class ReadingSources:
     braille_log: Path | None = None
     display: bool = True  # a BrlAPI display when brltty runs
     close_view_ocr: bool | None = None  # None: for real cameras only (not the simulator)
+    user: str | None = None  # whose limits the glove service holds (None: the profile's name)
 
 
 @dataclass
@@ -78,7 +79,7 @@ def open_default_outputs(
 ) -> Outputs:
     """The glove with the profile's limits (``BadInput`` if it cannot take them), speech, and
     whatever else is found."""
-    from drivers.braille_out.glove import GloveBraille
+    from app.commands.glove import open_glove
     from drivers.glove.settings import SettingsError, StimulationSettings
 
     try:
@@ -87,11 +88,9 @@ def open_default_outputs(
         raise BadInput(f"profile {profile.name}: {exc}") from None
     speech = open_speech(sources.speech, sources.speech_log)
     try:
-        glove = GloveBraille.open(sources.bus, stim)
-    except SettingsError as exc:  # e.g. eight electrode gains for a six-electrode glove
-        speech.close()
-        raise BadInput(f"profile {profile.name}: {exc}") from None
-    except BaseException:
+        # through the glove service, which holds every request to this user's limits
+        glove = open_glove(sources.bus, user=sources.user or profile.name, settings=stim)
+    except BaseException:  # e.g. eight electrode gains for a six-electrode glove (BadInput)
         speech.close()
         raise
     return open_outputs(

@@ -37,9 +37,9 @@ from app.reading.backend import (
 from app.reading.live_session import LiveSession, SessionConfig
 from app.sessions.glove_stimulator import DriverStimulator, calibration_settings
 from drivers.braille_out.base import BrailleOutput
+from drivers.braille_out.glove import GloveHandle
 from drivers.cells import Cell
 from drivers.glove import events as ge
-from drivers.glove.driver import GloveDriver
 from drivers.glove.errors import GloveError, StimulationStopped
 from drivers.glove.settings import SettingsError, StimulationSettings
 from drivers.speech.base import SpeechOutput
@@ -131,7 +131,7 @@ class PresenterReadingBackend(CalibrationHost):
         braille: BrailleOutput,
         speech: SpeechOutput,
         *,
-        driver: GloveDriver | None = None,
+        driver: GloveHandle | None = None,
         settings: ReadingSettings | None = None,
         presenter_settings: PresenterSettings | None = None,
         session: SessionConfig | None = None,
@@ -183,7 +183,7 @@ class PresenterReadingBackend(CalibrationHost):
         return self._presenter
 
     @property
-    def driver(self) -> GloveDriver | None:
+    def driver(self) -> GloveHandle | None:
         return self._driver
 
     @property
@@ -579,7 +579,10 @@ class PresenterReadingBackend(CalibrationHost):
             driver.rearm()
         self._refusal_told = False
         reading = driver.settings
-        driver.update_settings(calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz))
+        # up to the run's ceiling; the glove service still holds it to the clinician's
+        driver.update_settings(
+            calibration_settings(ceiling_ma, phase_width_us, pulse_rate_hz), calibration=True
+        )
         stimulator = DriverStimulator(driver)
         try:
             yield stimulator

@@ -71,6 +71,8 @@ class GloveDriver:
         clock: Clock | None = None,
         background: bool = True,
         identify_hv_on_open: bool = True,
+        loop_setup: Callable[[], object] | None = None,
+        heartbeat_s: float = HEARTBEAT_S,
     ) -> None:
         self.link = BoardLink(bus, address)
         self.settings = settings or StimulationSettings()
@@ -78,6 +80,14 @@ class GloveDriver:
         self.calibration = calibration
         self.background = background
         self._identify_on_open = identify_hv_on_open
+        # run first on the heartbeat thread (the glove service puts it on SCHED_FIFO)
+        self._loop_setup = loop_setup
+        # The watchdog is written every heartbeat_s; sensing, regulation, the ramp and telemetry
+        # run every HEARTBEAT_S (the glove service beats every 5 ms, regulating every 20 ms).
+        if not 0.001 <= heartbeat_s <= HEARTBEAT_S:
+            raise ValueError(f"heartbeat period {heartbeat_s} s must be 1-20 ms")
+        self.heartbeat_s = heartbeat_s
+        self._service_every = max(1, round(HEARTBEAT_S / heartbeat_s))
         self._map = electrode_map
         self.identity: R.Identity | None = None
         self._lock = threading.RLock()
@@ -403,8 +413,13 @@ class GloveDriver:
             raise ValueError(f"intensity level {level} is outside 0-{levels}")
         return self.set_intensity(self.limit_ma * level / levels, "level")
 
-    def update_settings(self, settings: StimulationSettings) -> None:
-        """New limits (a profile or clinician change); the target is clamped to them."""
+    def update_settings(self, settings: StimulationSettings, calibration: bool = False) -> None:
+        """New limits (a profile or clinician change); the target is clamped to them.
+
+        ``calibration`` matters to the glove service only (which then allows up to the user's
+        clinician ceiling rather than their comfort maximum); in-process the settings apply as
+        given.
+        """
         try:
             with self._lock:
                 gains = settings.gains_for(len(self._electrodes)) if self._electrodes else None
@@ -481,13 +496,45 @@ class GloveDriver:
 
     # ----------------------------------------------------------------- the service loop
     def _run(self) -> None:
-        while not self._closing.wait(HEARTBEAT_S):
+        if self._loop_setup is not None:
             try:
-                self.service()
+                self._loop_setup()
+            except Exception:
+                log.exception("glove heartbeat setup failed; running without it")
+        period = self.heartbeat_s
+        tick = 0
+        next_s = self.clock.now() + period
+        # On a schedule of deadlines, not "period after the last one": the gaps the board sees
+        # stay at the period instead of the period plus each beat's own time.
+        while not self._closing.wait(max(0.0, next_s - self.clock.now())):
+            tick += 1
+            try:
+                if tick % self._service_every == 0:
+                    self.service()
+                else:
+                    self._beat()
             except Exception as exc:  # never let the safety loop die silently
                 log.exception("glove service loop failed")
                 with self._lock:
                     self._latch(FaultKind.INTERNAL, None, f"driver error: {exc}")
+            next_s += period
+            now = self.clock.now()
+            if next_s < now - period:  # stalled (a suspended machine): no burst to catch up
+                next_s = now
+
+    def _beat(self) -> None:
+        """The watchdog heartbeat alone, between two full services."""
+        try:
+            with self._lock:
+                if not self._armed or self._latched is not None or self._stop_flag.is_set():
+                    return
+                self._heartbeat = (self._heartbeat + 1) & 0xFF
+                try:
+                    self.link.write(R.HEARTBEAT, self._heartbeat)
+                except GloveFault as exc:
+                    self._latch(FaultKind(exc.kind), None, str(exc))
+        finally:
+            self._dispatch_now()
 
     def service(self) -> None:
         """One heartbeat: watchdog, status, sensing, regulation, ramp, telemetry."""

@@ -18,9 +18,10 @@ def has_pin(conn: sqlite3.Connection) -> bool:
 
 
 def pin_row(conn: sqlite3.Connection) -> tuple[Any, ...] | None:
-    """(hash, salt, n, r, p, failed_attempts, locked_until_unix_s), or None without a PIN."""
+    """(hash, salt, n, r, p, failed_attempts, locked_until_unix_s, pepper_id), or None without
+    a PIN."""
     row = conn.execute(
-        "SELECT hash, salt, n, r, p, failed_attempts, locked_until_unix_s"
+        "SELECT hash, salt, n, r, p, failed_attempts, locked_until_unix_s, pepper_id"
         " FROM clinician_pin WHERE id = 1"
     ).fetchone()
     return None if row is None else tuple(row)
@@ -31,14 +32,24 @@ def failed_attempts(conn: sqlite3.Connection) -> int:
     return 0 if row is None else int(row[0])
 
 
-def store_pin(conn: sqlite3.Connection, digest: bytes, salt: bytes, n: int, r: int, p: int) -> None:
-    """Set the PIN's hash; a new PIN also clears the failed attempts and any lockout."""
+def store_pin(
+    conn: sqlite3.Connection,
+    digest: bytes,
+    salt: bytes,
+    n: int,
+    r: int,
+    p: int,
+    pepper_id: str | None = None,
+) -> None:
+    """Set the PIN's hash (and which device key peppers it); a new PIN also clears the failed
+    attempts and any lockout."""
     conn.execute(
-        "INSERT INTO clinician_pin (id, hash, salt, n, r, p) VALUES (1, ?, ?, ?, ?, ?)"
+        "INSERT INTO clinician_pin (id, hash, salt, n, r, p, pepper_id)"
+        " VALUES (1, ?, ?, ?, ?, ?, ?)"
         " ON CONFLICT(id) DO UPDATE SET hash = excluded.hash, salt = excluded.salt,"
         " n = excluded.n, r = excluded.r, p = excluded.p, failed_attempts = 0,"
-        " locked_until_unix_s = 0",
-        (digest, salt, n, r, p),
+        " locked_until_unix_s = 0, pepper_id = excluded.pepper_id",
+        (digest, salt, n, r, p, pepper_id),
     )
 
 
