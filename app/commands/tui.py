@@ -41,7 +41,18 @@ def add_interface_options(p: argparse.ArgumentParser, no_speech: bool = True) ->
         action="store_true",
         help="act on every spoken command, not only after the push-to-talk key F8",
     )
-    p.add_argument("--speech-log", type=Path, help=argparse.SUPPRESS)  # benchmarks and tests
+    p.add_argument(
+        "--speech-log",
+        type=Path,
+        metavar="FILE",
+        help="write everything the app says to FILE, one JSON line per utterance with its time",
+    )
+    p.add_argument(
+        "--speech-wav",
+        type=Path,
+        metavar="DIR",
+        help="also write everything the app says as WAV files in DIR (espeak-ng), to check by ear",
+    )
     # benchmarks and tests: a recording played in real time as the microphone
     p.add_argument("--microphone-wav", type=Path, help=argparse.SUPPRESS)
     p.add_argument("--braille-log", type=Path, help=argparse.SUPPRESS)
@@ -84,6 +95,7 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
         voice=not args.no_voice,
         always_listening=args.always_listening,
         microphone_wav=args.microphone_wav,
+        speech_wav=args.speech_wav,
     )
     try:
         if args.plain:

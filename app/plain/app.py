@@ -13,11 +13,21 @@ from typing import TextIO
 
 from app.errors import BadInput, ExitCode
 from app.plain.clinician import ClinicianCommands
+from app.plain.line_input import Entry, LineInput
 from app.reading import commands
-from app.reading.announcer import Announcer
+from app.reading.announcer import MORE, NOTICE, Announcer
 from app.reading.backend import EventKind, ReadingBackend, ReadingEvent, ReadingMode
 from app.reading.clinician import PinCheck
-from app.reading.phrases import NEWS, event_phrase, intensity_phrase, status_phrase
+from app.reading.phrases import (
+    NEWS,
+    NO_COMMAND,
+    event_phrase,
+    intensity_phrase,
+    key_name,
+    plural,
+    status_phrase,
+    where_phrase,
+)
 from app.reading.profiles import ProfileSource
 from app.tui import keymap
 from app.voice.seam import VoiceSeam
@@ -31,6 +41,9 @@ ARGUMENT_COMMANDS: tuple[tuple[str, str], ...] = (
     ("intensity MA", "Set the intensity in milliamps (never above the ceiling)"),
     ("level 1-10", "Set the intensity to that tenth of the ceiling (keys 1 to 9 and 0)"),
     ("profile NAME|NUMBER", "Use a profile"),
+    ("create NAME / duplicate NAME", "Profiles: a new profile, or a copy of the one in use"),
+    ("rename NAME / delete NAME", "Profiles: rename the one in use; delete another (twice)"),
+    ("grade 1|2 / code ueb|ebae", "Braille grade and code (G and C switch them)"),
     ("status", "Say where reading is and every setting"),
     ("threshold", "Comfort: mark the intensity now as the perception threshold"),
     ("comfort-max", "Comfort: mark the intensity now as the comfort maximum"),
@@ -78,18 +91,38 @@ class PlainApp(ClinicianCommands):
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._quit = False
+        self._input: LineInput | None = None
+        self._together = False  # the command being run was typed together with the one before
+        self._first_line = True  # the next line printed is a command's first (its answer)
+        self._confirm_delete = ""
         self._commands = self._command_table()
 
     # -- output --------------------------------------------------------------------------------
 
-    def line(self, text: str, speak: bool = True, interrupt: bool = True) -> None:
-        """Print one line (and speak it when self-voicing)."""
+    def line(
+        self, text: str, speak: bool = True, interrupt: bool = True, kind: str | None = None
+    ) -> None:
+        """Print one line above the input line (and speak it when self-voicing).
+
+        A command's first line is its answer; the lines after it, and the answers to commands
+        typed together, follow it rather than cutting it off (the next key stops them)."""
         with self._lock:
-            if self._out is not None:
+            if self._input is not None:
+                self._input.write_line(text)
+            elif self._out is not None:
                 self._out.write(text + "\n")
                 self._out.flush()
-        if speak:
-            self.announcer.say(text, interrupt=interrupt)
+        if not speak:
+            return
+        if kind is None:
+            if not interrupt:
+                kind = NOTICE
+            elif self._first_line and not self._together:
+                kind = None  # an answer
+            else:
+                kind = MORE
+            self._first_line = False
+        self.announcer.say(text, kind=kind)
 
     def _on_event(self, event: ReadingEvent) -> None:
         if event.kind is EventKind.WORD and event.detail:
@@ -109,7 +142,7 @@ class PlainApp(ClinicianCommands):
             return
         phrase = event_phrase(event)
         if phrase:
-            self.line(phrase, interrupt=event.kind not in NEWS)
+            self.line(phrase, kind=NOTICE if event.kind in NEWS else MORE)
 
     # -- the loop ------------------------------------------------------------------------------
 
@@ -131,12 +164,15 @@ class PlainApp(ClinicianCommands):
         if self.voice is not None:
             self.voice.start(self.notice)
         code = ExitCode.OK
+        reader = LineInput(stdin, stdout, on_key_typed=self._key_typed)
+        self._input = reader if reader.interactive else None
         try:
-            while not self._quit:
-                raw = stdin.readline()
-                if not raw:  # end of input: leave as if the user typed quit
-                    break
-                self.handle(raw.strip())
+            with reader.terminal():
+                while not self._quit:
+                    entry = reader.read()
+                    if entry is None:  # end of input: leave as if the user typed quit
+                        break
+                    self.take(entry)
         except KeyboardInterrupt:
             self.backend.emergency_stop()
             code = ExitCode.INTERRUPTED
@@ -148,8 +184,40 @@ class PlainApp(ClinicianCommands):
             unsubscribe()
             for w in workers:
                 w.join(timeout=2.0)
+            self.announcer.finish(timeout_s=3.0)  # "goodbye" heard to the end
+            self._input = None
             self.announcer.close()
         return int(code)
+
+    def _key_typed(self) -> None:
+        """A key pressed: what is being said stops, as in a screen reader (notices wait on)."""
+        self.announcer.silence()
+
+    def take(self, entry: Entry) -> None:
+        """One entry: a key acting at once (F1, Control X) or a typed line."""
+        self._together = entry.together
+        self._first_line = True
+        if entry.key:
+            self.key(entry.key)
+        else:
+            self.handle(entry.text)
+
+    def key(self, key: str) -> None:
+        """A key the line does not carry: the key map's command, else an answer saying so."""
+        if key.startswith("unknown:"):
+            self.line(f"{key.removeprefix('unknown:')}: {NO_COMMAND.replace('F1', 'F1 or help')}")
+            return
+        if key in ("up", "down"):
+            self.line(f"{key_name(key)}: no earlier line typed")
+            return
+        if key == "ctrl+q":
+            self.quit()
+            return
+        for k in keymap.GLOBAL_KEYS:
+            if key in k.keys.split(","):
+                self._commands[k.id]("")
+                return
+        self.line(f"{key_name(key)}: {NO_COMMAND.replace('F1', 'F1 or help')}")
 
     def handle(self, text: str) -> None:
         """Run one typed command."""
@@ -167,7 +235,8 @@ class PlainApp(ClinicianCommands):
         except BadInput as exc:
             self.line(str(exc))
         except ValueError:
-            self.line(f"{word} needs a number, for example: {word} 5")
+            example = EXAMPLES.get(word.lower(), "5")
+            self.line(f"{word} needs a number, for example: {word} {example}")
 
     # -- commands ------------------------------------------------------------------------------
 
@@ -179,7 +248,8 @@ class PlainApp(ClinicianCommands):
             "profiles": lambda _a: self.go("profiles"),
             "comfort": lambda _a: self.go("comfort"),
             "clinician": lambda _a: self.clinician(),
-            "where": lambda _a: self.line(f"{self.screen} screen. {status_phrase(b.state())}"),
+            "where": lambda _a: self.where(),
+            "last": lambda _a: self.line(self.announcer.last_message or "nothing said yet"),
             "voice": lambda _a: self.toggle_voice(),
             "talk": lambda _a: self.talk(),
             "back": lambda _a: self.go("reading"),
@@ -208,6 +278,14 @@ class PlainApp(ClinicianCommands):
                 "resume": lambda _a: b.resume(),
                 "pause": lambda _a: b.pause(),
                 "speed": lambda a: b.set_speed(int(a)),
+                "grade": self.grade,
+                "code": self.code,
+                "create": lambda a: self.profile_action("create", a),
+                "new": lambda a: self.profile_action("create", a),
+                "duplicate": lambda a: self.profile_action("duplicate", a),
+                "copy": lambda a: self.profile_action("duplicate", a),
+                "rename": lambda a: self.profile_action("rename", a),
+                "delete": lambda a: self.profile_action("delete", a),
                 "intensity": lambda a: b.set_intensity(float(a)),
                 "level": lambda a: self.level(int(a)),
                 "profile": self.use_profile,
@@ -227,16 +305,19 @@ class PlainApp(ClinicianCommands):
                 "q": lambda _a: self.quit(),
             }
         )
+        # G: the guided calibration on the Comfort screen (as in the TUI), else the grade.
+        table["g"] = lambda a: self.calibrate(a) if self.screen == "comfort" else self.grade(a)
         return table
 
     def help(self) -> None:
-        self.line("Commands (word or key, then Enter):", interrupt=True)
+        self.line("Commands (word or key, then Enter; any key stops the list being read):")
         for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
             typed = [c for c in (_typed(k) for k in key.keys.split(",")) if c]
-            alias = f" ({', '.join([*typed, *key.aliases])})" if typed or key.aliases else ""
-            self.line(f"{key.id}{alias}: {key.description}", interrupt=False)
+            fkeys = [k.upper() for k in key.keys.split(",") if k.startswith("f")]
+            alias = ", ".join([*typed, *key.aliases, *fkeys])
+            self.line(f"{key.id}{f' ({alias})' if alias else ''}: {key.description}")
         for usage, what in ARGUMENT_COMMANDS:
-            self.line(f"{usage}: {what}", interrupt=False)
+            self.line(f"{usage}: {what}")
 
     def go(self, screen: str) -> None:
         self.screen = screen
@@ -244,11 +325,14 @@ class PlainApp(ClinicianCommands):
             self.line(f"Reading. {status_phrase(self.backend.state())}")
         elif screen == "profiles":
             names = self.profiles.names()
-            self.line(f"Profiles: {len(names)}. Type profile and a name or number.")
+            self.line(
+                f"Profiles: {plural(len(names), 'profile')}. Type profile and a name or number; "
+                "create, duplicate, rename or delete and a name."
+            )
             for i, name in enumerate(names, start=1):
                 in_use = ", in use" if name == self.profile_name else ""
                 summary = self.profiles.get(name).summary()
-                self.line(f"{i}. {name}{in_use}: {summary}", interrupt=False)
+                self.line(f"{i}. {name}{in_use}: {summary}")
         elif screen == "comfort":
             st = self.backend.state()
             self.line(
@@ -310,7 +394,7 @@ class PlainApp(ClinicianCommands):
 
     def notice(self, text: str) -> None:
         """News from any thread (no microphone), printed and spoken in its turn."""
-        self.line(text, interrupt=False)
+        self.line(text, kind=NOTICE)
 
     def toggle_voice(self) -> None:
         if self.announcer.enabled:
@@ -323,7 +407,59 @@ class PlainApp(ClinicianCommands):
     def quit(self) -> None:
         self._end_calibration()
         self._quit = True
-        self.line("goodbye", speak=False)
+        self.announcer.silence()
+        self.line("goodbye", kind=None)
+
+    def where(self) -> None:
+        st = self.backend.state()
+        notice = self.announcer.last_notice
+        last = f". Last notice: {notice}" if notice else ""
+        self.line(f"{self.screen} screen. {where_phrase(st)}{last}")
+
+    def grade(self, arg: str) -> None:
+        st = self.backend.state()
+        if not arg:
+            commands.toggle_grade(self.backend)
+        elif arg.strip() in ("1", "2"):
+            self.backend.set_braille(int(arg), st.braille_code)
+        else:
+            self.line(f"grade {arg!r} is not 1 or 2")
+
+    def code(self, arg: str) -> None:
+        st = self.backend.state()
+        if not arg:
+            commands.toggle_code(self.backend)
+        elif arg.strip().lower() in ("ueb", "ebae"):
+            self.backend.set_braille(st.braille_grade, arg.strip().lower())
+        else:
+            self.line(f"code {arg!r} is not UEB or EBAE")
+
+    def profile_action(self, action: str, name: str) -> None:
+        current = self.profiles.get(self.profile_name)
+        clinician = self.clinician_unlocked
+        if action == "create":
+            new = commands.create_profile(self.profiles, name, current, clinician)
+            self.line(f"created profile {new.name}: {new.summary()}. profile {new.name} uses it")
+        elif action == "duplicate":
+            new = commands.duplicate_profile(self.profiles, name, current, clinician)
+            self.line(f"duplicated {current.name} as {new.name}")
+        elif action == "rename":
+            new = commands.rename_profile(self.profiles, current, name, clinician)
+            self.use_profile(new.name)
+            self.line(f"renamed {current.name} to {new.name}, in use")
+        else:
+            stored = commands.delete_profile_check(self.profiles, name, self.profile_name)
+            if self._confirm_delete != stored:
+                self._confirm_delete = stored
+                self.line(f"delete {stored}? Type delete {stored} again to delete it")
+                return
+            self._confirm_delete = ""
+            commands.delete_profile(self.profiles, stored, self.profile_name, clinician)
+            self.line(f"deleted profile {stored}; {commands.profiles_phrase(self.profiles)}")
+
+
+#: For "speed needs a number, for example: speed 90".
+EXAMPLES = {"speed": "90", "intensity": "2.5", "level": "5", "ceiling": "3", "session": "45"}
 
 
 def _without_value(

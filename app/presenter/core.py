@@ -496,6 +496,10 @@ class Presenter:
         else:
             gap = self.pacing.line_gap_s if last_of_line else self.pacing.word_gap_s
         end = max(end, speech_end)
+        if mode == "audio":
+            # The reading speed paces audio too: a word's slot is 60/wpm, never less than its
+            # speech (faster than the speech rate, the speech sets the pace).
+            end = max(end, t0 + self.pacing.word_s - gap)
         if last_of_line and not (self._streaming and index + 1 >= len(self._words)):
             # The line-end tone waits for the line's last word to be spoken, never cuts it.
             self._sleep_until(end)

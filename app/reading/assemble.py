@@ -59,8 +59,11 @@ class Seams:
                 self.store.close()
 
 
-def open_speech(enabled: bool = True, log_path: Path | None = None) -> SpeechOutput:
-    """espeak-ng to the sound card (or its null sink), else silence; optionally logged."""
+def open_speech(
+    enabled: bool = True, log_path: Path | None = None, wav_dir: Path | None = None
+) -> SpeechOutput:
+    """espeak-ng to the sound card (or its null sink), else silence; optionally logged (the
+    speech log) and written as WAV files (``--speech-wav``)."""
     speech: SpeechOutput = NullSpeech()
     if enabled and EspeakSpeech.check():
         try:
@@ -69,6 +72,10 @@ def open_speech(enabled: bool = True, log_path: Path | None = None) -> SpeechOut
             # Said before the screen is taken; the app still runs (braille, or the user's own
             # screen reader) rather than refusing to start.
             warn(f"fingereye: no speech: {exc}")
+    if wav_dir is not None:
+        from app.reading.speech_wav import WavSpeech
+
+        speech = WavSpeech(speech, wav_dir)
     return LoggedSpeech(speech, log_path) if log_path else speech
 
 
@@ -116,6 +123,7 @@ def default_seams(
     voice: bool = True,
     always_listening: bool = False,
     microphone_wav: Path | None = None,
+    speech_wav: Path | None = None,
 ) -> Seams:
     """The real parts: the device's profiles, the presenter on the glove (the simulator unless
     ``bus`` is given) and speech, every reading session in the log, the session log's clinician
@@ -164,7 +172,7 @@ def default_seams(
             voice_parts = (ArraySource(samples), ProcessRecognizer())
         else:
             voice_parts = prepare_voice()  # its recogniser loads in a process of its own
-    speech = open_speech(speech_enabled, speech_log)
+    speech = open_speech(speech_enabled, speech_log, speech_wav)
     try:
         glove = GloveBraille.open(bus, stim)
     except SettingsError as exc:  # e.g. eight electrode gains for a six-electrode glove
@@ -185,6 +193,7 @@ def default_seams(
         user=user,
         comfort_interval_s=comfort_s or None,
         page=str(page or "sample page"),
+        voice_answers=voice_parts is not None and voice_parts[1] is not None,
     )
     presenter_settings = PresenterSettings(
         mode=settings.mode.value,
@@ -227,9 +236,10 @@ def in_memory_seams(
     page: str | Path | None = None,
     grade: int = 2,
     reading_speed_wpm: int | None = None,
+    speech_wav: Path | None = None,
 ) -> Seams:
     """For tests: the sample page, in-memory profiles, the PIN from the environment."""
-    speech = open_speech(speech_enabled, speech_log)
+    speech = open_speech(speech_enabled, speech_log, speech_wav)
     # The TUI owns the terminal, so braille never goes to it: a recording (to a file, for a
     # sighted helper or a test) or nothing, until the glove driver is merged.
     braille: BrailleOutput = RecordingBraille(braille_log) if braille_log else NullBraille()
@@ -237,7 +247,9 @@ def in_memory_seams(
     if reading_speed_wpm is not None:
         default = default.replace(reading_speed_wpm=reading_speed_wpm)
     profiles = InMemoryProfiles([default])
-    backend = DemoReadingBackend(page_loader(page, grade), braille, speech)
+    backend = DemoReadingBackend(
+        page_loader(page, grade), braille, speech, page_braille=(grade, "ueb")
+    )
     pin = os.environ.get(PIN_ENV, "")
     pin_check: PinCheck = InMemoryPin(pin) if pin else NoClinicianPin()
     return Seams(backend, profiles, pin_check, speech, braille)

@@ -81,6 +81,7 @@ class EventKind(enum.StrEnum):
     STOPPED = "stopped"  # emergency stop
     TRACKING = "tracking"  # the follower's state changed (lost the line, found it again)
     PROFILE = "profile"
+    BRAILLE = "braille"  # the braille grade or code changed (the page is re-translated)
     ERROR = "error"
     STATUS = "status"  # a silent update (the current measured on the glove, a question answered)
 
@@ -108,6 +109,8 @@ class ReadingState:
     # "comfort" while the app waits for a 1-5 comfort rating; "calibration" while a guided
     # calibration runs (it waits for yes or no)
     question: str = ""
+    braille_grade: int = 2
+    braille_code: str = "ueb"
 
     @property
     def position_label(self) -> str:
@@ -146,6 +149,8 @@ class ReadingSettings:
     speech_volume: float | None = None
     speech_voice: str | None = None
     electrode_gains: tuple[float, ...] | None = None  # one per electrode, 0-1 (None: all 1)
+    braille_grade: int | None = None  # None: keep the grade and code the page has
+    braille_code: str | None = None
 
 
 @runtime_checkable
@@ -205,7 +210,12 @@ class ReadingBackend(Protocol):
         ...
 
     def apply(self, settings: ReadingSettings) -> None:
-        """Take a profile's settings (mode, speed, intensity, limit)."""
+        """Take a profile's settings (mode, speed, intensity, limit, grade and code)."""
+        ...
+
+    def set_braille(self, grade: int, code: str) -> None:
+        """Braille grade (1 or 2) and code ("ueb", "ebae"): the page is re-translated at once
+        (a BRAILLE event); an unknown grade or code is a LIMIT event, nothing changed."""
         ...
 
     def emergency_stop(self) -> None:
@@ -257,6 +267,19 @@ class StatePublisher:
                 listener(event)
             except Exception:  # a broken listener must not stop reading or the other listeners
                 _log.exception("reading listener failed on %s", kind)
+
+
+BRAILLE_GRADES = (1, 2)
+BRAILLE_CODES = ("ueb", "ebae")
+
+
+def braille_problem(grade: int, code: str) -> str | None:
+    """Why a grade and code cannot be used, or None."""
+    if grade not in BRAILLE_GRADES:
+        return f"grade {grade} is not 1 or 2"
+    if code.lower() not in BRAILLE_CODES:
+        return f"code {code!r} is not UEB or EBAE"
+    return None
 
 
 #: ``ReadingState.question`` while a guided calibration waits for yes/no answers.

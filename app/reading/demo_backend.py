@@ -31,7 +31,9 @@ from app.reading.backend import (
     ReadingSettings,
     ReadingState,
     Tracking,
+    braille_problem,
 )
+from app.reading.retranslate import retranslate
 from app.sessions.errors import CalibrationAborted
 from drivers.braille_out.base import BrailleOutput
 from drivers.cells import Cell
@@ -63,8 +65,10 @@ class DemoReadingBackend(CalibrationHost):
         braille: BrailleOutput,
         speech: SpeechOutput,
         settings: ReadingSettings | None = None,
+        page_braille: tuple[int, str] = (2, "ueb"),
     ) -> None:
         self._loader = loader
+        self._page_braille = page_braille  # the grade and code the loader translates to
         self._braille = braille
         self._speech = speech
         self._cv = threading.Condition()
@@ -82,6 +86,8 @@ class DemoReadingBackend(CalibrationHost):
             limit_ma=min(s.limit_ma, HARDWARE_MAX_MA),
             intensity_ma=min(s.intensity_ma, s.limit_ma),
             profile=s.profile,
+            braille_grade=s.braille_grade or page_braille[0],
+            braille_code=s.braille_code or page_braille[1],
         )
 
     # -- state and listeners ------------------------------------------------------------------
@@ -99,8 +105,13 @@ class DemoReadingBackend(CalibrationHost):
             log.exception("loading the page failed")
             self._change(EventKind.ERROR, str(exc), tracking=Tracking.FAILED, message=str(exc))
             return
+        st = self.state()
+        wanted = (st.braille_grade, st.braille_code)
+        if words and wanted != self._page_braille:  # a grade chosen before the page was ready
+            words = retranslate(words, *wanted)
         with self._cv:
             self._words = words
+            self._page_braille = wanted
         if not words:
             self._change(EventKind.LOADED, tracking=Tracking.END, loaded=True, word_count=0)
             return
@@ -305,10 +316,12 @@ class DemoReadingBackend(CalibrationHost):
 
     def set_speed(self, speed_wpm: int) -> None:
         clamped = max(SPEED_MIN_WPM, min(SPEED_MAX_WPM, int(speed_wpm)))
+        most = "the most" if clamped == SPEED_MAX_WPM else "the least"
         if clamped == self.state().speed_wpm:
-            self._change(EventKind.LIMIT, f"speed {clamped} words per minute is the limit")
+            self._change(EventKind.LIMIT, f"speed {clamped} words per minute, {most}")
             return
-        self._change(EventKind.SPEED, str(clamped), speed_wpm=clamped)
+        said = most if clamped != int(speed_wpm) else str(clamped)  # clamped: said so
+        self._change(EventKind.SPEED, said, speed_wpm=clamped)
 
     def set_intensity(self, intensity_ma: float) -> None:
         if self._refused_while_calibrating():
@@ -329,8 +342,38 @@ class DemoReadingBackend(CalibrationHost):
     def weaker(self) -> None:
         self.set_intensity(self.state().intensity_ma - INTENSITY_STEP_MA)
 
+    def set_braille(self, grade: int, code: str) -> None:
+        problem = braille_problem(grade, code)
+        if problem:
+            self._change(EventKind.LIMIT, problem)
+            return
+        self._set_braille_quietly(grade, code.lower())
+        self._change(EventKind.BRAILLE, f"grade {grade} {code.upper()}")
+
+    def _set_braille_quietly(self, grade: int, code: str) -> None:
+        with self._cv:
+            words = list(self._words)
+        new = retranslate(words, grade, code) if words else []
+        with self._cv:
+            if words:
+                self._words = new
+                self._page_braille = (grade, code)
+                self._generation += 1
+            index = self._state.word_index
+            fields = self._word_fields(index) if self._words and index < len(self._words) else {}
+            self._state = dataclasses.replace(
+                self._state, braille_grade=grade, braille_code=code, **fields
+            )
+
     def apply(self, settings: ReadingSettings) -> None:
         limit = min(settings.limit_ma, HARDWARE_MAX_MA)
+        if settings.braille_grade is not None:
+            grade = settings.braille_grade
+            code = (settings.braille_code or self.state().braille_code).lower()
+            st = self.state()
+            changed = (grade, code) != (st.braille_grade, st.braille_code)
+            if changed and braille_problem(grade, code) is None:
+                self._set_braille_quietly(grade, code)
         self._change(
             EventKind.PROFILE,
             settings.profile,

@@ -25,7 +25,7 @@ from app.sessions import events as ev
 from app.sessions.adapters import logged_session
 from app.sessions.limits import UsageLimits, UsageMonitor, load_limits, ramp_down_and_stop
 from app.sessions.live import glove_listener, presenter_listener
-from app.sessions.prompts import ComfortPrompter
+from app.sessions.prompts import QUESTION, QUESTION_KEYS, ComfortPrompter
 from app.sessions.schema import open_database
 from app.sessions.store import used_today_s
 from app.sessions.writer import SessionHandle
@@ -49,6 +49,7 @@ class SessionConfig:
     page: str = ""
     clock: Callable[[], float] = time.monotonic
     limit_ramp_s: float = LIMIT_RAMP_S
+    voice_answers: bool = True  # False without a microphone: the question says "press" only
 
 
 class _GloveStimulator:
@@ -157,7 +158,13 @@ class LiveSession:
 
             monitor = _monitor(config, user, settings, speech, session, limit_reached)
             prompter = (
-                ComfortPrompter(config.comfort_interval_s, speech, session.record, config.clock)
+                ComfortPrompter(
+                    config.comfort_interval_s,
+                    speech,
+                    session.record,
+                    config.clock,
+                    question=QUESTION if config.voice_answers else QUESTION_KEYS,
+                )
                 if config.comfort_interval_s
                 else None
             )

@@ -14,9 +14,11 @@ import contextlib
 import dataclasses
 import logging
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+from app.braille import BrailleTranslator
 from app.demo import DemoWord
 from app.presenter import PageWord, Presenter, PresenterSettings
 from app.presenter import events as pe
@@ -33,8 +35,10 @@ from app.reading.backend import (
     ReadingSettings,
     ReadingState,
     Tracking,
+    braille_problem,
 )
 from app.reading.live_session import LiveSession, SessionConfig
+from app.reading.retranslate import retranslate
 from app.sessions.glove_stimulator import DriverStimulator, calibration_settings
 from drivers.braille_out.base import BrailleOutput
 from drivers.cells import Cell
@@ -153,7 +157,12 @@ class PresenterReadingBackend(CalibrationHost):
         self._presenter = Presenter(self._braille, speech, settings=ps)
         self._presenter.add_listener(self._on_presenter)
         self._settings = s
-        self._state = ReadingState(mode=ReadingMode(ps.mode), speed_wpm=ps.reading_speed_wpm)
+        self._state = ReadingState(
+            mode=ReadingMode(ps.mode),
+            speed_wpm=ps.reading_speed_wpm,
+            braille_grade=ps.grade,
+            braille_code=ps.code.lower(),
+        )
         self._session_config = session
         self._live: LiveSession | None = None
         self._start_requested = threading.Event()  # start() before the session is open
@@ -162,6 +171,7 @@ class PresenterReadingBackend(CalibrationHost):
         self._run_done = threading.Event()
         self._run_done.set()
         self._refusal_told = False
+        self._measure_after = 0.0  # telemetry seconds before this (monotonic) are stale
         self._given = False  # a word of this page has been presented (the presenter's "started")
         if driver is not None:
             driver.add_listener(self._on_glove)
@@ -244,6 +254,8 @@ class PresenterReadingBackend(CalibrationHost):
                     message=what,
                 )
         elif isinstance(event, ge.TelemetrySecond):
+            if time.monotonic() < self._measure_after:
+                return  # a second begun before the last change: its mean is the old current
             currents = [e.mean_current_ma for e in event.electrodes if e.pulses]
             flowing = round(max(currents), 2) if currents else None
             if flowing != self.state().flowing_ma:
@@ -471,11 +483,13 @@ class PresenterReadingBackend(CalibrationHost):
 
     def set_speed(self, speed_wpm: int) -> None:
         clamped = max(SPEED_MIN_WPM, min(SPEED_MAX_WPM, int(speed_wpm)))
+        most = "the most" if clamped == SPEED_MAX_WPM else "the least"
         if clamped == self.state().speed_wpm:
-            self._change(EventKind.LIMIT, f"speed {clamped} words per minute is the limit")
+            self._change(EventKind.LIMIT, f"speed {clamped} words per minute, {most}")
             return
         self._presenter.set_speed(clamped)
-        self._change(EventKind.SPEED, str(clamped), speed_wpm=clamped)
+        said = most if clamped != int(speed_wpm) else str(clamped)  # clamped: said so
+        self._change(EventKind.SPEED, said, speed_wpm=clamped)
 
     def set_intensity(self, intensity_ma: float) -> None:
         if self._refused_while_calibrating():
@@ -494,7 +508,13 @@ class PresenterReadingBackend(CalibrationHost):
             self._change(EventKind.LIMIT, f"{what} {clamped:g} milliamps", limit_ma=limit)
             return
         detail = "at the ceiling" if wanted > clamped else ""
-        self._change(EventKind.INTENSITY, detail, intensity_ma=clamped, limit_ma=limit)
+        # The glove ramps (0.5 mA per 100 ms) and reports whole seconds: until a second that
+        # began after the ramp has been measured, no stale "measured on the glove" is shown.
+        ramp_s = abs(clamped - st.intensity_ma) / INTENSITY_STEP_MA * 0.1
+        self._measure_after = time.monotonic() + 1.0 + ramp_s
+        self._change(
+            EventKind.INTENSITY, detail, intensity_ma=clamped, limit_ma=limit, flowing_ma=None
+        )
 
     def stronger(self) -> None:
         self.set_intensity(self.state().intensity_ma + INTENSITY_STEP_MA)
@@ -502,7 +522,38 @@ class PresenterReadingBackend(CalibrationHost):
     def weaker(self) -> None:
         self.set_intensity(self.state().intensity_ma - INTENSITY_STEP_MA)
 
+    def set_braille(self, grade: int, code: str) -> None:
+        problem = braille_problem(grade, code)
+        if problem:
+            self._change(EventKind.LIMIT, problem)
+            return
+        self._set_braille_quietly(grade, code.lower())
+        self._change(EventKind.BRAILLE, f"grade {grade} {code.upper()}")
+
+    def _set_braille_quietly(self, grade: int, code: str) -> None:
+        """Re-translate the page and give it to the presenter where it was (playing or not)."""
+        self._presenter.translator = BrailleTranslator(grade, code)
+        with self._lock:
+            words = list(self._words)
+        new = retranslate(words, grade, code) if words else []
+        with self._lock:
+            st = self._state
+            if words:
+                self._words = new
+            fields = self._word_fields(st.word_index) if new and st.word_index < len(new) else {}
+            self._state = dataclasses.replace(st, braille_grade=grade, braille_code=code, **fields)
+            playing = st.playing and st.stimulation_on
+        if new:
+            self._presenter.load_page(self._page(), st.word_index, play=playing)
+
     def apply(self, settings: ReadingSettings) -> None:
+        if settings.braille_grade is not None:
+            grade = settings.braille_grade
+            code = (settings.braille_code or self.state().braille_code).lower()
+            st = self.state()
+            changed = (grade, code) != (st.braille_grade, st.braille_code)
+            if changed and braille_problem(grade, code) is None:
+                self._set_braille_quietly(grade, code)
         try:
             self._apply_quietly(settings)
         except SettingsError as exc:  # a profile the glove cannot take: said, nothing changed

@@ -87,6 +87,8 @@ class TuiProfile:
             speech_volume=self.speech_volume,
             speech_voice=self.speech_voice,
             electrode_gains=self.electrode_gains,
+            braille_grade=self.braille_grade,
+            braille_code=self.braille_code,
         )
 
     def summary(self) -> str:
@@ -146,3 +148,21 @@ class InMemoryProfiles:
 
     def default_name(self) -> str:
         return self._default
+
+    def create(self, profile: TuiProfile, clinician: bool = False) -> None:
+        with self._lock:
+            if profile.name.lower() in (n.lower() for n in self._profiles):
+                raise BadInput(f"a profile named {profile.name!r} already exists")
+            self._profiles[profile.name] = profile
+
+    def delete(self, name: str, clinician: bool = False) -> None:
+        with self._lock:
+            if name not in self._profiles:
+                raise BadInput(f"no profile named {name!r}")
+            del self._profiles[name]
+            if self._default == name:
+                self._default = next(iter(self._profiles), "")
+
+    def default_ceilings(self) -> tuple[float, int]:
+        d = TuiProfile("new")
+        return d.max_intensity_ma, d.max_session_minutes

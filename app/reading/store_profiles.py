@@ -89,6 +89,32 @@ class StoreProfiles:
                 raise BadInput(str(exc)) from None
         self._overrides.clear()  # saved: what is stored is what is used from now on
 
+    def create(self, profile: TuiProfile, clinician: bool = False) -> None:
+        """Store a new profile; ceilings other than the defaults need ``clinician``."""
+        values = {
+            _RENAMED.get(f, f): _stored_value(getattr(profile, f))
+            for f in _FIELDS
+            if getattr(profile, f) is not None
+        }
+        role = Role.CLINICIAN if clinician else Role.USER
+        with self._lock:
+            try:
+                self._store.create(Profile(name=profile.name).replace(**values), role=role)
+            except ProfileError as exc:
+                raise BadInput(str(exc)) from None
+
+    def delete(self, name: str, clinician: bool = False) -> None:
+        with self._lock:
+            try:
+                self._store.delete(name, role=Role.CLINICIAN if clinician else Role.USER)
+            except ProfileError as exc:
+                raise BadInput(str(exc)) from None
+
+    def default_ceilings(self) -> tuple[float, int]:
+        """The ceilings a profile gets when no clinician set any (the model's)."""
+        d = Profile(name="new")
+        return d.max_intensity_ma, d.max_session_minutes
+
     def select(self, name: str) -> None:
         """Make ``name`` the device's starting profile."""
         with self._lock:

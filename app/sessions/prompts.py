@@ -15,6 +15,8 @@ from app.sessions import events as ev
 from drivers.speech.base import SpeechOutput
 
 QUESTION = "How comfortable is the stimulation? Press or say 1 to 5; 5 is very comfortable."
+#: Without a microphone nothing hears a spoken answer: the question says only what works.
+QUESTION_KEYS = "How comfortable is the stimulation? Press 1 to 5; 5 is very comfortable."
 SPOKEN_NUMBERS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5}
 REMIND_AFTER_S = 30.0
 
@@ -36,6 +38,7 @@ class ComfortPrompter:
     last_asked_s: float = field(default=-1.0)
     waiting: bool = False
     _reminded: bool = False
+    question: str = QUESTION
 
     def __post_init__(self) -> None:
         if self.interval_s <= 0:
@@ -48,13 +51,13 @@ class ComfortPrompter:
         if self.waiting:
             if not self._reminded and now - self.last_asked_s >= REMIND_AFTER_S:
                 self._reminded = True
-                self.speech.speak(QUESTION, interrupt=False)
+                self.speech.speak(self.question, interrupt=False)
             return False
         if now - self.last_asked_s >= self.interval_s:
             self.last_asked_s = now
             self.waiting = True
             self._reminded = False
-            self.speech.speak(QUESTION, interrupt=False)
+            self.speech.speak(self.question, interrupt=False)
             return True
         return False
 

@@ -8,6 +8,7 @@ import threading
 from typing import Any, ClassVar
 
 from textual import events, work
+from textual._dispatch_key import dispatch_key
 from textual.app import App
 from textual.binding import BindingType
 from textual.css.query import NoMatches
@@ -19,7 +20,7 @@ from textual.widgets import Input
 
 from app.errors import BadInput
 from app.reading import commands
-from app.reading.announcer import Announcer
+from app.reading.announcer import NOTICE, Announcer
 from app.reading.backend import (
     SPEED_STEP_WPM,
     CalibrationHost,
@@ -29,7 +30,16 @@ from app.reading.backend import (
 )
 from app.reading.calibration import CalibrationOutcome, GuidedCalibration, finish
 from app.reading.clinician import PinCheck
-from app.reading.phrases import NEWS, event_phrase, intensity_phrase, speed_phrase
+from app.reading.phrases import (
+    NEWS,
+    NO_COMMAND,
+    event_phrase,
+    intensity_phrase,
+    key_name,
+    position_phrase,
+    speed_phrase,
+    where_phrase,
+)
 from app.reading.profiles import ProfileSource, TuiProfile
 from app.tui import keymap
 from app.tui.messages import (
@@ -51,6 +61,15 @@ from app.voice.seam import VoiceSeam
 from drivers.speech.base import SpeechOutput
 
 log = logging.getLogger(__name__)
+
+#: Reading keys that present only on the glove in braille mode, and their spoken answer there.
+SILENT_IN_BRAILLE = {
+    "repeat": "repeated on the glove",
+    "spell": "spelling on the glove",
+    "next": "next word",
+    "previous": "previous word",
+    "line": "next line",
+}
 
 SHOW_CURSOR = "\x1b[?25h"  # DECTCEM: Textual hides the cursor; screen readers follow it
 
@@ -124,6 +143,7 @@ class FingerEyeApp(App[int]):
         self._spoke_title = False
         self._held_news: list[str] = []
         self._stop_reading = threading.Event()
+        self.clinician_unlocked = False  # the PIN was given in this run (Lock ends it)
         self.calibration: GuidedCalibration | None = None
         self.calibration_present_s = 0.5  # each stimulus of a guided calibration
         self._unsubscribe = backend.subscribe(self._on_backend_event)
@@ -166,7 +186,13 @@ class FingerEyeApp(App[int]):
         self.cancel_calibration()
         self.stop_reading()
         self.announcer.silence()
-        self.exit(0)
+        self.announcer.say("goodbye")
+        self._say_goodbye_then_exit()
+
+    @work(thread=True, name="goodbye", exit_on_error=False)
+    def _say_goodbye_then_exit(self) -> None:
+        self.announcer.finish(timeout_s=3.0)  # heard to the end, then the app goes
+        self.call_from_thread(self.exit, 0)
 
     # -- the terminal cursor, for BRLTTY and Speakup --------------------------------------------
 
@@ -178,13 +204,20 @@ class FingerEyeApp(App[int]):
     def place_cursor(self, widget: Widget | None = None) -> None:
         """Put the terminal's cursor at the start of the focused control."""
         widget = widget or self.screen.focused
-        if widget is None or isinstance(widget, Input):
-            return  # an Input keeps the cursor at its insertion point itself
+        if widget is None:
+            return
         region = widget.content_region
         target = Offset(region.x, region.y)
+        if isinstance(widget, Input):
+            # At the insertion point (Textual's own placement lagged on the line below).
+            column = widget.cursor_position - int(widget.scroll_offset.x)
+            target = Offset(region.x + max(0, column), region.y)
         if target != self.cursor_position:
             self.cursor_position = target
             widget.refresh()  # the cursor moves with the next frame written
+
+    def on_input_changed(self, _event: Input.Changed) -> None:
+        self.call_after_refresh(self.place_cursor)
 
     def on_resize(self, _event: events.Resize) -> None:
         self.call_after_refresh(self.place_cursor)
@@ -226,20 +259,61 @@ class FingerEyeApp(App[int]):
     def _release_news(self) -> None:
         self._spoke_title = True
         for phrase in self._held_news:
-            self.announcer.say(phrase, interrupt=False)
+            self.announcer.say(phrase, kind=NOTICE)
         self._held_news.clear()
 
     def action_where_am_i(self) -> None:
+        """F6: the screen, the focus, the state (reading, paused, stopped, lost), word, line."""
         screen = self.screen
-        title = screen.spoken_title() if isinstance(screen, FingerEyeScreen) else ""
+        title = f"{screen.TITLE_TEXT} screen" if isinstance(screen, FingerEyeScreen) else ""
         focused = spoken_for(screen.focused) if screen.focused else "nothing focused"
         run = self.calibration
+        st = self.backend.state()
         where = (
             f"guided calibration running, trial {run.trial_number}"
             if run is not None
-            else self.backend.state().position_label
+            else where_phrase(st)
         )
-        self.announce(f"{title}. {focused}. {where}")
+        notice = self.announcer.last_notice
+        last = f". Last notice: {notice}" if notice else ""
+        self.announce(f"{title}. {focused}. {where}{last}")
+
+    def action_last_message(self) -> None:
+        """F7: the last thing said, again (an answer or a notice)."""
+        last = self.announcer.last_message
+        self.announce(last or "nothing has been said yet")
+
+    # -- every key gets an answer ----------------------------------------------------------------
+
+    async def _on_key(self, event: events.Key) -> None:
+        # Textual's own: the bindings, then key_ methods; a key nothing took gets an answer
+        # rather than silence ("Z: no command; F1 lists the keys").
+        event.prevent_default()  # Textual's App._on_key would run the bindings a second time
+        if await self._check_bindings(event.key):
+            return
+        if not await dispatch_key(self, event):
+            self.no_command(event.key)
+
+    def no_command(self, key: str) -> None:
+        if key in ("shift", "ctrl", "alt") or key.startswith("mouse"):
+            return
+        self.announce(f"{key_name(key)}: {NO_COMMAND}")
+
+    def action_focus_next(self) -> None:
+        before = self.screen.focused
+        super().action_focus_next()
+        self._same_focus(before)
+
+    def action_focus_previous(self) -> None:
+        before = self.screen.focused
+        super().action_focus_previous()
+        self._same_focus(before)
+
+    def _same_focus(self, before: Widget | None) -> None:
+        """Tab on a screen with one control: say it again rather than nothing."""
+        if self.screen.focused is before:
+            what = spoken_for(before) if before is not None else "nothing to focus"
+            self.announce(f"{what}, the only control here")
 
     def action_toggle_self_voicing(self) -> None:
         if self.announcer.enabled:
@@ -250,7 +324,7 @@ class FingerEyeApp(App[int]):
             self.announce("self-voicing on")
 
     def action_help(self) -> None:
-        self.action_show("help")  # the Help screen speaks the whole key list on arrival
+        self.action_show("help")  # a list of lines, each said as focus reaches it
 
     # -- screens -------------------------------------------------------------------------------
 
@@ -283,7 +357,28 @@ class FingerEyeApp(App[int]):
 
     def action_command(self, command_id: str) -> None:
         """A reading key: the shared command table's entry (the plain mode uses it too)."""
+        self.run_command(command_id)
+
+    def run_command(self, command_id: str) -> None:
+        before = self.backend.state()
         commands.READING[command_id](self.backend)
+        if command_id in SILENT_IN_BRAILLE and not before.mode.has_audio:
+            # In braille alone the word goes to the glove only: the key still gets an answer.
+            self._answer_after_word(command_id, before.word_index)
+
+    def _answer_after_word(self, command_id: str, index_before: int, tries: int = 0) -> None:
+        st = self.backend.state()
+        moved = st.word_index != index_before
+        if command_id in ("next", "previous", "line") and not moved and tries < 10:
+            self.set_timer(
+                0.03, lambda: self._answer_after_word(command_id, index_before, tries + 1)
+            )
+            return
+        if command_id in ("next", "previous", "line") and not moved:
+            return  # a limit (first word, last line) was said instead
+        if not st.stimulation_on or st.question:
+            return  # refused: the refusal is said
+        self.announce(f"{SILENT_IN_BRAILLE[command_id]}, {position_phrase(st)}")
 
     def action_level(self, level: int) -> None:
         commands.digit(self.backend, level)  # 1-5 answer a waiting comfort question
@@ -302,7 +397,7 @@ class FingerEyeApp(App[int]):
         if self._announced_screen is None and not self._spoke_title:
             self._held_news.append(message.text)
         else:
-            self.announcer.say(message.text, interrupt=False)
+            self.announcer.say(message.text, kind=NOTICE)
 
     def action_help_quit(self) -> None:
         # Textual only shows a silent pop-up for Control C; say it too.
@@ -312,7 +407,7 @@ class FingerEyeApp(App[int]):
     def on_button_pressed(self, event: Any) -> None:
         command_id = commands.BUTTONS.get(event.button.id)
         if command_id is not None:
-            commands.READING[command_id](self.backend)
+            self.run_command(command_id)
 
     def on_setting_changed(self, message: SettingChanged) -> None:
         st = self.backend.state()
@@ -353,7 +448,7 @@ class FingerEyeApp(App[int]):
             if self._announced_screen is None and not self._spoke_title:
                 self._held_news.append(phrase)
             else:
-                self.announcer.say(phrase, interrupt=False)
+                self.announcer.say(phrase, kind=NOTICE)
         else:
             self.announcer.say(phrase)
         self.call_after_refresh(self.place_cursor)
@@ -365,6 +460,9 @@ class FingerEyeApp(App[int]):
 
     def use_profile(self, name: str) -> None:
         profile = commands.use_profile(self.profiles, name, self.backend)
+        self.remember_profile(profile)
+
+    def remember_profile(self, profile: TuiProfile) -> None:
         self.profile_name = profile.name
         self.draft_threshold_ma = profile.threshold_ma
         self.draft_comfort_max_ma = profile.comfort_max_ma

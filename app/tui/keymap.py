@@ -45,7 +45,21 @@ GLOBAL_KEYS: tuple[Key, ...] = (
     Key("profiles", "f3", "app.show('profiles')", "Profiles screen", "F3"),
     Key("comfort", "f4", "app.show('comfort')", "Comfort screen: adjust the intensity", "F4"),
     Key("clinician", "f5", "app.show('clinician')", "Clinician screen, needs the PIN", "F5"),
-    Key("where", "f6", "app.where_am_i", "Where am I: repeat the screen and the focus", "F6"),
+    Key(
+        "where",
+        "f6",
+        "app.where_am_i",
+        "Where am I: the screen, the focus, reading or paused or stopped, the word and the line",
+        "F6",
+    ),
+    Key(
+        "last",
+        "f7",
+        "app.last_message",
+        "Repeat the last message",
+        "F7",
+        aliases=("again", "last-message"),
+    ),
     Key(
         "voice",
         "f9",
@@ -99,6 +113,8 @@ READING_KEYS: tuple[Key, ...] = (
     ),
     Key("line", "l", "app.command('line')", "Next line", "L", "reading"),
     Key("mode", "m", "app.command('mode')", "Output mode: braille, audio or both", "M", "reading"),
+    Key("grade", "g", "app.command('grade')", "Braille grade 1 or 2", "G", "reading"),
+    Key("code", "c", "app.command('code')", "Braille code: UEB or EBAE", "C", "reading"),
     Key("faster", "full_stop", "app.command('faster')", "Faster reading", "Period", "reading"),
     Key("slower", "comma", "app.command('slower')", "Slower reading", "Comma", "reading"),
     Key(

@@ -98,7 +98,9 @@ async def test_keys_switch_screens_and_escape_goes_back() -> None:
         await pilot.press("f3")
         await settle(rig.app, pilot)
         assert isinstance(rig.app.screen, ProfilesScreen)
-        assert rig.spoken[-1].startswith("Profiles screen. Ana, in use, button")
+        assert rig.spoken[-1].startswith("Profiles screen. 2 profiles on this device, Ana in use")
+        assert rig.spoken[-1].endswith("Ana, in use, button, braille, 60 words per minute, "
+                                       "grade 2 UEB, 1 of 2")
         await pilot.press("f4")
         await settle(rig.app, pilot)
         assert isinstance(rig.app.screen, ComfortScreen)
@@ -130,16 +132,22 @@ async def test_f1_lists_and_speaks_every_key() -> None:
         await pilot.press("f1")
         await settle(rig.app, pilot)
         assert isinstance(rig.app.screen, HelpScreen)
-        spoken = rig.spoken[-1]
-        for key in keymap.ALL_KEYS:
-            if not key.group:
-                assert f"{key.spoken}: {key.description}" in spoken
-        assert keymap.LEVEL_HELP in spoken
+        # A short title and the first line, not the whole list in one utterance.
+        n = len(keymap.help_lines())
+        assert rig.spoken[-1].startswith(f"Help screen. {n} lines, one per key.")
+        assert rig.spoken[-1].endswith(keymap.help_lines()[0])
+        assert len(rig.spoken[-1].split()) < 50
         lines = [str(w.render()) for w in rig.app.screen.query("HelpLine")]
         assert lines == keymap.help_lines()
-        await pilot.press("down")
+        for k in range(1, 12):  # Down reads the list line by line, each line said on focus
+            await pilot.press("down")
+            await settle(rig.app, pilot)
+            assert rig.spoken[-1] == keymap.help_lines()[k]
+        # Type-ahead: F1 then Q is the line about quitting (2 key presses).
+        await pilot.press("f1", "q")
         await settle(rig.app, pilot)
-        assert rig.spoken[-1] == keymap.help_lines()[1]
+        assert rig.spoken[-1] == "Control Q: Quit Finger-Eye"
+        assert rig.app.screen.focused.text == "Control Q: Quit Finger-Eye"  # type: ignore[union-attr]
 
 
 def test_every_key_has_a_binding_with_an_id_and_a_description_and_no_key_is_taken_twice() -> None:

@@ -60,6 +60,7 @@ class ClinicianPinScreen(FingerEyeScreen):
         self.query_one("#pin-result", Static).update(result.message)
         self.fe_app.announce(result.message)
         if result.ok:
+            self.fe_app.clinician_unlocked = True
             self.unlocked()
 
     def unlocked(self) -> None:
@@ -138,5 +139,6 @@ class ClinicianScreen(FingerEyeScreen):
             self.query_one("#clinician-result", Static).update(text)
             self.fe_app.announce(text)
         elif event.button.id == "lock":
+            self.fe_app.clinician_unlocked = False
             self.fe_app.announce("clinician access locked")
             self.app.pop_screen()

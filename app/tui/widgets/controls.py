@@ -101,8 +101,12 @@ def spoken_for(widget: Widget) -> str:
     return widget.id or type(widget).__name__
 
 
-class Column(VerticalScroll, can_focus=False):
-    """A scrolling column that never takes focus itself: focus goes to the controls in it."""
+class Column(VerticalScroll, can_focus=False, inherit_bindings=False):
+    """A scrolling column that never takes focus itself: focus goes to the controls in it.
+
+    Its scroll bindings are dropped: Down and Up move focus from control to control (the
+    screen's bindings), and focusing a control scrolls it into view, so a long column (Help)
+    never swallows Down as a silent scroll."""
 
 
 class KeyHint(Static):
