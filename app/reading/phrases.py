@@ -86,7 +86,7 @@ def key_name(key: str) -> str:
         elif len(part) == 1 or (part.startswith("f") and part[1:].isdigit()):
             said.append(part.upper())
         else:
-            said.append(part.replace("_", " "))
+            said.append(part.replace("_", " ").capitalize())
     return " ".join(said)
 
 
@@ -97,8 +97,9 @@ def status_phrase(state: ReadingState) -> str:
     calibrating = "guided calibration running, " if state.question == "calibration" else ""
     return (
         f"{calibrating}{state.tracking.value}{stim}{word}, {state.position_label}, "
-        f"mode {state.mode.value}, {braille_phrase(state)}, "
+        f"mode {state.mode.value}, "
         f"{intensity_phrase(state)} of at most {milliamps(state.limit_ma)}, {speed_phrase(state)}"
+        f", {braille_phrase(state)}"
         + (
             f", {milliamps(state.flowing_ma)} measured on the glove"
             if state.flowing_ma is not None and state.stimulation_on

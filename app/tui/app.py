@@ -421,6 +421,11 @@ class FingerEyeApp(App[int]):
                 commands.change_speed(self.backend, SPEED_STEP_WPM * message.step)
             else:
                 self.announce(speed_phrase(st))
+        elif message.setting_id == "braille-code":
+            if message.step:
+                commands.toggle_grade(self.backend)
+            else:
+                commands.toggle_code(self.backend)
         elif message.setting_id == "intensity":
             if message.step > 0:
                 self.backend.stronger()

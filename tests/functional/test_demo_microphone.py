@@ -34,7 +34,8 @@ def _spoken(log: Path) -> list[str]:
     if not log.exists():
         return []
     lines = log.read_text(encoding="utf-8").splitlines()
-    return [json.loads(line)["text"] for line in lines if line.strip()]
+    entries = [json.loads(line) for line in lines if line.strip()]
+    return [e["text"] for e in entries if "text" in e]  # not the "speech stopped" entries
 
 
 def test_the_demo_acts_on_a_spoken_number_and_confirms_it(tmp_path: Path) -> None:

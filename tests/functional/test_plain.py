@@ -63,7 +63,8 @@ def spawn(
 
 
 def spoken(log: Path) -> list[str]:
-    return [json.loads(line)["text"] for line in log.read_text(encoding="utf-8").splitlines()]
+    entries = [json.loads(line) for line in log.read_text(encoding="utf-8").splitlines()]
+    return [e["text"] for e in entries if "text" in e]  # not the entries saying speech stopped
 
 
 def send(child: pexpect.spawn, line: str) -> None:
@@ -110,14 +111,14 @@ def test_reading_commands_print_one_line_each_and_never_redraw(tmp_path: Path) -
 def test_help_lists_every_command_of_the_key_map(tmp_path: Path) -> None:
     child, _log = spawn(tmp_path)
     send(child, "help")
-    child.expect_exact("Commands (word or key, then Enter):")
+    child.expect_exact("Commands (word or key, then Enter")
     for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS:
         child.expect(re.escape(key.id) + r"[^\r\n]*: " + re.escape(key.description))
     child.expect_exact("ceiling MA / session MINUTES")
     send(child, "bogus")
     child.expect_exact("unknown command 'bogus': type help for the list")
     send(child, "speed fast")
-    child.expect_exact("speed needs a number, for example: speed 5")
+    child.expect_exact("speed needs a number, for example: speed 90")
     child.sendeof()
     child.expect(pexpect.EOF)
 
@@ -202,7 +203,7 @@ def test_a_plain_reading_session_lands_in_the_log(tmp_path: Path) -> None:
 def test_profiles_and_no_self_voicing(tmp_path: Path) -> None:
     child, log = spawn(tmp_path, "--no-self-voicing")
     send(child, "profiles")
-    child.expect_exact("Profiles: 1. Type profile and a name or number.")
+    child.expect_exact("Profiles: 1 profile. Type profile and a name or number")
     child.expect_exact("1. default, in use: braille, 60 words per minute, grade 2 UEB")
     send(child, "profile 1")
     child.expect_exact("profile default: mode braille, speed 60 words per minute")

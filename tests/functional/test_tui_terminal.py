@@ -34,7 +34,8 @@ def eventually(check: Callable[[], bool], what: str, timeout_s: float = 8.0) -> 
 def _spoken(log: Path) -> list[str]:
     if not log.exists():
         return []
-    return [json.loads(line)["text"] for line in log.read_text(encoding="utf-8").splitlines()]
+    entries = [json.loads(line) for line in log.read_text(encoding="utf-8").splitlines()]
+    return [e["text"] for e in entries if "text" in e]  # not the "speech stopped" entries
 
 
 def _first_utterance(log: Path, timeout_s: float = 20.0) -> dict[str, object]:

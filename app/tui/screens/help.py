@@ -55,7 +55,9 @@ class HelpScreen(FingerEyeScreen):
             return  # Down, Up, Escape, digits and the function keys keep their meaning
         event.stop()
         event.prevent_default()
-        now = time.monotonic()
+        # The key's own time (when the terminal sent it), so a burst typed quickly stays one
+        # search even when a loaded machine handles its keys late.
+        now = float(getattr(event, "time", 0.0) or time.monotonic())
         if now - self._typed_at > TYPE_AHEAD_RESET_S:
             self._typed = ""
         self._typed_at = now
@@ -72,8 +74,10 @@ class HelpScreen(FingerEyeScreen):
         for line in order:
             if matches(line.text, typed):
                 if line is current:
-                    self.fe_app.announce(line.spoken())
+                    if len(typed) == 1:  # the only line with that letter: said again
+                        self.fe_app.announce(line.spoken())
                 else:
-                    line.focus()
+                    # At once, not later: the next key of a quick burst searches from here.
+                    self.set_focus(line)
                 return
         self.fe_app.announce(f"no key line with a word starting {typed.upper()}")

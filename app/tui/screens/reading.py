@@ -8,7 +8,7 @@ from textual.widgets import Header, Static
 
 from app.reading.backend import ReadingState
 from app.tui.screens.base import FingerEyeScreen
-from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
+from app.tui.widgets.controls import ActionButton, BrailleSetting, Column, KeyHint, Setting
 from app.tui.widgets.dot_diagram import DotDiagram
 from drivers.cells import to_unicode
 
@@ -45,6 +45,7 @@ class ReadingScreen(FingerEyeScreen):
             yield Setting("Mode", "braille", cycles=True, id="mode")
             yield Setting("Speed", "60 words per minute", id="speed")
             yield Setting("Intensity", "0 mA", id="intensity")
+            yield BrailleSetting("Braille", "grade 2 UEB", id="braille-code")
             yield ActionButton("Emergency stop", id="emergency", hint="keys Control X or F12")
         yield KeyHint()
 
@@ -74,6 +75,9 @@ class ReadingScreen(FingerEyeScreen):
         self.query_one("#tracking", Static).update(f"Tracking: {tracking}")
         self.query_one("#play", ActionButton).label = "Pause" if st.playing else "Play"
         self.query_one("#mode", Setting).value = st.mode.value
+        self.query_one(
+            "#braille-code", Setting
+        ).value = f"grade {st.braille_grade} {st.braille_code.upper()}"
         self.query_one("#speed", Setting).value = f"{st.speed_wpm} words per minute"
         self.query_one(
             "#intensity", Setting

@@ -77,6 +77,15 @@ class Setting(Widget, can_focus=True):
         self.post_message(SettingChanged(self.id or self.label, 1 if self.cycles else 0))
 
 
+class BrailleSetting(Setting):
+    """Braille grade and code: Left and Right switch the grade, Space or Enter the code."""
+
+    def spoken(self) -> str:
+        return (
+            f"{self.label}, {self.value}, setting, Left and Right switch the grade, Space the code"
+        )
+
+
 class HelpLine(Static, can_focus=True):
     """One line of help that can be focused, so a braille display and the cursor can follow."""
 
