@@ -8,6 +8,7 @@ id is the command word, its letter an alias).
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from typing import TextIO
 
@@ -33,6 +34,8 @@ from app.tui import keymap
 from app.voice.seam import VoiceSeam
 from drivers.cells import to_unicode
 from drivers.speech.base import SpeechOutput
+
+TOGETHER_S = 0.3  # a command this soon after the one before was typed together with it
 
 #: Commands that take a value, beyond the key map (said by ``help``).
 ARGUMENT_COMMANDS: tuple[tuple[str, str], ...] = (
@@ -95,6 +98,7 @@ class PlainApp(ClinicianCommands):
         self._together = False  # the command being run was typed together with the one before
         self._first_line = True  # the next line printed is a command's first (its answer)
         self._confirm_delete = ""
+        self._last_take_s = 0.0
         self._commands = self._command_table()
 
     # -- output --------------------------------------------------------------------------------
@@ -142,7 +146,8 @@ class PlainApp(ClinicianCommands):
             return
         phrase = event_phrase(event)
         if phrase:
-            self.line(phrase, kind=NOTICE if event.kind in NEWS else MORE)
+            # A change a command made is its answer (or follows it); news waits its turn.
+            self.line(phrase, kind=NOTICE if event.kind in NEWS else None)
 
     # -- the loop ------------------------------------------------------------------------------
 
@@ -195,7 +200,10 @@ class PlainApp(ClinicianCommands):
 
     def take(self, entry: Entry) -> None:
         """One entry: a key acting at once (F1, Control X) or a typed line."""
-        self._together = entry.together
+        now = time.monotonic()
+        # Typed together (a burst, or right after the one before): answers follow each other.
+        self._together = entry.together or now - self._last_take_s < TOGETHER_S
+        self._last_take_s = now
         self._first_line = True
         if entry.key:
             self.key(entry.key)

@@ -123,6 +123,7 @@ class LineInput:
         except (OSError, ValueError):
             self.interactive = False
         self._pending: list[Entry] = []
+        self._burst = False  # more keys were waiting when the last one was read
         self._last_entry_s = 0.0
 
     # -- output that keeps the line -----------------------------------------------------------
@@ -159,6 +160,10 @@ class LineInput:
         saved = termios.tcgetattr(self._fd)
         try:
             tty.setcbreak(self._fd)
+            # Control Q is the quit key, not the terminal's XON (flow control off, as editors do).
+            mode = termios.tcgetattr(self._fd)
+            mode[0] &= ~termios.IXON
+            termios.tcsetattr(self._fd, termios.TCSANOW, mode)
             self._redraw()
             yield
         finally:
@@ -220,8 +225,9 @@ class LineInput:
             ch = self._getch()
             if ch == "":
                 return None
-            together = self._ready()
-            self.on_key_typed()
+            if not self._burst:  # a key after a pause stops the speech; a burst's keys do not
+                self.on_key_typed()
+            together = self._burst = self._ready()
             if ch == "\x1b":
                 seq = self._escape()
                 key = ESCAPES.get(seq, "escape" if seq == "\x1b" else "")
