@@ -216,3 +216,29 @@ def test_unknown_profile_is_one_line_and_exit_code_5(tmp_path: Path) -> None:
     assert child.exitstatus == 5
     text = child.before.decode()
     assert "no profile named 'nobody'" in text and "Traceback" not in text
+
+
+@needs_tmux
+def test_the_cursor_sits_on_the_focused_control_on_every_screen(
+    tmux_tui: tuple[Tmux, Path],
+) -> None:
+    tmux, _log = tmux_tui
+
+    def line_at_cursor() -> str:
+        return tmux.lines()[tmux.cursor()[1]]
+
+    assert "Play" in tmux.text_at_cursor(8)  # Reading
+    tmux.keys("F3")
+    eventually(lambda: "default, in use" in tmux.text_at_cursor(20), "Profiles: the profile")
+    tmux.keys("F4")
+    eventually(lambda: "Intensity" in tmux.text_at_cursor(14), "Comfort: Intensity")
+    tmux.keys("F1")
+    eventually(lambda: tmux.text_at_cursor(8) == "F1: Help", "Help: the first line")
+    tmux.keys("F5")
+    # The PIN field: the cursor in the field's box, at its start, then after what is typed.
+    eventually(lambda: "PIN" in tmux.text_at_cursor(3), "PIN screen: in the field")
+    x0 = tmux.cursor()[0]
+    assert line_at_cursor().lstrip().startswith("┃")  # inside the field's border
+    tmux.keys("1", "2")
+    eventually(lambda: tmux.cursor()[0] == x0 + 2, "the cursor after the two digits typed")
+    assert tmux.cursor()[2]
