@@ -415,8 +415,7 @@ class PlainApp(ClinicianCommands):
     def quit(self) -> None:
         self._end_calibration()
         self._quit = True
-        self.announcer.silence()
-        self.line("goodbye", kind=None)
+        self.line("goodbye")  # heard to its end before the app goes (run() waits for it)
 
     def where(self) -> None:
         st = self.backend.state()

@@ -520,3 +520,19 @@ def test_read_page_runs_a_whole_page_or_stops_at_its_time_limit() -> None:
     t0 = time.monotonic()
     n = read_page(many, RecordingBraille(), RecordingSpeech(), settings, seconds=0.5)
     assert time.monotonic() - t0 < 2.0 and 1 <= n < 100
+
+
+def test_audio_mode_follows_the_reading_speed_when_speech_is_quicker() -> None:
+    # Issue 15: at 10, 60 and 260 wpm words came every ~0.65 s (the speech's own pace).
+    def gaps(wpm: int) -> list[float]:
+        presenter, _braille, speech, _events = make(mode="audio", wpm=wpm, seconds_per_word=0.05)
+        with presenter:
+            presenter.load_text("one two three four")
+            assert presenter.wait_until_idle(20)
+        starts = [u.t_s for u in speech.utterances]
+        return [b - a for a, b in itertools.pairwise(starts)]
+
+    slow, fast = gaps(60), gaps(240)
+    assert all(g >= 0.95 for g in slow)  # 60 wpm: a word a second
+    assert all(0.2 <= g < 0.95 for g in fast)  # 240 wpm: a quarter of a second, not a second
+    assert sum(fast) < sum(slow) / 2
