@@ -80,6 +80,7 @@ def default_seams(
     always_listening: bool = False,
     microphone_wav: Path | None = None,
     sources: ReadingSources | None = None,
+    speech_wav: Path | None = None,
 ) -> Seams:
     """The real parts: the device's profiles, the reading engine (by default the simulated
     finger over ``page``, on the glove — the simulator unless ``bus`` — and speech), every
@@ -102,6 +103,7 @@ def default_seams(
         bus=bus,
         speech=speech_enabled,
         speech_log=speech_log,
+        speech_wav=speech_wav,
         braille_log=braille_log,
         user=user,
     )
@@ -124,6 +126,7 @@ def default_seams(
         user=user,
         comfort_interval_s=comfort_s or None,
         page=str(sources.frames.page or sources.frames.description),
+        voice_answers=voice_parts is not None and voice_parts[1] is not None,
     )
     try:
         reading = open_reading(profile, sources, session=session)
@@ -182,13 +185,14 @@ def in_memory_seams(
     page: str | Path | None = None,
     grade: int = 2,
     reading_speed_wpm: int | None = None,
+    speech_wav: Path | None = None,
 ) -> Seams:
     """For tests: the real engine ("read to me" on the page) on a recording braille output,
     in-memory profiles, the PIN from the environment."""
     from app.reading.engine import open_reading
     from app.reading.outputs import Outputs
 
-    speech = open_speech(speech_enabled, speech_log)
+    speech = open_speech(speech_enabled, speech_log, speech_wav)
     braille: BrailleOutput = RecordingBraille(braille_log) if braille_log else NullBraille()
     default = TuiProfile("default", braille_grade=grade)
     if reading_speed_wpm is not None:

@@ -41,6 +41,7 @@ class ReadingSources:
     bus: int | None = None  # the glove on this I2C bus; None: the board simulator
     speech: bool = True
     speech_log: Path | None = None
+    speech_wav: Path | None = None  # what is said also written as WAV files, for checks by ear
     braille_log: Path | None = None
     display: bool = True  # a BrlAPI display when brltty runs
     close_view_ocr: bool | None = None  # None: for real cameras only (not the simulator)
@@ -86,7 +87,7 @@ def open_default_outputs(
         stim = glove_settings(StimulationSettings(), settings)
     except SettingsError as exc:
         raise BadInput(f"profile {profile.name}: {exc}") from None
-    speech = open_speech(sources.speech, sources.speech_log)
+    speech = open_speech(sources.speech, sources.speech_log, sources.speech_wav)
     try:
         # through the glove service, which holds every request to this user's limits
         glove = open_glove(sources.bus, user=sources.user or profile.name, settings=stim)

@@ -35,9 +35,11 @@ log = logging.getLogger(__name__)
 KEY_POLL_S = 0.1
 
 
-def open_speech(enabled: bool = True, log_path: Path | None = None) -> SpeechOutput:
+def open_speech(
+    enabled: bool = True, log_path: Path | None = None, wav_dir: Path | None = None
+) -> SpeechOutput:
     """The first speech output that works (espeak-ng, speech-dispatcher), else silence;
-    optionally logged (the hidden ``--speech-log`` of benchmarks and tests)."""
+    optionally logged (``--speech-log``) and written as WAV files (``--speech-wav``)."""
     speech: SpeechOutput = NullSpeech()
     if enabled:
         try:
@@ -46,6 +48,10 @@ def open_speech(enabled: bool = True, log_path: Path | None = None) -> SpeechOut
             # Said before the screen is taken; the app still runs (braille, or the user's own
             # screen reader) rather than refusing to start.
             warn(f"fingereye: no speech: {exc}")
+    if wav_dir is not None:
+        from app.reading.speech_wav import WavSpeech
+
+        speech = WavSpeech(speech, wav_dir)
     return LoggedSpeech(speech, log_path) if log_path else speech
 
 

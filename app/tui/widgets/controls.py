@@ -77,6 +77,15 @@ class Setting(Widget, can_focus=True):
         self.post_message(SettingChanged(self.id or self.label, 1 if self.cycles else 0))
 
 
+class BrailleSetting(Setting):
+    """Braille grade and code: Left and Right switch the grade, Space or Enter the code."""
+
+    def spoken(self) -> str:
+        return (
+            f"{self.label}, {self.value}, setting, Left and Right switch the grade, Space the code"
+        )
+
+
 class HelpLine(Static, can_focus=True):
     """One line of help that can be focused, so a braille display and the cursor can follow."""
 
@@ -101,8 +110,12 @@ def spoken_for(widget: Widget) -> str:
     return widget.id or type(widget).__name__
 
 
-class Column(VerticalScroll, can_focus=False):
-    """A scrolling column that never takes focus itself: focus goes to the controls in it."""
+class Column(VerticalScroll, can_focus=False, inherit_bindings=False):
+    """A scrolling column that never takes focus itself: focus goes to the controls in it.
+
+    Its scroll bindings are dropped: Down and Up move focus from control to control (the
+    screen's bindings), and focusing a control scrolls it into view, so a long column (Help)
+    never swallows Down as a silent scroll."""
 
 
 class KeyHint(Static):
