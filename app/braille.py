@@ -4,6 +4,7 @@ Text is translated in context (a line or a sentence) and sliced per word with li
 maps, so each word carries the capital and numeric indicators and contractions it has in context.
 Braille typed on a keyboard (Unicode braille, cells, or the table's braille ASCII) is
 back-translated here too. UEB is the default code; EBAE (``en-us-g1/g2``) where a profile asks.
+Other languages take their tables from their row in ``profiles/languages.py``.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from typing import Any
 
 from app.errors import MissingDependency, UsageError
 from drivers.cells import UNICODE_BRAILLE_BASE, Cell, check_cell, from_unicode, to_unicode
+from profiles import languages
+from profiles.errors import InvalidSetting
 
 CODES = ("ueb", "ebae")
 GRADES = (1, 2)
@@ -80,7 +83,14 @@ def _louis() -> Any:
     return louis
 
 
-def table_for(grade: int, code: str = "ueb") -> str:
+def table_for(grade: int, code: str = "ueb", language: str = languages.DEFAULT) -> str:
+    """The liblouis table list for a grade: English by code (UEB, EBAE), others by language."""
+    try:
+        row = languages.primary(language)
+    except InvalidSetting as exc:
+        raise UsageError(str(exc)) from exc
+    if row.code != "en":
+        return row.table_for(int(grade))
     key = (code.lower(), int(grade))
     if key not in TABLES:
         raise UsageError(f"no braille table for code {code!r} grade {grade}: use ueb|ebae, 1|2")
@@ -102,12 +112,15 @@ _WORD = re.compile(r"\S+")
 
 
 class BrailleTranslator:
-    """Translate text with one liblouis table (UEB grade 2 by default)."""
+    """Translate text with one liblouis table (UEB grade 2 by default, or the language's)."""
 
-    def __init__(self, grade: int = 2, code: str = "ueb") -> None:
+    def __init__(
+        self, grade: int = 2, code: str = "ueb", language: str = languages.DEFAULT
+    ) -> None:
         self.grade = int(grade)
         self.code = code.lower()
-        self.table = table_for(self.grade, self.code)
+        self.language = languages.primary(language).code if language else languages.DEFAULT
+        self.table = table_for(self.grade, self.code, self.language)
         _check_table(self.table)
         self._louis = _louis()
 

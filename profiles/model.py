@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from profiles import languages
 from profiles.errors import CeilingExceeded, InvalidSetting
 
 OutputMode = Literal["braille", "audio", "both"]
@@ -46,6 +47,9 @@ class Setting:
 SETTINGS: dict[str, Setting] = {
     s.name: s
     for s in (
+        Setting("language", str, "language",
+                help="the reader's language (en, de, fr, es, pt, nl, pl, cs, da, no, ru, hi),"
+                " or several for OCR like de+en, or auto to detect the page's"),
         Setting("output_mode", str, "output mode", choices=OUTPUT_MODES,
                 help="braille through the glove, audio (speech), or both"),
         Setting("braille_grade", int, "braille grade", choices=(1, 2),
@@ -82,6 +86,7 @@ class Profile:
     """One user's settings; always valid (checked in ``__post_init__``)."""
 
     name: str
+    language: str = languages.DEFAULT
     output_mode: str = "braille"
     braille_grade: int = 2
     braille_code: str = "ueb"
@@ -106,6 +111,7 @@ class Profile:
             )
         for name, setting in SETTINGS.items():
             object.__setattr__(self, name, _coerce(setting, getattr(self, name)))
+        object.__setattr__(self, "language", languages.normalise(self.language))
         if not VOICE_PATTERN.match(self.speech_voice):
             raise InvalidSetting(
                 f"speech_voice {self.speech_voice!r} is not a voice name (like en-us or en+m3)"

@@ -72,6 +72,8 @@ MIGRATIONS: list[Migration] = [
     """,
     # 3: which profile this device starts with.
     "CREATE TABLE profile_state (key TEXT PRIMARY KEY, value TEXT NOT NULL)",
+    # 4: the reader's language (profiles/languages.py); existing profiles read English.
+    "ALTER TABLE profiles ADD COLUMN language TEXT NOT NULL DEFAULT 'en'",
 ]
 
 

@@ -1,0 +1,183 @@
+"""liblouis 3.24's own specs for other languages' tables, through the wrapper, chosen by language.
+
+Each spec names the language and grade it tests (its ``table:`` query) and, mostly, the table it
+expects (``__assert-match``). The wrapper is asked only for the language and grade, as a
+profile would ask, so these tests also prove the language table (``profiles/languages.py``)
+picks the table liblouis tests. Read as ``test_braille_specs`` reads the English specs: document
+order, ``flags`` for the next block only, strict ``xfail``. Every forward case is also checked
+per word: the words' slices, in order, are exactly the in-context braille without its blanks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from app.braille import EMPHASIS, BrailleTranslator
+from drivers.cells import to_unicode
+from profiles import languages
+from tests.conftest import DATA
+from tests.unit.app.test_braille_specs import _py, unescape
+
+SPECS = DATA / "braille" / "languages"
+
+
+@dataclass
+class Case:
+    spec: str
+    number: int
+    language: str
+    grade: int
+    expected_table: str | None
+    display: str | None
+    mode: str
+    text: str
+    braille: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def id(self) -> str:
+        return f"{self.spec}:{self.number}:{self.mode}:{self.text[:30]}"
+
+
+def _table_query(table: dict[str, Any]) -> tuple[str, int, str | None]:
+    expected = table.get("__assert-match")
+    expected = expected.split()[0] if expected else None
+    if "grade" in table:
+        grade = int(table["grade"])
+    else:
+        grade = 2 if expected and "g2" in expected else 1
+    return str(table["language"]), grade, expected
+
+
+def load_cases(path: Path) -> list[Case]:
+    root = yaml.compose(path.read_text(encoding="utf-8-sig"))
+    assert isinstance(root, yaml.MappingNode)
+    display = None
+    language, grade, expected = "en", 2, None
+    mode = "forward"
+    cases: list[Case] = []
+    for key_node, value_node in root.value:
+        key = key_node.value
+        if key == "display":
+            display = value_node.value
+        elif key == "table":
+            language, grade, expected = _table_query(_py(value_node))
+        elif key == "flags":
+            mode = _py(value_node).get("testmode", "forward")
+        elif key == "tests":
+            for item in _py(value_node):
+                # liblouis allows a leading description: [description, text, braille, options]
+                if len(item) == 4 or (len(item) == 3 and isinstance(item[2], str)):
+                    item = item[1:]
+                options = item[2] if len(item) > 2 else {}
+                cases.append(
+                    Case(
+                        path.stem,
+                        len(cases) + 1,
+                        language,
+                        grade,
+                        expected,
+                        display,
+                        mode,
+                        unescape(item[0]),
+                        unescape(item[1]),
+                        options,
+                    )
+                )
+            mode = "forward"
+    return cases
+
+
+def all_cases() -> list[Any]:
+    params = []
+    for path in sorted(SPECS.glob("*.yaml")):
+        for case in load_cases(path):
+            marks = []
+            xfail = case.options.get("xfail")
+            if xfail and str(xfail).lower() != "false":
+                marks.append(
+                    pytest.mark.xfail(reason="liblouis 3.24 expects this to fail", strict=True)
+                )
+            params.append(pytest.param(case, id=case.id, marks=marks))
+    return params
+
+
+CASES = all_cases()
+# Cases where liblouis writes braille for a space between words (German joins "3 %" into
+# one number-and-unit sign group, attributing the unit's cells to the space; Portuguese writes
+# " -- " as one dash). The wrapper's per-word slices keep only cells whose source lies inside a
+# word, so those cells reach no word: a real gap, owned by the slicing work of issue 14. Kept
+# here so a fix shows up (these then fail and leave the list).
+SLICE_GAPS = {
+    f"{spec}:{n}" for spec in ("de-g1", "de-g2") for n in (384, 385, 386, 392, 393, 407)
+} | {"pt-g1:168"}
+_translators: dict[tuple[str, int], BrailleTranslator] = {}
+
+
+def translator(case: Case) -> BrailleTranslator:
+    key = (case.language, case.grade)
+    if key not in _translators:
+        _translators[key] = BrailleTranslator(case.grade, language=case.language)
+    return _translators[key]
+
+
+def shown(case: Case, cells: tuple[int, ...]) -> str:
+    if case.display and case.display.startswith("unicode"):
+        return to_unicode(cells).replace("\u2800", " ")
+    return translator(case).ascii_of(cells)
+
+
+# German's tables declare a fourth emphasis class after italic, underline and bold.
+_EMPHASIS = {**EMPHASIS, "downgrade": 8}
+
+
+def typeform_of(case: Case) -> list[int] | None:
+    spec = case.options.get("typeform")
+    if not spec:
+        return None
+    forms = [0] * len(case.text)
+    for name, marks in spec.items():
+        for i, mark in enumerate(marks[: len(case.text)]):
+            if mark != " ":
+                forms[i] |= _EMPHASIS[name]
+    return forms
+
+
+def test_every_language_spec_was_read() -> None:
+    specs = {p.values[0].spec for p in CASES}
+    assert specs == {p.stem for p in SPECS.glob("*.yaml")}
+    assert {p.values[0].language for p in CASES} >= {"de", "fr", "pl", "pt", "nl", "hi", "da"}
+    assert len(CASES) > 3000
+
+
+@pytest.mark.parametrize("path", sorted(SPECS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_language_row_picks_the_table_liblouis_tests(path: Path) -> None:
+    case = load_cases(path)[0]
+    assert case.language in languages.LANGUAGES
+    chosen = BrailleTranslator(case.grade, language=case.language).table
+    if case.expected_table:
+        assert chosen == case.expected_table
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_liblouis_language_spec(case: Case) -> None:
+    t = translator(case)
+    if case.mode in ("forward", "bothDirections"):
+        result = t.translate(case.text, typeform=typeform_of(case))
+        assert shown(case, result.cells) == case.braille
+        # per-word slices equal the in-context translation (blanks between words aside)
+        sliced = tuple(c for w in result.words for c in w.cells)
+        in_context = tuple(c for c in result.cells if c != 0)
+        if f"{case.spec}:{case.number}" in SLICE_GAPS:
+            assert sliced != in_context
+        else:
+            assert sliced == in_context
+    if case.mode == "backward":
+        assert t.back_translate(case.text).text == case.braille
+    if case.mode == "bothDirections":
+        assert t.back_translate(case.braille).text == case.text
