@@ -61,7 +61,8 @@ LANGUAGES: dict[str, Language] = {
         Language("de", "German", "Deutsch", "Latin", "deu",
                  {1: "de-g1.ctb", 2: "de-g2.ctb"}, "German Vollschrift / Kurzschrift", "de",
                  _words("der die und in den von zu das mit sich des auf für ist im dem nicht"
-                        " ein eine als auch es an werden aus er hat dass sie nach"), "hyph_de_DE.dic"),
+                        " ein eine als auch es an werden aus er hat dass sie nach"),
+                 "hyph_de_DE.dic"),
         Language("fr", "French", "français", "Latin", "fra",
                  {1: "fr-bfu-comp6.utb", 2: "fr-bfu-g2.ctb"}, "French intégral / abrégé", "fr-fr",
                  _words("le la les de des et en un une du est que qui dans pour pas au sur"

@@ -47,10 +47,8 @@ class Case:
 def _table_query(table: dict[str, Any]) -> tuple[str, int, str | None]:
     expected = table.get("__assert-match")
     expected = expected.split()[0] if expected else None
-    if "grade" in table:
-        grade = int(table["grade"])
-    else:
-        grade = 2 if expected and "g2" in expected else 1
+    grade = 2 if expected and "g2" in expected else 1
+    grade = int(table.get("grade", grade))
     return str(table["language"]), grade, expected
 
 
