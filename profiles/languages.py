@@ -167,3 +167,42 @@ def voice_for(value: str, speech_voice: str) -> str:
 def debian_packages(codes: tuple[str, ...] | list[str]) -> list[str]:
     """The Debian packages whose data a set of languages needs (Tesseract's, per language)."""
     return [get(c).tesseract_package for c in codes if c != AUTO]
+
+
+_SCRIPT_OF_LETTER = (("CYRILLIC", "Cyrillic"), ("DEVANAGARI", "Devanagari"), ("LATIN", "Latin"))
+
+
+def script_of(text: str) -> str | None:
+    """The script most of a text's letters are in (Latin, Cyrillic, Devanagari), if any."""
+    import unicodedata
+
+    counts: dict[str, int] = {}
+    for ch in text:
+        if not ch.isalpha():
+            continue
+        name = unicodedata.name(ch, "")
+        for prefix, script in _SCRIPT_OF_LETTER:
+            if name.startswith(prefix):
+                counts[script] = counts.get(script, 0) + 1
+                break
+    return max(counts, key=lambda s: counts[s]) if counts else None
+
+
+def guess_from_text(text: str, candidates: tuple[str, ...] | None = None) -> Language | None:
+    """The language of a text: its script, then which language's common words it uses most.
+
+    Args:
+        text: a page's words as first read (possibly by another language's OCR model).
+        candidates: language codes to choose among (all rows by default).
+    """
+    script = script_of(text)
+    if script is None:
+        return None
+    rows = [LANGUAGES[c] for c in (candidates or tuple(LANGUAGES)) if c in LANGUAGES]
+    rows = [r for r in rows if r.script == script]
+    if not rows:
+        return None
+    words = [w.strip(".,;:!?\"'()«»„“”").lower() for w in text.split()]
+    scores = {r.code: sum(1 for w in words if w in r.common_words) for r in rows}
+    best = max(rows, key=lambda r: scores[r.code])
+    return best if scores[best.code] > 0 or len(rows) == 1 else None

@@ -319,12 +319,12 @@ def build_page_model(image: np.ndarray, engine: OcrEngine) -> PageModel:
     return model_from_reading(image, read_page(image, engine))
 
 
-def _build_in_child(path: str, engine_name: str | None) -> PageModel:
+def _build_in_child(path: str, engine_name: str | None, lang: str = "eng") -> PageModel:
     from vision.image_io import load_image
     from vision.ocr import best_engine
 
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
-    engine = best_engine(engine_name)
+    engine = best_engine(engine_name, lang=lang)
     try:
         return build_page_model(load_image(path), engine)
     finally:
@@ -332,7 +332,10 @@ def _build_in_child(path: str, engine_name: str | None) -> PageModel:
 
 
 def build_page_model_isolated(
-    path: str | os.PathLike[str], engine_name: str | None = None, timeout_s: float = 300
+    path: str | os.PathLike[str],
+    engine_name: str | None = None,
+    timeout_s: float = 300,
+    lang: str = "eng",
 ) -> PageModel:
     """Build the page model in a child process so Tesseract's memory never weighs on the follower.
 
@@ -341,21 +344,23 @@ def build_page_model_isolated(
     """
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(1) as pool:
-        result = pool.apply_async(_build_in_child, (os.fspath(path), engine_name))
+        result = pool.apply_async(_build_in_child, (os.fspath(path), engine_name, lang))
         try:
             return result.get(timeout_s)
         except multiprocessing.TimeoutError as exc:
             raise PageModelError(f"reading the page took longer than {timeout_s:.0f} s") from exc
 
 
-def _ocr_word_in_child(crop: np.ndarray, engine_name: str | None) -> tuple[str, float]:
+def _ocr_word_in_child(
+    crop: np.ndarray, engine_name: str | None, lang: str = "eng"
+) -> tuple[str, float]:
     global _CHILD_ENGINE
     from vision.ocr import best_engine
     from vision.ocr.base import PageSegMode
 
     if _CHILD_ENGINE is None:
         os.environ.setdefault("OMP_THREAD_LIMIT", "1")
-        _CHILD_ENGINE = best_engine(engine_name)
+        _CHILD_ENGINE = best_engine(engine_name, lang=lang)
     return _CHILD_ENGINE.recognize_text(crop, PageSegMode.SINGLE_WORD)
 
 
@@ -369,13 +374,16 @@ class WordOcrWorker:
     that cannot be read in time keeps the page's reading (an empty text with confidence 0).
     """
 
-    def __init__(self, engine_name: str | None = None, timeout_s: float = 5.0) -> None:
+    def __init__(
+        self, engine_name: str | None = None, timeout_s: float = 5.0, lang: str = "eng"
+    ) -> None:
         self._pool = multiprocessing.get_context("spawn").Pool(1)
         self._engine_name = engine_name
+        self._lang = lang
         self.timeout_s = timeout_s
 
     def __call__(self, crop: np.ndarray) -> tuple[str, float]:
-        result = self._pool.apply_async(_ocr_word_in_child, (crop, self._engine_name))
+        result = self._pool.apply_async(_ocr_word_in_child, (crop, self._engine_name, self._lang))
         try:
             return result.get(self.timeout_s)
         except multiprocessing.TimeoutError:

@@ -7,8 +7,10 @@ import time
 
 from app.braille import BrailleTranslator
 from app.errors import BadInput, ExitCode
-from app.output import emit_json, say
+from app.languages import add_lang_argument, checked, detect_page_language, ocr_languages
+from app.output import emit_json, say, warn
 from drivers.speech.synth import Pyttsx3Synth, write_wav
+from profiles import languages
 from vision.image_io import load_image
 from vision.ocr import best_engine
 from vision.read_page import read_page
@@ -23,6 +25,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--wav", metavar="FILE", help="write the speech to FILE instead of playing it")
     p.add_argument("--rate", type=int, default=175, metavar="WPM", help="speech rate")
     p.add_argument("--engine", choices=["tesserocr", "pytesseract"], help="OCR engine")
+    add_lang_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(handler=run)
 
@@ -30,20 +33,29 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> ExitCode:
     if not 80 <= args.rate <= 450:
         raise BadInput(f"speech rate {args.rate} wpm is outside 80-450")
+    setting = checked(args.lang)
     image = load_image(args.image)
-    engine = best_engine(args.engine)
+    t0 = time.perf_counter()
+    detected = None
+    if setting == languages.AUTO:
+        detected = detect_page_language(image, args.engine).code
+        setting = detected
+    ocr = ocr_languages(setting)
+    if ocr.notice:
+        warn(ocr.notice)
+    engine = best_engine(args.engine, lang=ocr.tesseract)
     try:
-        t0 = time.perf_counter()
         reading = read_page(image, engine)
     finally:
         engine.close()
     text = reading.text
-    translator = BrailleTranslator(args.grade, args.code)
+    reader = ocr.reader
+    translator = BrailleTranslator(args.grade, args.code, reader.code)
     braille_lines = [translator.translate(line).unicode for line in text.splitlines()]
     braille = "\n".join(braille_lines)
     spoken: dict[str, object] | None = None
     if args.mode in ("audio", "both") or args.wav:
-        spoken = _speak(text, args.rate, args.wav)
+        spoken = _speak(text, args.rate, args.wav, reader.voice)
     if args.json:
         doc: dict[str, object] = {
             "text": text,
@@ -51,10 +63,17 @@ def run(args: argparse.Namespace) -> ExitCode:
             "braille": braille,
             "grade": args.grade,
             "code": args.code,
+            "language": reader.code,
+            "ocr_languages": ocr.tesseract,
+            "table": translator.table,
             "engine": engine.name,
             "timings_ms": {k: round(v, 1) for k, v in reading.timings_ms.items()},
             "total_ms": round((time.perf_counter() - t0) * 1000, 1),
         }
+        if detected is not None:
+            doc["detected_language"] = detected
+        if ocr.notice:
+            doc["notice"] = ocr.notice
         if spoken is not None:
             doc["speech"] = spoken
         emit_json(doc)
@@ -70,8 +89,8 @@ def run(args: argparse.Namespace) -> ExitCode:
     return ExitCode.OK
 
 
-def _speak(text: str, rate: int, wav: str | None) -> dict[str, object]:
-    synth = Pyttsx3Synth(rate_wpm=rate)
+def _speak(text: str, rate: int, wav: str | None, voice: str | None = None) -> dict[str, object]:
+    synth = Pyttsx3Synth(rate_wpm=rate, voice=voice)
     try:
         clip = synth.render(text or "No text found on the page.")
     finally:

@@ -17,6 +17,8 @@ import numpy as np
 from vision.boxes import Word, text_of
 from vision.errors import MissingOcrEngine
 
+DEFAULT_LANG = "eng"
+
 
 class PageSegMode(enum.IntEnum):
     """Tesseract's page segmentation modes that Finger-Eye uses."""
@@ -43,9 +45,13 @@ class OcrResult:
 
 
 class OcrEngine(ABC):
-    """One way of running Tesseract. ``check()`` has no side effects."""
+    """One way of running Tesseract. ``check()`` has no side effects.
+
+    ``lang`` is Tesseract's language string (``eng``, ``deu``, ``deu+eng``), fixed per engine.
+    """
 
     name: str = "ocr"
+    lang: str = DEFAULT_LANG
 
     @classmethod
     @abstractmethod
@@ -100,3 +106,27 @@ def find_tessdata() -> Path:
     raise MissingOcrEngine(
         "Tesseract's English data (eng.traineddata) is missing: install tesseract-ocr-eng"
     )
+
+
+def installed_languages() -> frozenset[str]:
+    """The Tesseract languages whose traineddata is installed (``eng``, ``deu``, ...)."""
+    try:
+        folder = find_tessdata()
+    except MissingOcrEngine:
+        return frozenset()
+    return frozenset(p.name.removesuffix(".traineddata") for p in folder.glob("*.traineddata"))
+
+
+def check_lang(lang: str) -> str:
+    """``lang`` if all its traineddata is installed; a MissingOcrEngine naming the package."""
+    wanted = [code for code in lang.split("+") if code]
+    if not wanted:
+        raise MissingOcrEngine("no OCR language given")
+    have = installed_languages()
+    missing = [code for code in wanted if code not in have]
+    if missing:
+        packages = " ".join(f"tesseract-ocr-{code}" for code in missing)
+        raise MissingOcrEngine(
+            f"Tesseract's {'+'.join(missing)} data is missing: install {packages}"
+        )
+    return "+".join(wanted)

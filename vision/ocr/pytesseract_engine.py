@@ -9,7 +9,14 @@ import numpy as np
 
 from vision.boxes import Box, Word
 from vision.errors import MissingOcrEngine
-from vision.ocr.base import OcrEngine, OcrResult, PageSegMode, find_tessdata
+from vision.ocr.base import (
+    DEFAULT_LANG,
+    OcrEngine,
+    OcrResult,
+    PageSegMode,
+    check_lang,
+    find_tessdata,
+)
 
 TIMEOUT_S = 60
 
@@ -17,9 +24,10 @@ TIMEOUT_S = 60
 class PytesseractEngine(OcrEngine):
     name = "pytesseract"
 
-    def __init__(self) -> None:
+    def __init__(self, lang: str = DEFAULT_LANG) -> None:
         if not self.check():
             raise MissingOcrEngine("tesseract is not installed: install tesseract-ocr-eng")
+        self.lang = check_lang(lang)
         import pytesseract
 
         self._pt = pytesseract
@@ -41,7 +49,7 @@ class PytesseractEngine(OcrEngine):
         img = image[:, :, ::-1] if image.ndim == 3 else image
         data = self._pt.image_to_data(
             np.ascontiguousarray(img),
-            lang="eng",
+            lang=self.lang,
             config=f"--psm {int(psm)} --dpi {dpi} --tessdata-dir {self._tessdata}",
             output_type=self._pt.Output.DICT,
             timeout=TIMEOUT_S,

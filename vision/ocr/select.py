@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from vision.errors import MissingOcrEngine
-from vision.ocr.base import OcrEngine
+from vision.ocr.base import DEFAULT_LANG, OcrEngine
 from vision.ocr.pytesseract_engine import PytesseractEngine
 from vision.ocr.tesserocr_engine import TesserocrEngine
 
@@ -14,13 +14,18 @@ def available_engines() -> list[type[OcrEngine]]:
     return [cls for cls in PRIORITY if cls.check()]
 
 
-def best_engine(name: str | None = None) -> OcrEngine:
-    """The first engine that works here, or the one named ('tesserocr' or 'pytesseract')."""
+def best_engine(name: str | None = None, lang: str = DEFAULT_LANG) -> OcrEngine:
+    """The first engine that works here, or the one named ('tesserocr' or 'pytesseract').
+
+    Args:
+        name: an engine's name, or None for the first that works.
+        lang: Tesseract's languages (``deu+eng``); MissingOcrEngine names a missing pack.
+    """
     for cls in PRIORITY:
         if name and cls.name != name:
             continue
         if cls.check():
-            return cls()
+            return cls(lang=lang)  # type: ignore[call-arg]
     wanted = f"OCR engine {name!r}" if name else "Tesseract"
     raise MissingOcrEngine(
         f"{wanted} is not available: install tesseract-ocr and tesseract-ocr-eng"

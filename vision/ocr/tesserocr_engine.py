@@ -10,20 +10,28 @@ import numpy as np
 
 from vision.boxes import Box, Word
 from vision.errors import MissingOcrEngine
-from vision.ocr.base import OcrEngine, OcrResult, PageSegMode, find_tessdata
+from vision.ocr.base import (
+    DEFAULT_LANG,
+    OcrEngine,
+    OcrResult,
+    PageSegMode,
+    check_lang,
+    find_tessdata,
+)
 
 
 class TesserocrEngine(OcrEngine):
     name = "tesserocr"
 
-    def __init__(self) -> None:
+    def __init__(self, lang: str = DEFAULT_LANG) -> None:
+        self.lang = check_lang(lang)
         try:
             import tesserocr
         except ImportError as exc:
             raise MissingOcrEngine("tesserocr is not installed") from exc
         self._tesserocr = tesserocr
         self._api: Any = tesserocr.PyTessBaseAPI(
-            path=str(find_tessdata()) + "/", lang="eng", psm=tesserocr.PSM.AUTO
+            path=str(find_tessdata()) + "/", lang=self.lang, psm=tesserocr.PSM.AUTO
         )
         self._lock = threading.Lock()
 
