@@ -13,8 +13,8 @@ export OMP_THREAD_LIMIT ?= 1
 
 all: test
 
-$(STAMP_DEPS): packaging/install-deps.sh
-	bash packaging/install-deps.sh
+$(STAMP_DEPS): packaging/install-deps.sh packaging/languages.conf
+	bash packaging/install-deps.sh $(if $(LANGUAGES),--languages $(LANGUAGES))
 	@mkdir -p $(VENV) && touch $@
 
 $(STAMP_PY): $(STAMP_DEPS) pyproject.toml packaging/link-debian-modules.sh

@@ -200,6 +200,54 @@ def check_cameras() -> Check:
     return Check("cameras", OK, ", ".join(cams), required=False)
 
 
+def language_status() -> dict[str, dict[str, bool]]:
+    """For each reading language: is its OCR data, braille table and espeak-ng voice here?"""
+    from profiles.languages import LANGUAGES
+    from vision.ocr import installed_languages
+
+    ocr = installed_languages()
+    exe = shutil.which("espeak-ng")
+    listing = _run([exe, "--voices"]) if exe else None
+    voices = {line.split()[1] for line in (listing or "").splitlines()[1:] if len(line.split()) > 1}
+    try:
+        import louis
+    except ImportError:
+        louis = None
+
+    def table_ok(table: str) -> bool:
+        if louis is None:
+            return False
+        try:
+            louis.checkTable([table])
+        except RuntimeError:
+            return False
+        return True
+
+    return {
+        code: {
+            "ocr": row.tesseract in ocr,
+            "braille": all(table_ok(t) for t in row.braille.values()),
+            "speech": row.voice in voices,
+        }
+        for code, row in LANGUAGES.items()
+    }
+
+
+def check_languages() -> Check:
+    status = language_status()
+    complete = [code for code, parts in status.items() if all(parts.values())]
+    lacking = {code: [k for k, ok in parts.items() if not ok] for code, parts in status.items()}
+    lacking = {code: parts for code, parts in lacking.items() if parts}
+    detail = "complete: " + (" ".join(complete) or "none")
+    if lacking:
+        detail += "; missing: " + ", ".join(f"{c} ({'/'.join(p)})" for c, p in lacking.items())
+    detail += "; voice commands stay English"
+    if not lacking:
+        return Check("reading languages", OK, detail, required=False)
+    fix = "bash packaging/install-deps.sh --languages " + ",".join(lacking)
+    return Check("reading languages", OPTIONAL, detail, fix, False)
+
+
 def check_brltty() -> Check:
     exe = shutil.which("brltty")
     has_api = importlib.util.find_spec("brlapi") is not None
@@ -224,6 +272,7 @@ CHECKS: tuple[Callable[[], Check], ...] = (
     check_braille_tables,
     check_espeak,
     check_pyttsx3_voices,
+    check_languages,
     check_portaudio,
     check_audio_output,
     check_audio_input,

@@ -3,6 +3,42 @@
 # Works on Debian 12 (bookworm) and 64-bit Raspberry Pi OS (bookworm), as root or through sudo.
 set -euo pipefail
 
+# Reading languages: English always; more from --languages de,fr,... or from
+# packaging/languages.conf (one code a line, '#' comments). Each language brings its Tesseract
+# data; the fonts are for the rendered test pages of other scripts (Cyrillic, Devanagari).
+# The codes and packages are the rows of profiles/languages.py (a test keeps them in step).
+declare -A TESSERACT=(
+  [en]=eng [de]=deu [fr]=fra [es]=spa [pt]=por [nl]=nld [pl]=pol [cs]=ces [da]=dan [no]=nor
+  [ru]=rus [hi]=hin
+)
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+LANGUAGES_CONF="${FINGEREYE_LANGUAGES_CONF:-$HERE/languages.conf}"
+languages=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --languages) IFS=',' read -r -a languages <<< "${2:-}"; shift 2 ;;
+    --languages=*) IFS=',' read -r -a languages <<< "${1#--languages=}"; shift ;;
+    -h|--help) echo "usage: install-deps.sh [--languages en,de,fr,...]"; exit 0 ;;
+    *) echo "install-deps: unknown option $1 (usage: --languages en,de,fr,...)" >&2; exit 2 ;;
+  esac
+done
+if [ ${#languages[@]} -eq 0 ] && [ -f "$LANGUAGES_CONF" ]; then
+  mapfile -t languages < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$LANGUAGES_CONF" | grep -v '^$')
+fi
+LANGUAGE_PACKAGES=()
+for code in "${languages[@]}"; do
+  code="${code,,}"
+  [ -z "$code" ] && continue
+  if [ -z "${TESSERACT[$code]:-}" ]; then
+    echo "install-deps: unknown language '$code' (known: ${!TESSERACT[*]})" >&2
+    exit 2
+  fi
+  [ "$code" = en ] || LANGUAGE_PACKAGES+=("tesseract-ocr-${TESSERACT[$code]}")
+done
+if [ ${#LANGUAGE_PACKAGES[@]} -gt 0 ]; then
+  LANGUAGE_PACKAGES+=(fonts-dejavu-core fonts-noto-core)
+fi
+
 REQUIRED=(
   python3 python3-venv python3-dev
   tesseract-ocr tesseract-ocr-eng
@@ -11,6 +47,7 @@ REQUIRED=(
   libportaudio2 alsa-utils sox
   i2c-tools
   tmux
+  "${LANGUAGE_PACKAGES[@]}"
 )
 OPTIONAL=(brltty python3-brlapi)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.doctor import demo_ready, run_checks
+from app.doctor import demo_ready, language_status, run_checks
 from app.errors import ExitCode
 from app.output import emit_json, say
 
@@ -19,7 +19,13 @@ def run(args: argparse.Namespace) -> ExitCode:
     results = run_checks()
     ready = demo_ready(results)
     if args.json:
-        emit_json({"ready": ready, "checks": [c.as_json() for c in results]})
+        emit_json(
+            {
+                "ready": ready,
+                "checks": [c.as_json() for c in results],
+                "languages": language_status(),
+            }
+        )
     else:
         for c in results:
             line = f"{c.status:8} {c.name}: {c.detail}"
