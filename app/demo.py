@@ -39,14 +39,24 @@ class DemoWord:
     line: int
 
 
-def page_words(image_path: Path, grade: int = 2, code: str = "ueb") -> list[DemoWord]:
-    """OCR a page and translate each line in context, sliced into words."""
-    engine = best_engine()
+def page_words(
+    image_path: Path, grade: int = 2, code: str = "ueb", language: str = "en"
+) -> list[DemoWord]:
+    """OCR a page and translate each line in context, sliced into words.
+
+    ``language`` is a profile's setting (``de``, ``de+en``): its installed OCR languages read
+    the page (English when none is: see ``app.languages.ocr_languages``), the first one's
+    braille tables translate it.
+    """
+    from app.languages import ocr_languages
+
+    ocr = ocr_languages(language)
+    engine = best_engine(lang=ocr.tesseract)
     try:
         reading = read_page(load_image(image_path), engine)
     finally:
         engine.close()
-    translator = BrailleTranslator(grade, code)
+    translator = BrailleTranslator(grade, code, ocr.reader.code)
     out: list[DemoWord] = []
     for line_no, words in _lines(reading.words):
         line_text = " ".join(w.text for w in words)

@@ -208,7 +208,11 @@ def language_status() -> dict[str, dict[str, bool]]:
     ocr = installed_languages()
     exe = shutil.which("espeak-ng")
     listing = _run([exe, "--voices"]) if exe else None
-    voices = {line.split()[1] for line in (listing or "").splitlines()[1:] if len(line.split()) > 1}
+    voices: set[str] = set()
+    for line in (listing or "").splitlines()[1:]:  # Pty Language Age/Gender VoiceName File
+        cols = line.split()
+        if len(cols) > 4:
+            voices.update((cols[1], cols[4].rsplit("/", 1)[-1]))
     try:
         import louis
     except ImportError:

@@ -23,6 +23,14 @@ from benchmarks._data import DATA
 
 PAGES = DATA / "ocr" / "languages"
 PHOTOS_FR = DATA / "ocr" / "photos-fr"
+# The French worksheet's shipped transcription has one typo: the photo prints "déroulaient"
+# (looked at, 2026-12-18). Scored both ways; the data file stays as its source gave it.
+ERRATA = {"déroulaients": "déroulaient"}
+
+
+def first_sentence(text: str) -> str:
+    """The page's first line as spoken: up to the first full stop (or Devanagari danda)."""
+    return text.replace("।", ".").split(".")[0]
 
 
 def _read(image: Any, lang: str) -> tuple[str, float]:
@@ -109,7 +117,7 @@ def main(quick: bool = False) -> dict[str, object]:
             entry["detected"] = {"language": guess, "seconds": round(time.perf_counter() - t0, 2)}
             detected_right += guess == code
         entry["braille"] = _braille(code, got)
-        entry["speech"] = _speech(row.voice, truth.split(".")[0])
+        entry["speech"] = _speech(row.voice, first_sentence(truth))
         results[code] = entry
     photos: dict[str, object] = {}
     for image in sorted(PHOTOS_FR.glob("*.jpg")):
@@ -117,9 +125,13 @@ def main(quick: bool = False) -> dict[str, object]:
         page = load_image(image)
         got, secs = _read(page, "fra")
         got_e, _ = _read(page, "eng")
+        corrected = truth
+        for wrong, right in ERRATA.items():
+            corrected = corrected.replace(wrong, right)
         photos[image.stem] = {
             "truth_words": len(truth.split()),
             "fra": {**_scores(truth, got), "seconds": round(secs, 2)},
+            "fra_truth_typo_corrected": _scores(corrected, got),
             "eng": _scores(truth, got_e),
         }
         if not quick:

@@ -48,7 +48,11 @@ def main(argv: list[str]) -> int:
     truth = wordscore.read_truth(args[0])
     got = Path(args[1]).read_text(encoding="utf-8", errors="replace")
     accents = "--no-accents" not in argv
-    print(json.dumps({"recall": recall(truth, got, accents), "accuracy": accuracy(truth, got, accents)}))
+    print(
+        json.dumps(
+            {"recall": recall(truth, got, accents), "accuracy": accuracy(truth, got, accents)}
+        )
+    )
     return 0
 
 

@@ -64,7 +64,7 @@ LANGUAGES: dict[str, Language] = {
                         " ein eine als auch es an werden aus er hat dass sie nach"),
                  "hyph_de_DE.dic"),
         Language("fr", "French", "français", "Latin", "fra",
-                 {1: "fr-bfu-comp6.utb", 2: "fr-bfu-g2.ctb"}, "French intégral / abrégé", "fr-fr",
+                 {1: "fr-bfu-comp6.utb", 2: "fr-bfu-g2.ctb"}, "French intégral / abrégé", "fr",
                  _words("le la les de des et en un une du est que qui dans pour pas au sur"
                         " par il elle ne se sont avec ce plus"), "hyph_fr_FR.dic"),
         Language("es", "Spanish", "español", "Latin", "spa",

@@ -7,6 +7,7 @@ import sys
 
 from app.braille import BrailleTranslator
 from app.errors import BadInput, ExitCode, UsageError
+from app.languages import add_lang_argument, checked
 from app.output import emit_json, say
 from drivers.cells import to_unicode
 
@@ -26,6 +27,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="TEXT is braille (Unicode or braille ASCII, as typed): translate it back to text",
     )
     p.add_argument("--ascii", action="store_true", help="also show braille ASCII")
+    add_lang_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(handler=run)
 
@@ -39,7 +41,7 @@ def _read_text(arg: str) -> str:
 
 def run(args: argparse.Namespace) -> ExitCode:
     text = _read_text(args.text)
-    translator = BrailleTranslator(args.grade, args.code)
+    translator = BrailleTranslator(args.grade, args.code, checked(args.lang))
     if args.back:
         return _back(translator, text, args)
     lines = text.splitlines()
@@ -72,6 +74,7 @@ def run(args: argparse.Namespace) -> ExitCode:
             "words": words,
             "grade": args.grade,
             "code": args.code,
+            "language": translator.language,
             "table": translator.table,
         }
         if args.ascii:

@@ -7,6 +7,7 @@ import sys
 
 from app.commands.tui import add_interface_options, is_terminal, run_interface
 from app.errors import BadInput, ExitCode
+from app.languages import add_lang_argument
 from app.output import emit_json, warn
 
 
@@ -23,6 +24,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--no-speech", action="store_true", help="braille only")
     p.add_argument("--page", help="read this page image instead of the sample")
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end (headless)")
+    add_lang_argument(p)
     add_interface_options(p, no_speech=False)
     p.set_defaults(handler=run)
 
@@ -50,26 +52,35 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     args.grade = args.grade or 2
     from app import paths
     from app.commands.glove import open_glove
+    from app.commands.tui import language_option
     from app.demo import page_words, run_demo, sample_page_path, word_printer
+    from app.languages import ocr_languages
     from app.presenter import PresenterSettings
     from app.sessions.adapters import logged_session
     from app.sessions.live import glove_listener, presenter_listener
     from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
+    from profiles import languages
 
+    setting = language_option(args) or languages.DEFAULT
+    ocr = ocr_languages(setting)
+    if ocr.notice:
+        warn(ocr.notice)
     page = args.page or sample_page_path()
-    words = page_words(page, args.grade)
+    words = page_words(page, args.grade, language=setting)
     mode = "braille" if args.no_speech else "both"
     settings = PresenterSettings(
         mode=mode,
         reading_speed_wpm=args.wpm,
         grade=args.grade,
         speech_rate_wpm=max(120, min(450, args.wpm * 2)),
+        speech_voice=ocr.reader.voice,
+        language=ocr.reader.code,
     )
     speech: SpeechOutput
     if args.no_speech or not EspeakSpeech.check():
         speech = NullSpeech()
     else:
-        speech = EspeakSpeech(rate_wpm=settings.speech_rate_wpm)
+        speech = EspeakSpeech(rate_wpm=settings.speech_rate_wpm, voice=settings.speech_voice)
         if getattr(getattr(speech, "player", None), "name", "") == "null":
             warn("No sound card found: speech goes to a silent sink.")
     try:

@@ -23,10 +23,12 @@ from typing import Protocol, TextIO
 import cv2
 import numpy as np
 
-from app.errors import BadInput, ExitCode
-from app.output import emit_json, say
+from app.errors import BadInput, ExitCode, UsageError
+from app.languages import add_lang_argument, checked, ocr_languages
+from app.output import emit_json, say, warn
 from drivers.camera import CameraSource, ImageFolderSource, VideoFileSource, open_live_camera
 from drivers.camera.simulated import SimulatedCamera
+from profiles import languages
 from vision.follow import WORD, Follower, FollowEvent, FollowSettings
 from vision.image_io import load_image
 from vision.page_model import (
@@ -111,6 +113,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--max-lines", type=int, default=0, help="simulate only the first N lines")
     p.add_argument("--realtime", action="store_true", help="pace simulated frames at 30 fps")
     p.add_argument("--no-close-ocr", action="store_true", help="never re-read unsure words")
+    add_lang_argument(p)
     p.add_argument("--json", action="store_true", help="events as JSON lines")
     p.set_defaults(handler=run)
 
@@ -135,6 +138,12 @@ def run(args: argparse.Namespace) -> ExitCode:
     if args.folder and not Path(args.folder).is_dir():
         raise BadInput(f"no such folder: {args.folder}")
     frame_size = parse_frame_size(args.frame_size)
+    if args.lang == languages.AUTO:
+        raise UsageError("follow needs the page's language (--lang de); auto is for read")
+    ocr = ocr_languages(checked(args.lang))
+    args.ocr = ocr
+    if ocr.notice:
+        warn(ocr.notice)
     if args.profile and args.mode and not args.dry_run:
         from app.commands.glove import profile_stimulation
 
@@ -143,7 +152,7 @@ def run(args: argparse.Namespace) -> ExitCode:
         source, model = _open(args, frame_size)
     except PageModelError as exc:
         raise BadInput(f"cannot follow this page: {exc}") from exc
-    reader = None if args.no_close_ocr else WordOcrWorker()
+    reader = None if args.no_close_ocr else WordOcrWorker(lang=ocr.tesseract)
     presenter = _presenter_for(args) if args.mode else None
     follower = Follower(model, FollowSettings(), word_reader=reader)
     words = 0
@@ -193,17 +202,22 @@ def _presenter_for(args: argparse.Namespace) -> Presenter:
     from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
     glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains
+    reader = args.ocr.reader
     speech: SpeechOutput = (
-        EspeakSpeech() if args.mode != "braille" and EspeakSpeech.check() else NullSpeech()
+        EspeakSpeech(voice=reader.voice)
+        if args.mode != "braille" and EspeakSpeech.check()
+        else NullSpeech()
     )
-    settings = PresenterSettings(mode=args.mode, reading_speed_wpm=int(args.wpm))
+    settings = PresenterSettings(
+        mode=args.mode, reading_speed_wpm=int(args.wpm), language=reader.code
+    )
     return LivePresenter(glove, speech, settings)
 
 
 def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[CameraSource, PageModel]:
     if args.simulate:
         page = load_image(args.simulate)
-        model = build_page_model_isolated(args.simulate)
+        model = build_page_model_isolated(args.simulate, lang=args.ocr.tesseract)
         sim = SimulatedCamera(
             page,
             model,
@@ -222,13 +236,13 @@ def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[Camera
         source = open_live_camera(args.camera)
     if args.page:
         load_image(args.page)  # a clear message for a bad page before the child reads it
-        model = build_page_model_isolated(args.page)
+        model = build_page_model_isolated(args.page, lang=args.ocr.tesseract)
         source.open()
         return source, model
-    return source, _model_from_first_frame(source)
+    return source, _model_from_first_frame(source, args.ocr.tesseract)
 
 
-def _model_from_first_frame(source: CameraSource) -> PageModel:
+def _model_from_first_frame(source: CameraSource, lang: str = "eng") -> PageModel:
     """The research's way: the camera first sees the whole page from a distance."""
     gate = QualityGate()
     source.open()  # stays open: the frames after the page shot are the close views
@@ -240,7 +254,7 @@ def _model_from_first_frame(source: CameraSource) -> PageModel:
             with tempfile.TemporaryDirectory() as tmp:
                 path = Path(tmp) / "page.png"
                 cv2.imwrite(str(path), np.ascontiguousarray(frame.image))
-                return build_page_model_isolated(path)
+                return build_page_model_isolated(path, lang=lang)
     raise BadInput("no usable whole-page frame at the start; give the page with --page IMAGE")
 
 

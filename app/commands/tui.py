@@ -63,6 +63,19 @@ def run(args: argparse.Namespace) -> ExitCode:
     return run_interface(args)
 
 
+def language_option(args: argparse.Namespace) -> str | None:
+    """The ``--lang`` of this run (demo), checked; None keeps the profile's."""
+    value = getattr(args, "lang", None)
+    if value is None:
+        return None
+    from app.languages import checked
+
+    setting = checked(value)
+    if setting == "auto":
+        raise UsageError("the app needs the reader's language (--lang de); auto is for read")
+    return setting
+
+
 def run_interface(args: argparse.Namespace) -> ExitCode:
     """Start the TUI (or the plain mode) on the default seams; returns when the user quits."""
     # Imported here so `fingereye --help` and the other commands do not pay for Textual.
@@ -84,6 +97,7 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
         voice=not args.no_voice,
         always_listening=args.always_listening,
         microphone_wav=args.microphone_wav,
+        language=language_option(args),
     )
     try:
         if args.plain:

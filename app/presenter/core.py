@@ -58,6 +58,7 @@ class PresenterSettings:
     speech_rate_wpm: int = 175
     speech_volume: float = 1.0
     speech_voice: str | None = None
+    language: str = "en"  # the reader's language: its braille tables (profiles/languages.py)
 
     @classmethod
     def from_mapping(cls, values: dict[str, Any]) -> PresenterSettings:
@@ -99,7 +100,9 @@ class Presenter:
         self.settings = settings or PresenterSettings()
         self.braille = braille
         self.speech = speech
-        self.translator = translator or BrailleTranslator(self.settings.grade, self.settings.code)
+        self.translator = translator or BrailleTranslator(
+            self.settings.grade, self.settings.code, self.settings.language
+        )
         self.pacing = Pacing.for_wpm(self.settings.reading_speed_wpm)
         self.speech.configure(
             self.settings.speech_rate_wpm, self.settings.speech_volume, self.settings.speech_voice
@@ -550,7 +553,9 @@ class Presenter:
         self._current = index
         self._word_given = True  # the word itself was given: a pause here resumes after it
         self._emit(WordSpelled(index, word.text, time.monotonic()))
-        letters = BrailleTranslator(1, self.translator.code).translate(word.text)
+        letters = BrailleTranslator(1, self.translator.code, self.translator.language).translate(
+            word.text
+        )
         t = time.monotonic()
         try:
             self._presenting = True

@@ -29,7 +29,10 @@ class LivePresenter:
         self.braille = braille
         self.speech = speech
         self.presenter = Presenter(
-            braille, speech, BrailleTranslator(settings.grade, settings.code), settings
+            braille,
+            speech,
+            BrailleTranslator(settings.grade, settings.code, settings.language),
+            settings,
         )
         self.presenter.start()
 

@@ -116,6 +116,7 @@ def default_seams(
     voice: bool = True,
     always_listening: bool = False,
     microphone_wav: Path | None = None,
+    language: str | None = None,
 ) -> Seams:
     """The real parts: the device's profiles, the presenter on the glove (the simulator unless
     ``bus`` is given) and speech, every reading session in the log, the session log's clinician
@@ -123,7 +124,7 @@ def default_seams(
     real time as if spoken into it: benchmarks and tests on machines without a sound card).
 
     An unknown ``profile_name`` or a profile the glove cannot take raises ``BadInput`` before
-    anything is opened.
+    anything is opened. ``language`` (``--lang``) overrides the profile's for this run.
     """
     from app import paths
     from app.presenter import PresenterSettings
@@ -186,6 +187,9 @@ def default_seams(
         comfort_interval_s=comfort_s or None,
         page=str(page or "sample page"),
     )
+    from profiles import languages
+
+    reading_language = language or profile.language
     presenter_settings = PresenterSettings(
         mode=settings.mode.value,
         reading_speed_wpm=settings.speed_wpm,
@@ -193,10 +197,11 @@ def default_seams(
         code=profile.braille_code,
         speech_rate_wpm=profile.speech_rate_wpm,
         speech_volume=profile.speech_volume if profile.speech_volume is not None else 1.0,
-        speech_voice=profile.speech_voice,
+        speech_voice=languages.voice_for(reading_language, profile.speech_voice or "en-us"),
+        language=languages.primary(reading_language).code,
     )
     backend = PresenterReadingBackend(
-        page_loader(page, grade or profile.braille_grade, profile.braille_code),
+        page_loader(page, grade or profile.braille_grade, profile.braille_code, reading_language),
         braille,
         speech,
         driver=glove.driver,

@@ -42,14 +42,16 @@ log = logging.getLogger(__name__)
 WordLoader = Callable[[], Sequence[DemoWord]]
 
 
-def page_loader(page: str | Path | None = None, grade: int = 2, code: str = "ueb") -> WordLoader:
+def page_loader(
+    page: str | Path | None = None, grade: int = 2, code: str = "ueb", language: str = "en"
+) -> WordLoader:
     """Words of a page image, by default the bundled sample (OCR takes about a second: call it
     in a worker)."""
 
     def load() -> Sequence[DemoWord]:
         from app.demo import page_words, sample_page_path
 
-        return page_words(Path(page) if page else sample_page_path(), grade, code)
+        return page_words(Path(page) if page else sample_page_path(), grade, code, language)
 
     return load
 

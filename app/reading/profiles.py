@@ -41,6 +41,7 @@ class TuiProfile:
     speech_volume: float | None = None
     speech_voice: str | None = None
     electrode_gains: tuple[float, ...] | None = None  # the profile's, one per electrode
+    language: str = "en"  # the reader's language (profiles/languages.py): de, de+en
 
     def __post_init__(self) -> None:
         if not self.name.strip():

@@ -39,6 +39,7 @@ _FIELDS = (
     "phase_width_us",
     "pulse_rate_hz",
     "electrode_gains",
+    "language",
 )
 CEILING_FIELDS = ("max_intensity_ma", "max_session_minutes")
 

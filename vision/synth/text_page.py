@@ -73,12 +73,12 @@ def print_page(text: str, script: str, settings: PrintSettings | None = None) ->
     draw = ImageDraw.Draw(page)
     for i, line in enumerate(lines):
         draw.text((s.margin_px, s.margin_px + i * line_h), line, fill=20, font=font)
-    img = np.asarray(page, dtype=np.float32)
+    img: np.ndarray = np.asarray(page, dtype=np.float32)
     if s.blur_sigma > 0:
-        img = cv2.GaussianBlur(img, (0, 0), s.blur_sigma)
+        img = np.asarray(cv2.GaussianBlur(img, (0, 0), s.blur_sigma))
     rng = np.random.default_rng(s.seed)
-    img = img + rng.normal(0.0, s.noise_sigma, img.shape)
-    img8 = np.clip(img, 0, 255).astype(np.uint8)
+    noisy = img + rng.normal(0.0, s.noise_sigma, img.shape)
+    img8 = np.clip(noisy, 0, 255).astype(np.uint8)
     buf = io.BytesIO()
     Image.fromarray(img8).save(buf, format="JPEG", quality=s.jpeg_quality)
     buf.seek(0)
