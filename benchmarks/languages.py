@@ -16,6 +16,7 @@ import json
 import os
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 from benchmarks import wordscore_unicode as ws
@@ -136,7 +137,8 @@ def main(quick: bool = False) -> dict[str, object]:
         }
         if not quick:
             photos[image.stem]["detected"] = detect_page_language(page).code  # type: ignore[index]
-    load = open("/proc/loadavg").read().split()[:3] if os.path.exists("/proc/loadavg") else []
+    loadavg = Path("/proc/loadavg")
+    load = loadavg.read_text().split()[:3] if loadavg.exists() else []
     return {
         "languages": results,
         "photos_fr": photos,
