@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from app.errors import UsageError
+from app.i18n import N_, _
 from profiles import languages
 from profiles.errors import InvalidSetting
 from vision.ocr import installed_languages
@@ -20,6 +21,8 @@ LANG_HELP = (
     "the page's language: " + ", ".join(languages.LANGUAGES) + "; several for OCR like de+en"
     " (the first is brailled and spoken); auto detects it. Voice commands stay English."
 )
+#: Said once when the app speaks another language: the recogniser knows only US English.
+VOICE_COMMANDS_NOTICE = N_("Voice commands stay in English.")
 
 
 def add_lang_argument(parser: argparse.ArgumentParser, default: str | None = None) -> None:
@@ -65,12 +68,16 @@ def ocr_languages(setting: str, installed: Iterable[str] | None = None) -> OcrLa
         return OcrLanguages(
             setting,
             "+".join(present),
-            f"No OCR data for {names} ({packages} is not installed): reading as {use}.",
+            _("No OCR data for {names} ({packages} is not installed): reading as {use}.").format(
+                names=names, packages=packages, use=use
+            ),
         )
     return OcrLanguages(
         setting,
         "eng",
-        f"No OCR data for {names} ({packages} is not installed): reading as English.",
+        _("No OCR data for {names} ({packages} is not installed): reading as English.").format(
+            names=names, packages=packages
+        ),
     )
 
 

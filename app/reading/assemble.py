@@ -190,6 +190,9 @@ def default_seams(
     from profiles import languages
 
     reading_language = language or profile.language
+    from app import i18n
+
+    i18n.use(languages.primary(reading_language).code)  # the app's words in the reader's language
     presenter_settings = PresenterSettings(
         mode=settings.mode.value,
         reading_speed_wpm=settings.speed_wpm,
