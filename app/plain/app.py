@@ -12,6 +12,7 @@ from collections.abc import Callable
 from typing import TextIO
 
 from app.errors import BadInput, ExitCode
+from app.i18n import _
 from app.plain.clinician import ClinicianCommands
 from app.reading import commands
 from app.reading.announcer import Announcer
@@ -234,7 +235,7 @@ class PlainApp(ClinicianCommands):
         for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
             typed = [c for c in (_typed(k) for k in key.keys.split(",")) if c]
             alias = f" ({', '.join([*typed, *key.aliases])})" if typed or key.aliases else ""
-            self.line(f"{key.id}{alias}: {key.description}", interrupt=False)
+            self.line(f"{key.id}{alias}: {_(key.description)}", interrupt=False)
         for usage, what in ARGUMENT_COMMANDS:
             self.line(f"{usage}: {what}", interrupt=False)
 

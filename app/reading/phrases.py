@@ -4,10 +4,30 @@ from __future__ import annotations
 
 import re
 
-from app.reading.backend import EventKind, ReadingEvent, ReadingState
+from app.i18n import N_, _
+from app.reading.backend import EventKind, ReadingEvent, ReadingMode, ReadingState, Tracking
 
 #: Changes nobody pressed a key for: queued rather than cutting off what is being said.
 NEWS = frozenset({EventKind.LOADED, EventKind.ERROR, EventKind.END, EventKind.TRACKING})
+
+
+#: The names of modes and tracking states as said (their values are English words).
+_SAID = {
+    ReadingMode.BRAILLE: N_("braille"),
+    ReadingMode.AUDIO: N_("audio"),
+    ReadingMode.BOTH: N_("both"),
+    Tracking.LOADING: N_("loading the page"),
+    Tracking.READY: N_("ready"),
+    Tracking.FOLLOWING: N_("following the line"),
+    Tracking.PAUSED: N_("paused"),
+    Tracking.LOST: N_("lost the line"),
+    Tracking.END: N_("end of page"),
+}
+
+
+def said(value: ReadingMode | Tracking) -> str:
+    """A mode or tracking state in the app's language."""
+    return _(_SAID.get(value, value.value))
 
 
 _BAR = re.compile(r"\s*\[[#.]+\]")
@@ -16,35 +36,48 @@ _MA = re.compile(r"(\d) mA\b")
 
 def speakable(text: str) -> str:
     """Screen text as it should be heard: no bar drawings, units in words."""
-    return _MA.sub(r"\1 milliamps", _BAR.sub("", text))
+    return _MA.sub(r"\1 " + _("milliamps").replace("\\", "\\\\"), _BAR.sub("", text))
 
 
 def milliamps(value: float) -> str:
-    return f"{value:g} milliamps"
+    return _("{value} milliamps").format(value=f"{value:g}")
 
 
 def intensity_phrase(state: ReadingState) -> str:
-    return f"intensity {milliamps(state.intensity_ma)}"
+    return _("intensity {level}").format(level=milliamps(state.intensity_ma))
 
 
 def speed_phrase(state: ReadingState) -> str:
-    return f"speed {state.speed_wpm} words per minute"
+    return _("speed {wpm} words per minute").format(wpm=state.speed_wpm)
 
 
 def status_phrase(state: ReadingState) -> str:
     """The state in one sentence (the plain mode's ``status`` and the Reading screen's summary)."""
-    stim = "" if state.stimulation_on else ", stimulation off"
-    word = f", word {state.word!r}" if state.word else ""
-    calibrating = "guided calibration running, " if state.question == "calibration" else ""
+    stim = "" if state.stimulation_on else _(", stimulation off")
+    word = _(", word {word}").format(word=repr(state.word)) if state.word else ""
+    calibrating = _("guided calibration running, ") if state.question == "calibration" else ""
     return (
-        f"{calibrating}{state.tracking.value}{stim}{word}, {state.position_label}, "
-        f"mode {state.mode.value}, "
-        f"{intensity_phrase(state)} of at most {milliamps(state.limit_ma)}, {speed_phrase(state)}"
+        f"{calibrating}{said(state.tracking)}{stim}{word}, {position_phrase(state)}, "
+        + _("mode {mode}").format(mode=said(state.mode))
+        + ", "
+        + _("{intensity} of at most {limit}").format(
+            intensity=intensity_phrase(state), limit=milliamps(state.limit_ma)
+        )
+        + f", {speed_phrase(state)}"
         + (
-            f", {milliamps(state.flowing_ma)} measured on the glove"
+            ", " + _("{current} measured on the glove").format(current=milliamps(state.flowing_ma))
             if state.flowing_ma is not None and state.stimulation_on
             else ""
         )
+    )
+
+
+def position_phrase(state: ReadingState) -> str:
+    """Where the reader is on the page (``ReadingState.position_label`` in the app's language)."""
+    if not state.word_count:
+        return _("no words yet")
+    return _("word {index} of {count}, line {line}").format(
+        index=state.word_index + 1, count=state.word_count, line=state.line + 1
     )
 
 
@@ -57,28 +90,30 @@ def event_phrase(event: ReadingEvent) -> str | None:
     if kind is EventKind.SPEED:
         return speed_phrase(st)
     if kind is EventKind.MODE:
-        return f"mode {st.mode.value}"
+        return _("mode {mode}").format(mode=said(st.mode))
     if kind is EventKind.PLAYING:
-        return "reading"
+        return _("reading")
     if kind is EventKind.PAUSED:
-        return "paused"
+        return _("paused")
     if kind is EventKind.END:
-        return "end of page"
+        return _("end of page")
     if kind is EventKind.STOPPED:
-        return "emergency stop, stimulation off. Press P to read again"
+        return _("emergency stop, stimulation off. Press P to read again")
     if kind is EventKind.LIMIT:
-        return f"limit: {event.detail}"
+        return _("limit: {detail}").format(detail=event.detail)
     if kind is EventKind.PROFILE:
-        return (
-            f"profile {st.profile}: mode {st.mode.value}, {speed_phrase(st)}, "
-            f"{intensity_phrase(st)}"
+        return _("profile {name}: mode {mode}, {speed}, {intensity}").format(
+            name=st.profile,
+            mode=said(st.mode),
+            speed=speed_phrase(st),
+            intensity=intensity_phrase(st),
         )
     if kind is EventKind.LOADED:
         if not st.word_count:
-            return "the page has no words"
-        return f"page ready, {st.word_count} words"
+            return _("the page has no words")
+        return _("page ready, {count} words").format(count=st.word_count)
     if kind is EventKind.TRACKING:
-        return f"tracking: {st.tracking.value}"
+        return _("tracking: {state}").format(state=said(st.tracking))
     if kind is EventKind.ERROR:
-        return f"error: {event.detail}"
+        return _("error: {detail}").format(detail=event.detail)
     return None  # WORD and SPELL: the word itself is presented (braille or speech)

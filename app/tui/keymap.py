@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 from textual.binding import Binding, BindingType
 
+from app.i18n import N_, _, current_language
+
 
 @dataclass(frozen=True)
 class Key:
@@ -40,39 +42,47 @@ class Key:
 
 
 GLOBAL_KEYS: tuple[Key, ...] = (
-    Key("help", "f1", "app.help", "Help: list and speak every key", "F1"),
-    Key("reading", "f2", "app.show('reading')", "Reading screen", "F2"),
-    Key("profiles", "f3", "app.show('profiles')", "Profiles screen", "F3"),
-    Key("comfort", "f4", "app.show('comfort')", "Comfort screen: adjust the intensity", "F4"),
-    Key("clinician", "f5", "app.show('clinician')", "Clinician screen, needs the PIN", "F5"),
-    Key("where", "f6", "app.where_am_i", "Where am I: repeat the screen and the focus", "F6"),
+    Key("help", "f1", "app.help", N_("Help: list and speak every key"), N_("F1")),
+    Key("reading", "f2", "app.show('reading')", N_("Reading screen"), N_("F2")),
+    Key("profiles", "f3", "app.show('profiles')", N_("Profiles screen"), N_("F3")),
+    Key(
+        "comfort", "f4", "app.show('comfort')", N_("Comfort screen: adjust the intensity"), N_("F4")
+    ),
+    Key(
+        "clinician", "f5", "app.show('clinician')", N_("Clinician screen, needs the PIN"), N_("F5")
+    ),
+    Key(
+        "where", "f6", "app.where_am_i", N_("Where am I: repeat the screen and the focus"), N_("F6")
+    ),
     Key(
         "voice",
         "f9",
         "app.toggle_self_voicing",
-        "Self-voicing on or off",
-        "F9",
+        N_("Self-voicing on or off"),
+        N_("F9"),
         aliases=("self-voicing",),
     ),
     Key(
         "talk",
         "f8",
         "app.push_to_talk",
-        "Voice: listen for one spoken command (stop is always heard)",
-        "F8",
+        N_("Voice: listen for one spoken command (stop is always heard)"),
+        N_("F8"),
         aliases=("listen",),
     ),
     Key(
         "stop",
         "ctrl+x,f12",
         "app.emergency_stop",
-        "Emergency stop: stimulation off now",
-        "Control X or F12",
+        N_("Emergency stop: stimulation off now"),
+        N_("Control X or F12"),
         priority=True,
         aliases=("x", "halt"),
     ),
-    Key("back", "escape", "app.go_back", "Back to the previous screen", "Escape"),
-    Key("quit", "ctrl+q", "app.quit_app", "Quit Finger-Eye", "Control Q", aliases=("exit",)),
+    Key("back", "escape", "app.go_back", N_("Back to the previous screen"), N_("Escape")),
+    Key(
+        "quit", "ctrl+q", "app.quit_app", N_("Quit Finger-Eye"), N_("Control Q"), aliases=("exit",)
+    ),
 )
 
 READING_KEYS: tuple[Key, ...] = (
@@ -80,33 +90,47 @@ READING_KEYS: tuple[Key, ...] = (
         "play",
         "p",
         "app.command('play')",
-        "Start, pause or resume reading",
-        "P",
+        N_("Start, pause or resume reading"),
+        N_("P"),
         "reading",
         aliases=("go", "start", "pause", "resume"),
     ),
-    Key("repeat", "r", "app.command('repeat')", "Repeat the word", "R", "reading"),
-    Key("spell", "s", "app.command('spell')", "Spell the word", "S", "reading"),
-    Key("next", "n", "app.command('next')", "Next word", "N", "reading"),
+    Key("repeat", "r", "app.command('repeat')", N_("Repeat the word"), N_("R"), "reading"),
+    Key("spell", "s", "app.command('spell')", N_("Spell the word"), N_("S"), "reading"),
+    Key("next", "n", "app.command('next')", N_("Next word"), N_("N"), "reading"),
     Key(
         "previous",
         "b",
         "app.command('previous')",
-        "Previous word",
-        "B",
+        N_("Previous word"),
+        N_("B"),
         "reading",
         aliases=("back-word", "prev"),
     ),
-    Key("line", "l", "app.command('line')", "Next line", "L", "reading"),
-    Key("mode", "m", "app.command('mode')", "Output mode: braille, audio or both", "M", "reading"),
-    Key("faster", "full_stop", "app.command('faster')", "Faster reading", "Period", "reading"),
-    Key("slower", "comma", "app.command('slower')", "Slower reading", "Comma", "reading"),
+    Key("line", "l", "app.command('line')", N_("Next line"), N_("L"), "reading"),
+    Key(
+        "mode",
+        "m",
+        "app.command('mode')",
+        N_("Output mode: braille, audio or both"),
+        N_("M"),
+        "reading",
+    ),
+    Key(
+        "faster",
+        "full_stop",
+        "app.command('faster')",
+        N_("Faster reading"),
+        N_("Period"),
+        "reading",
+    ),
+    Key("slower", "comma", "app.command('slower')", N_("Slower reading"), N_("Comma"), "reading"),
     Key(
         "stronger",
         "plus,equals_sign",
         "app.command('stronger')",
-        "Stronger stimulation",
-        "Plus",
+        N_("Stronger stimulation"),
+        N_("Plus"),
         "reading",
         aliases=("up",),
     ),
@@ -114,8 +138,8 @@ READING_KEYS: tuple[Key, ...] = (
         "weaker",
         "minus",
         "app.command('weaker')",
-        "Weaker stimulation",
-        "Minus",
+        N_("Weaker stimulation"),
+        N_("Minus"),
         "reading",
         aliases=("down",),
     ),
@@ -134,7 +158,9 @@ LEVEL_KEYS: tuple[Key, ...] = tuple(
     )
     for n in range(1, 11)
 )
-LEVEL_HELP = "1 to 9, and 0 for 10: Intensity level, in tenths of the ceiling"
+#: Said after the keys when the app speaks another language (voice commands stay English).
+VOICE_COMMANDS_NOTICE = N_("Voice commands stay in English.")
+LEVEL_HELP = N_("1 to 9, and 0 for 10: Intensity level, in tenths of the ceiling")
 
 #: Keys of the Comfort screen (bound there; the plain mode's command word is the id).
 COMFORT_KEYS: tuple[Key, ...] = (
@@ -142,8 +168,8 @@ COMFORT_KEYS: tuple[Key, ...] = (
         "calibrate",
         "g",
         "guided_calibration",
-        "Comfort screen: guided calibration of threshold and comfort maximum (clinician PIN)",
-        "G",
+        N_("Comfort screen: guided calibration of threshold and comfort maximum (clinician PIN)"),
+        N_("G"),
         "comfort",
     ),
 )
@@ -154,24 +180,24 @@ CALIBRATION_KEYS: tuple[Key, ...] = (
         "yes",
         "y",
         "answer(True)",
-        "Calibration: yes, I feel it, or yes, it is comfortable (also said: yes)",
-        "Y",
+        N_("Calibration: yes, I feel it, or yes, it is comfortable (also said: yes)"),
+        N_("Y"),
         "calibration",
     ),
     Key(
         "no",
         "n",
         "answer(False)",
-        "Calibration: no (also said: no)",
-        "N",
+        N_("Calibration: no (also said: no)"),
+        N_("N"),
         "calibration",
     ),
     Key(
         "cancel",
         "escape",
         "cancel_or_back",
-        "Calibration: cancel the run (stimulation off, nothing stored), or go back",
-        "Escape",
+        N_("Calibration: cancel the run (stimulation off, nothing stored), or go back"),
+        N_("Escape"),
         "calibration",
     ),
 )
@@ -182,24 +208,24 @@ CONTROL_KEYS: tuple[Key, ...] = (
         "activate",
         "space,enter",
         "press",
-        "Activate the focused control",
-        "Space or Enter",
+        N_("Activate the focused control"),
+        N_("Space or Enter"),
         "controls",
     ),
     Key(
         "adjust",
         "left,right",
         "adjust",
-        "Change the focused setting's value",
-        "Left or Right arrow",
+        N_("Change the focused setting's value"),
+        N_("Left or Right arrow"),
         "controls",
     ),
     Key(
         "focus",
         "tab,down",
         "focus_next",
-        "Next control (Shift Tab or Up: previous)",
-        "Tab or Down arrow",
+        N_("Next control (Shift Tab or Up: previous)"),
+        N_("Tab or Down arrow"),
         "controls",
     ),
 )
@@ -218,11 +244,14 @@ def help_lines() -> list[str]:
     lines = []
     for k in ALL_KEYS:
         if not k.group:
-            lines.append(f"{k.spoken}: {k.description}")
+            lines.append(f"{_(k.spoken)}: {_(k.description)}")
         elif k is LEVEL_KEYS[0]:
-            lines.append(LEVEL_HELP)
+            lines.append(_(LEVEL_HELP))
     return lines
 
 
 def spoken_help() -> str:
-    return "Keys. " + ". ".join(help_lines()) + "."
+    said = _("Keys.") + " " + ". ".join(help_lines()) + "."
+    if current_language() != "en":  # the recogniser knows only US English
+        said += " " + _(VOICE_COMMANDS_NOTICE)
+    return said

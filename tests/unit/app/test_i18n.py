@@ -80,3 +80,30 @@ def test_a_missing_pack_notice_is_said_in_the_readers_language() -> None:
         "Pas de données de reconnaissance pour German (tesseract-ocr-deu n'est pas installé) :"
         " lecture en anglais."
     )
+
+
+def test_the_reader_hears_the_apps_words_in_french() -> None:
+    import dataclasses
+
+    from app.reading.backend import EventKind, ReadingEvent, ReadingState, Tracking
+    from app.reading.phrases import event_phrase, status_phrase
+    from app.tui import keymap
+
+    state = dataclasses.replace(
+        ReadingState(), word_count=12, word_index=2, intensity_ma=2.5, limit_ma=4.0,
+        speed_wpm=90, tracking=Tracking.FOLLOWING, word="chat",
+    )  # fmt: skip
+    english = status_phrase(state)
+    assert english.startswith("following the line, word 'chat', word 3 of 12, line 1, mode braille")
+    i18n.use("fr")
+    assert status_phrase(state) == (
+        "suit la ligne, mot 'chat', mot 3 sur 12, ligne 1, mode braille, intensité 2.5"
+        " milliampères sur au plus 4 milliampères, vitesse 90 mots par minute"
+    )
+    assert event_phrase(ReadingEvent(EventKind.LOADED, state)) == "page prête, 12 mots"
+    help_said = keymap.spoken_help()
+    assert help_said.startswith("Touches. F1: Aide : lister et dire toutes les touches.")
+    assert help_said.endswith("Les commandes vocales restent en anglais.")
+    i18n.use("en")
+    assert status_phrase(state) == english
+    assert "English" not in keymap.spoken_help()  # English help is unchanged
