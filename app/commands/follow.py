@@ -202,7 +202,7 @@ def _presenter_for(args: argparse.Namespace) -> Presenter:
     from drivers.speech.base import EspeakSpeech, NullSpeech, SpeechOutput
 
     glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains
-    reader = args.ocr.reader
+    reader = languages.primary(checked(getattr(args, "lang", None)))
     speech: SpeechOutput = (
         EspeakSpeech(voice=reader.voice)
         if args.mode != "braille" and EspeakSpeech.check()
@@ -217,7 +217,7 @@ def _presenter_for(args: argparse.Namespace) -> Presenter:
 def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[CameraSource, PageModel]:
     if args.simulate:
         page = load_image(args.simulate)
-        model = build_page_model_isolated(args.simulate, lang=args.ocr.tesseract)
+        model = build_page_model_isolated(args.simulate, lang=_ocr_lang(args))
         sim = SimulatedCamera(
             page,
             model,
@@ -236,10 +236,10 @@ def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> tuple[Camera
         source = open_live_camera(args.camera)
     if args.page:
         load_image(args.page)  # a clear message for a bad page before the child reads it
-        model = build_page_model_isolated(args.page, lang=args.ocr.tesseract)
+        model = build_page_model_isolated(args.page, lang=_ocr_lang(args))
         source.open()
         return source, model
-    return source, _model_from_first_frame(source, args.ocr.tesseract)
+    return source, _model_from_first_frame(source, _ocr_lang(args))
 
 
 def _model_from_first_frame(source: CameraSource, lang: str = "eng") -> PageModel:
@@ -264,3 +264,9 @@ def _describe(event: FollowEvent) -> str:
         extra = ", re-read up close" if event.source == "close_view" else ""
         return f"{event.t_s:7.2f}s  {event.text}  ({where}{extra})"
     return f"{event.t_s:7.2f}s  [{CUE_WORDS.get(event.kind, event.kind)}]"
+
+
+def _ocr_lang(args: argparse.Namespace) -> str:
+    """Tesseract's languages for this run (set by ``run``; English when called without it)."""
+    ocr = getattr(args, "ocr", None)
+    return ocr.tesseract if ocr is not None else "eng"
