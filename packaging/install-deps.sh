@@ -14,12 +14,14 @@ declare -A TESSERACT=(
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 LANGUAGES_CONF="${FINGEREYE_LANGUAGES_CONF:-$HERE/languages.conf}"
 languages=()
+list_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
+    --list) list_only=1; shift ;;
     --languages) IFS=',' read -r -a languages <<< "${2:-}"; shift 2 ;;
     --languages=*) IFS=',' read -r -a languages <<< "${1#--languages=}"; shift ;;
-    -h|--help) echo "usage: install-deps.sh [--languages en,de,fr,...]"; exit 0 ;;
-    *) echo "install-deps: unknown option $1 (usage: --languages en,de,fr,...)" >&2; exit 2 ;;
+    -h|--help) echo "usage: install-deps.sh [--languages en,de,fr,...] [--list]"; exit 0 ;;
+    *) echo "install-deps: unknown option $1 (usage: --languages en,de,fr,... [--list])" >&2; exit 2 ;;
   esac
 done
 if [ ${#languages[@]} -eq 0 ] && [ -f "$LANGUAGES_CONF" ]; then
@@ -50,6 +52,10 @@ REQUIRED=(
   "${LANGUAGE_PACKAGES[@]}"
 )
 OPTIONAL=(brltty python3-brlapi)
+if [ "$list_only" -eq 1 ]; then  # the packages this configuration needs, one a line
+  printf '%s\n' "${REQUIRED[@]}" "${OPTIONAL[@]}"
+  exit 0
+fi
 
 missing=()
 for pkg in "${REQUIRED[@]}" "${OPTIONAL[@]}"; do

@@ -104,3 +104,24 @@ def test_a_device_from_before_languages_reads_english(tmp_path: Path) -> None:
     conn2.commit()
     with ProfileStore(conn2) as store:  # migrates to the schema with the language column
         assert store.get("Legacy").language == "en"
+
+
+def test_install_deps_installs_the_packs_asked_for_and_refuses_unknown_codes() -> None:
+    import subprocess
+
+    script = str(ROOT / "packaging" / "install-deps.sh")
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(["bash", script, *args], capture_output=True, text=True, timeout=30)
+
+    listed = run("--languages", "de,ru", "--list").stdout.split()
+    assert {"tesseract-ocr-eng", "tesseract-ocr-deu", "tesseract-ocr-rus"} <= set(listed)
+    assert "tesseract-ocr-fra" not in listed and "fonts-noto-core" in listed
+    english_only = run("--languages", "en", "--list").stdout.split()
+    assert not [
+        p for p in english_only if p.startswith("tesseract-ocr-") and p != "tesseract-ocr-eng"
+    ]
+    every = set(run("--list").stdout.split())  # packaging/languages.conf: all of them
+    assert {r.tesseract_package for r in languages.LANGUAGES.values()} <= every
+    bad = run("--languages", "de,xx")
+    assert bad.returncode == 2 and "unknown language 'xx'" in bad.stderr
