@@ -46,14 +46,17 @@ def page_words(
 
     ``language`` is a profile's setting (``de``, ``de+en``): its installed OCR languages read
     the page (English when none is: see ``app.languages.ocr_languages``), the first one's
-    braille tables translate it.
+    braille tables translate it; ``auto`` detects the page's language first.
     """
-    from app.languages import ocr_languages
+    from app.languages import checked, detect_page_language, ocr_languages
 
+    image = load_image(image_path)
+    if checked(language) == "auto":
+        language = detect_page_language(image).code
     ocr = ocr_languages(language)
     engine = best_engine(lang=ocr.tesseract)
     try:
-        reading = read_page(load_image(image_path), engine)
+        reading = read_page(image, engine)
     finally:
         engine.close()
     translator = BrailleTranslator(grade, code, ocr.reader.code)

@@ -11,6 +11,8 @@ import argparse
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
+import numpy as np
+
 from app.errors import UsageError
 from app.i18n import N_, _
 from profiles import languages
@@ -99,7 +101,7 @@ _FIRST_PASS = {"Latin": "eng", "Cyrillic": "rus", "Devanagari": "hin"}
 
 
 def detect_page_language(
-    image: object, engine_name: str | None = None, installed: Iterable[str] | None = None
+    image: np.ndarray, engine_name: str | None = None, installed: Iterable[str] | None = None
 ) -> languages.Language:
     """The page's language: one pass per installed script model, then common words.
 
@@ -116,7 +118,7 @@ def detect_page_language(
             continue
         engine = best_engine(engine_name, lang=code)
         try:
-            reading = read_page(image, engine)  # type: ignore[arg-type]
+            reading = read_page(image, engine)
         finally:
             engine.close()
         conf = sum(w.conf for w in reading.words) / len(reading.words) if reading.words else 0.0

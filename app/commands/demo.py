@@ -62,10 +62,15 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     from profiles import languages
 
     setting = language_option(args) or languages.DEFAULT
+    page = args.page or sample_page_path()
+    if setting == languages.AUTO:
+        from app.languages import detect_page_language
+        from vision.image_io import load_image
+
+        setting = detect_page_language(load_image(page)).code
     ocr = ocr_languages(setting)
     if ocr.notice:
         warn(ocr.notice)
-    page = args.page or sample_page_path()
     words = page_words(page, args.grade, language=setting)
     mode = "braille" if args.no_speech else "both"
     settings = PresenterSettings(

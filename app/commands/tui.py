@@ -70,10 +70,7 @@ def language_option(args: argparse.Namespace) -> str | None:
         return None
     from app.languages import checked
 
-    setting = checked(value)
-    if setting == "auto":
-        raise UsageError("the app needs the reader's language (--lang de); auto is for read")
-    return setting
+    return checked(value)  # auto: the page's language is detected when it is loaded
 
 
 def run_interface(args: argparse.Namespace) -> ExitCode:
