@@ -3,7 +3,7 @@
 Pages: each language's known text (tests/data/ocr/languages/) printed through a print-like
 path (vision/synth/text_page.py) clean and degraded, and the two real French photos
 (tests/data/ocr/photos-fr/). Recall and in-order accuracy with Unicode folding
-(benchmarks/wordscore_unicode.py); beside it the English model on the same page, to show what
+(benchmarks/_wordscore_unicode.py); beside it the English model on the same page, to show what
 choosing the language buys; the page's language as detected; per-word braille slices against
 the in-context braille; the first line rendered by the language's espeak-ng voice.
 
@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from benchmarks import wordscore_unicode as ws
+from benchmarks import _wordscore_unicode as ws
 from benchmarks._data import DATA
 
 PAGES = DATA / "ocr" / "languages"

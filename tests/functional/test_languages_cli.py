@@ -8,7 +8,7 @@ from pathlib import Path
 import cv2
 import pytest
 
-from benchmarks import wordscore_unicode as ws
+from benchmarks import _wordscore_unicode as ws
 from tests.cli_helpers import fingereye
 from tests.conftest import DATA
 from vision.ocr import find_tessdata

@@ -2,7 +2,7 @@
 
 The page is the language's known text (tests/data/ocr/languages/) printed through the
 print-like path (render in a font of its script, blur, noise, JPEG); recall is measured with
-the team's scorer after Unicode folding (benchmarks/wordscore_unicode.py).
+the team's scorer after Unicode folding (benchmarks/_wordscore_unicode.py).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import pytest
 
 from app.braille import BrailleTranslator
 from app.languages import ocr_languages
-from benchmarks import wordscore_unicode as ws
+from benchmarks import _wordscore_unicode as ws
 from profiles import languages
 from tests.conftest import DATA
 from vision.ocr import best_engine

@@ -5,8 +5,9 @@ Unicode NFC (Tesseract and a truth file may compose "é" differently), case fold
 ``lower()`` (ß, final sigma), typographic quotes of other languages (« » „ ‚ ‹ ›) and the
 Devanagari danda (।, ॥) as punctuation. ``accents=False`` also drops diacritics, reported apart
 (never the headline figure: "pecheur" for "pêcheur" is a misreading a reader hears).
+Underscored so that `python -m benchmarks` does not run it as a benchmark.
 
-usage: python -m benchmarks.wordscore_unicode TRUTH OCR_TEXT [--no-accents]
+usage: python -m benchmarks._wordscore_unicode TRUTH OCR_TEXT [--no-accents]
 """
 
 from __future__ import annotations
