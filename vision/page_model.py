@@ -322,14 +322,14 @@ def build_page_model(image: np.ndarray, engine: OcrEngine) -> PageModel:
     return model_from_reading(image, read_page(image, engine))
 
 
-def _build_in_child(path: str, engine_name: str | None) -> tuple[PageModel, int]:
+def _build_in_child(path: str, engine_name: str | None, lang: str = "eng") -> tuple[PageModel, int]:
     import resource
 
     from vision.image_io import load_image
     from vision.ocr import best_engine
 
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
-    engine = best_engine(engine_name)
+    engine = best_engine(engine_name, lang=lang)
     try:
         model = build_page_model(load_image(path), engine)
     finally:
@@ -345,7 +345,9 @@ class _ChildFailed(Exception):
 last_child_peak_rss_kb = 0
 
 
-def _build_once(path: str, engine_name: str | None, timeout_s: float) -> PageModel:
+def _build_once(
+    path: str, engine_name: str | None, timeout_s: float, lang: str = "eng"
+) -> PageModel:
     global last_child_peak_rss_kb
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures import TimeoutError as FutureTimeout
@@ -353,7 +355,7 @@ def _build_once(path: str, engine_name: str | None, timeout_s: float) -> PageMod
 
     pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
     try:
-        future = pool.submit(_build_in_child, path, engine_name)
+        future = pool.submit(_build_in_child, path, engine_name, lang)
         try:
             model, last_child_peak_rss_kb = future.result(timeout_s)
             return model
@@ -377,7 +379,10 @@ def fallback_engine(engine_name: str | None) -> str:
 
 
 def build_page_model_isolated(
-    path: str | os.PathLike[str], engine_name: str | None = None, timeout_s: float = 300
+    path: str | os.PathLike[str],
+    engine_name: str | None = None,
+    timeout_s: float = 300,
+    lang: str = "eng",
 ) -> PageModel:
     """Build the page model in a child process so OCR's memory never weighs on the follower.
 
@@ -387,26 +392,28 @@ def build_page_model_isolated(
     by the other engine, with one logged line.
     """
     try:
-        return _build_once(os.fspath(path), engine_name, timeout_s)
+        return _build_once(os.fspath(path), engine_name, timeout_s, lang)
     except _ChildFailed as exc:
         other = fallback_engine(engine_name)
         log.warning(
             "OCR engine %s %s on the page; reading it with %s", engine_name or "auto", exc, other
         )
         try:
-            return _build_once(os.fspath(path), other, timeout_s)
+            return _build_once(os.fspath(path), other, timeout_s, lang)
         except _ChildFailed as again:
             raise PageModelError(f"reading the page failed: {other} {again}") from again
 
 
-def _ocr_word_in_child(crop: np.ndarray, engine_name: str | None) -> tuple[str, float]:
+def _ocr_word_in_child(
+    crop: np.ndarray, engine_name: str | None, lang: str = "eng"
+) -> tuple[str, float]:
     global _CHILD_ENGINE
     from vision.ocr import best_engine
     from vision.ocr.base import PageSegMode
 
     if _CHILD_ENGINE is None:
         os.environ.setdefault("OMP_THREAD_LIMIT", "1")
-        _CHILD_ENGINE = best_engine(engine_name)
+        _CHILD_ENGINE = best_engine(engine_name, lang=lang)
     return _CHILD_ENGINE.recognize_text(crop, PageSegMode.SINGLE_WORD)
 
 
@@ -420,13 +427,16 @@ class WordOcrWorker:
     that cannot be read in time keeps the page's reading (an empty text with confidence 0).
     """
 
-    def __init__(self, engine_name: str | None = None, timeout_s: float = 5.0) -> None:
+    def __init__(
+        self, engine_name: str | None = None, timeout_s: float = 5.0, lang: str = "eng"
+    ) -> None:
         self._pool = multiprocessing.get_context("spawn").Pool(1)
         self._engine_name = engine_name
+        self._lang = lang
         self.timeout_s = timeout_s
 
     def __call__(self, crop: np.ndarray) -> tuple[str, float]:
-        result = self._pool.apply_async(_ocr_word_in_child, (crop, self._engine_name))
+        result = self._pool.apply_async(_ocr_word_in_child, (crop, self._engine_name, self._lang))
         try:
             return result.get(self.timeout_s)
         except multiprocessing.TimeoutError:

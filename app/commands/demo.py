@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from app.commands.tui import add_interface_options, is_terminal, reading_sources, run_interface
 from app.errors import BadInput, ExitCode, FingerEyeError
+from app.languages import add_lang_argument
 from app.output import emit_json, warn
 from app.reading.backend import EventKind, ReadingEvent, ReadingMode, Tracking
 from drivers.cells import to_unicode
@@ -29,6 +30,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--no-speech", action="store_true", help="braille only")
     p.add_argument("--json", action="store_true", help="print a JSON summary at the end (headless)")
+    add_lang_argument(p)
     add_interface_options(p, no_speech=False)
     p.set_defaults(handler=run)
 
@@ -71,13 +73,16 @@ def run_headless(args: argparse.Namespace) -> ExitCode:
     presented = 0
     done = threading.Event()
     limit_reached = threading.Event()
+
+    def at_limit() -> None:
+        limit_reached.set()
+        done.set()
+
     driver = reading.outputs.driver
     if driver is not None:
         # The glove service's prolonged-use warnings spoken; at the limit it has ramped the
         # glove down, and the demo ends there.
-        driver.add_listener(
-            usage_speaker(reading.outputs.speech, lambda: (limit_reached.set(), done.set()))
-        )
+        driver.add_listener(usage_speaker(reading.outputs.speech, at_limit))
     failure: list[FingerEyeError] = []
 
     def listen(event: ReadingEvent) -> None:

@@ -20,11 +20,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Protocol, TextIO
 
 from app.commands.read import add_engine_options, engine_name
-from app.errors import BadInput, ExitCode
-from app.output import emit_json, say
+from app.errors import BadInput, ExitCode, UsageError
+from app.languages import add_lang_argument, checked, ocr_languages
+from app.output import emit_json, say, warn
 from app.reading.page import FollowPage, FrameSources, PageBraille, PageUnreadable, open_page
 from drivers.camera.simulated import SimulatedCamera
 from drivers.cells import Cell, to_unicode
+from profiles import languages
 from vision.follow import WORD, Follower, FollowEvent, FollowSettings
 from vision.page_model import WordOcrWorker
 
@@ -116,6 +118,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--max-lines", type=int, default=0, help="simulate only the first N lines")
     p.add_argument("--realtime", action="store_true", help="pace simulated frames at 30 fps")
     p.add_argument("--no-close-ocr", action="store_true", help="never re-read unsure words")
+    add_lang_argument(p)
     p.add_argument("--json", action="store_true", help="events as JSON lines")
     add_engine_options(p)
     p.set_defaults(handler=run)
@@ -141,6 +144,12 @@ def run(args: argparse.Namespace) -> ExitCode:
     if args.folder and not Path(args.folder).is_dir():
         raise BadInput(f"no such folder: {args.folder}")
     frame_size = parse_frame_size(args.frame_size)
+    if args.lang == languages.AUTO:
+        raise UsageError("follow needs the page's language (--lang de); auto is for read")
+    ocr = ocr_languages(checked(args.lang))
+    args.ocr = ocr
+    if ocr.notice:
+        warn(ocr.notice)
     if args.profile and args.mode and not args.dry_run:
         from app.commands.glove import profile_stimulation
 
@@ -150,7 +159,7 @@ def run(args: argparse.Namespace) -> ExitCode:
     except PageUnreadable as exc:
         raise BadInput(f"cannot follow this page: {exc}") from exc
     source, model = page.source, page.model
-    reader = None if args.no_close_ocr else WordOcrWorker(engine_name(args))
+    reader = None if args.no_close_ocr else WordOcrWorker(engine_name(args), lang=ocr.tesseract)
     try:
         presenter = _presenter_for(args) if args.mode else None
     except BaseException:
@@ -207,8 +216,14 @@ def _presenter_for(args: argparse.Namespace) -> Presenter:
     from app.reading.outputs import open_outputs, open_speech
 
     glove = open_glove(args.bus, args.profile)  # the profile's limits and electrode gains
+    reader = languages.primary(checked(getattr(args, "lang", None)))
     outputs = open_outputs(glove, open_speech(args.mode != "braille"), bus=args.bus, mode=args.mode)
-    settings = PresenterSettings(mode=args.mode, reading_speed_wpm=int(args.wpm))
+    settings = PresenterSettings(
+        mode=args.mode,
+        reading_speed_wpm=int(args.wpm),
+        language=reader.code,
+        speech_voice=reader.voice,
+    )
     live = _FollowOutputs(outputs, LivePresenter(outputs.braille, outputs.speech, settings, False))
     return live
 
@@ -240,6 +255,8 @@ def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> FollowPage:
     """The frame source and its page, as the reading engine opens them."""
     from app.braille import BrailleTranslator
 
+    reader = languages.primary(checked(getattr(args, "lang", None)))
+
     sources = FrameSources(
         page=Path(args.simulate or args.page) if (args.simulate or args.page) else None,
         camera=args.camera,
@@ -248,7 +265,8 @@ def _open(args: argparse.Namespace, frame_size: tuple[int, int]) -> FollowPage:
         frame_size=frame_size,
         max_lines=args.max_lines,
     )
-    page = open_page(sources, BrailleTranslator(), args.wpm, engine=engine_name(args))
+    translator = BrailleTranslator(language=reader.code)
+    page = open_page(sources, translator, args.wpm, engine=engine_name(args), lang=_ocr_lang(args))
     if isinstance(page.source, SimulatedCamera):
         page.source.realtime = args.realtime
     return page
@@ -260,3 +278,9 @@ def _describe(event: FollowEvent) -> str:
         extra = ", re-read up close" if event.source == "close_view" else ""
         return f"{event.t_s:7.2f}s  {event.text}  ({where}{extra})"
     return f"{event.t_s:7.2f}s  [{CUE_WORDS.get(event.kind, event.kind)}]"
+
+
+def _ocr_lang(args: argparse.Namespace) -> str:
+    """Tesseract's languages for this run (set by ``run``; English when called without it)."""
+    ocr = getattr(args, "ocr", None)
+    return ocr.tesseract if ocr is not None else "eng"

@@ -7,8 +7,10 @@ import time
 
 from app.braille import BrailleTranslator
 from app.errors import BadInput, ExitCode
+from app.languages import add_lang_argument, checked, detect_page_language, ocr_languages
 from app.output import emit_json, say, warn, writable_target
 from drivers.speech.synth import Pyttsx3Synth, write_wav
+from profiles import languages
 from vision.image_io import MAX_PIXELS_ENV, load_image_noted, max_pixels_default
 from vision.ocr import best_engine
 from vision.ocr.select import ENGINE_CHOICES
@@ -28,6 +30,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--max-pixels", type=int, metavar="N",
         help=f"refuse images over N pixels (default {max_pixels_default():,}; or {MAX_PIXELS_ENV})",
     )  # fmt: skip
+    add_lang_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(handler=run)
 
@@ -37,24 +40,33 @@ def run(args: argparse.Namespace) -> ExitCode:
         raise BadInput(f"speech rate {args.rate} wpm is outside 80-450")
     if args.max_pixels is not None and not 1 <= args.max_pixels <= 2_000_000_000:
         raise BadInput(f"--max-pixels {args.max_pixels} is outside 1-2000000000")
+    setting = checked(args.lang)
     loaded = load_image_noted(args.image, args.max_pixels)
     if loaded.decoder_notes:
         warn(f"fingereye: warning: the image is damaged, read as far as it decodes: "
              f"{loaded.decoder_notes}")  # fmt: skip
     image = loaded.pixels
-    engine = best_engine(engine_name(args))
+    t0 = time.perf_counter()
+    detected = None
+    if setting == languages.AUTO:
+        detected = detect_page_language(image, engine_name(args)).code
+        setting = detected
+    ocr = ocr_languages(setting)
+    if ocr.notice:
+        warn(ocr.notice)
+    engine = best_engine(engine_name(args), lang=ocr.tesseract)
     try:
-        t0 = time.perf_counter()
         reading, engine_used = read_page_with_fallback(image, engine)
     finally:
         engine.close()
     text = reading.text
-    translator = BrailleTranslator(args.grade, args.code)
+    reader = ocr.reader
+    translator = BrailleTranslator(args.grade, args.code, reader.code)
     braille_lines = [translator.translate(line).unicode for line in text.splitlines()]
     braille = "\n".join(braille_lines)
     spoken: dict[str, object] | None = None
     if args.mode in ("audio", "both") or args.wav:
-        spoken = _speak(text, args.rate, args.wav)
+        spoken = _speak(text, args.rate, args.wav, reader.voice)
     if args.json:
         doc: dict[str, object] = {
             "text": text,
@@ -64,9 +76,16 @@ def run(args: argparse.Namespace) -> ExitCode:
             "code": args.code,
             "engine": engine_used,
             "path": reading.path,
+            "language": reader.code,
+            "ocr_languages": ocr.tesseract,
+            "table": translator.table,
             "timings_ms": {k: round(v, 1) for k, v in reading.timings_ms.items()},
             "total_ms": round((time.perf_counter() - t0) * 1000, 1),
         }
+        if detected is not None:
+            doc["detected_language"] = detected
+        if ocr.notice:
+            doc["notice"] = ocr.notice
         if spoken is not None:
             doc["speech"] = spoken
         emit_json(doc)
@@ -112,8 +131,8 @@ def engine_name(args: argparse.Namespace) -> str:
     return "auto"
 
 
-def _speak(text: str, rate: int, wav: str | None) -> dict[str, object]:
-    synth = Pyttsx3Synth(rate_wpm=rate)
+def _speak(text: str, rate: int, wav: str | None, voice: str | None = None) -> dict[str, object]:
+    synth = Pyttsx3Synth(rate_wpm=rate, voice=voice)
     try:
         clip = synth.render(text or "No text found on the page.")
     finally:

@@ -113,7 +113,18 @@ def reading_sources(args: argparse.Namespace, speech: bool = True) -> ReadingSou
         speech_wav=getattr(args, "speech_wav", None),
         braille_log=args.braille_log,
         user=getattr(args, "user", None),
+        language=language_option(args),
     )
+
+
+def language_option(args: argparse.Namespace) -> str | None:
+    """The ``--lang`` of this run (demo), checked; None keeps the profile's."""
+    value = getattr(args, "lang", None)
+    if value is None:
+        return None
+    from app.languages import checked
+
+    return checked(value)  # auto: the page's language is detected when it is loaded
 
 
 def run_interface(args: argparse.Namespace) -> ExitCode:
@@ -134,6 +145,7 @@ def run_interface(args: argparse.Namespace) -> ExitCode:
         always_listening=args.always_listening,
         microphone_wav=args.microphone_wav,
         speech_wav=args.speech_wav,
+        language=language_option(args),
     )
     try:
         if args.plain:

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import TextIO
 
 from app.errors import BadInput, ExitCode
+from app.i18n import _
 from app.plain.clinician import ClinicianCommands
 from app.plain.line_input import Entry, LineInput
 from app.reading import commands
@@ -323,7 +324,7 @@ class PlainApp(ClinicianCommands):
             typed = [c for c in (_typed(k) for k in key.keys.split(",")) if c]
             fkeys = [k.upper() for k in key.keys.split(",") if k.startswith("f")]
             alias = ", ".join([*typed, *key.aliases, *fkeys])
-            self.line(f"{key.id}{f' ({alias})' if alias else ''}: {key.description}")
+            self.line(f"{key.id}{f' ({alias})' if alias else ''}: {_(key.description)}")
         for usage, what in ARGUMENT_COMMANDS:
             self.line(f"{usage}: {what}")
 

@@ -31,7 +31,10 @@ class LivePresenter:
         self.owns_outputs = owns_outputs
         self.speech = speech
         self.presenter = Presenter(
-            braille, speech, BrailleTranslator(settings.grade, settings.code), settings
+            braille,
+            speech,
+            BrailleTranslator(settings.grade, settings.code, settings.language),
+            settings,
         )
         self.presenter.start()
 

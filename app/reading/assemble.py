@@ -8,6 +8,7 @@ outputs), the device's profiles, the session log's clinician PIN and voice contr
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,6 +82,7 @@ def default_seams(
     microphone_wav: Path | None = None,
     sources: ReadingSources | None = None,
     speech_wav: Path | None = None,
+    language: str | None = None,
 ) -> Seams:
     """The real parts: the device's profiles, the reading engine (by default the simulated
     finger over ``page``, on the glove — the simulator unless ``bus`` — and speech), every
@@ -90,7 +92,7 @@ def default_seams(
     ``page``, ``bus``, ``speech_enabled`` and the logs.
 
     An unknown ``profile_name`` or a profile the glove cannot take raises ``BadInput`` before
-    anything is opened.
+    anything is opened. ``language`` (``--lang``) overrides the profile's for this run.
     """
     from app import paths
     from app.reading.clinician import StoredPin
@@ -107,6 +109,8 @@ def default_seams(
         braille_log=braille_log,
         user=user,
     )
+    if language is not None:
+        sources = dataclasses.replace(sources, language=language)
     db_path = paths.database_path()
     overrides = {} if reading_speed_wpm is None else {"reading_speed_wpm": reading_speed_wpm}
     profiles = StoreProfiles(db_path, overrides)
@@ -128,6 +132,12 @@ def default_seams(
         page=str(sources.frames.page or sources.frames.description),
         voice_answers=voice_parts is not None and voice_parts[1] is not None,
     )
+    from app import i18n
+    from app.reading.engine import reading_language
+    from profiles import languages
+
+    # the app's own words in the reader's language
+    i18n.use(languages.primary(reading_language(profile, sources)).code)
     try:
         reading = open_reading(profile, sources, session=session)
     except BaseException:

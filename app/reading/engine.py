@@ -46,6 +46,7 @@ class ReadingSources:
     display: bool = True  # a BrlAPI display when brltty runs
     close_view_ocr: bool | None = None  # None: for real cameras only (not the simulator)
     user: str | None = None  # whose limits the glove service holds (None: the profile's name)
+    language: str | None = None  # --lang for this run (None: the profile's)
 
 
 @dataclass
@@ -62,8 +63,28 @@ class Reading:
             self.outputs.close()
 
 
-def presenter_settings(profile: TuiProfile, settings: ReadingSettings) -> PresenterSettings:
-    """The presenter's settings for a profile (mode, speed, braille code, speech)."""
+def reading_language(profile: TuiProfile, sources: ReadingSources | None = None) -> str:
+    """The language setting this session reads in (``de``, ``de+en``): --lang, else the
+    profile's. Following a finger needs the page's language up front, so ``auto`` there is
+    detected by the "read to me" loader only and otherwise reads as the default."""
+    from profiles import languages
+
+    setting = (sources.language if sources is not None else None) or profile.language
+    if setting == languages.AUTO and (sources is None or sources.reading != READ_TO_ME):
+        return languages.DEFAULT
+    return setting
+
+
+def presenter_settings(
+    profile: TuiProfile, settings: ReadingSettings, language: str | None = None
+) -> PresenterSettings:
+    """The presenter's settings for a profile (mode, speed, braille code and language,
+    speech)."""
+    from profiles import languages
+
+    language = language or profile.language
+    if language == languages.AUTO:
+        language = languages.DEFAULT
     return PresenterSettings(
         mode=settings.mode.value,
         reading_speed_wpm=settings.speed_wpm,
@@ -71,7 +92,8 @@ def presenter_settings(profile: TuiProfile, settings: ReadingSettings) -> Presen
         code=profile.braille_code,
         speech_rate_wpm=profile.speech_rate_wpm,
         speech_volume=profile.speech_volume if profile.speech_volume is not None else 1.0,
-        speech_voice=profile.speech_voice,
+        speech_voice=languages.voice_for(language, profile.speech_voice or "en-us"),
+        language=languages.primary(language).code,
     )
 
 
@@ -150,20 +172,25 @@ def _backend(
     session: SessionConfig | None,
     early: Callable[[], Any] | None = None,
 ) -> PresenterReadingBackend:
+    from app.languages import ocr_languages
     from drivers.glove.driver import GloveDriver
+    from profiles import languages
 
+    lang = reading_language(profile, sources)
+    braille_lang = languages.primary(lang).code if lang != languages.AUTO else languages.DEFAULT
+    ocr_lang = ocr_languages(lang).tesseract if lang != languages.AUTO else "eng"
     driver = outputs.driver
     common: dict[str, Any] = {
         "driver": driver if isinstance(driver, GloveDriver) else None,
         "settings": settings,
-        "presenter_settings": presenter_settings(profile, settings),
+        "presenter_settings": presenter_settings(profile, settings, lang),
         "session": session,
         "glove_name": outputs.glove_name,
     }
     backend: PresenterReadingBackend
     if sources.reading == READ_TO_ME:
         loader = early or page_loader(
-            sources.frames.page, profile.braille_grade, profile.braille_code
+            sources.frames.page, profile.braille_grade, profile.braille_code, lang
         )
         backend = PresenterReadingBackend(loader, outputs.braille, outputs.speech, **common)
     else:
@@ -176,15 +203,17 @@ def _backend(
         resource_tracker.ensure_running()
 
         def open_followed_page() -> FollowPage:
-            translator = BrailleTranslator(profile.braille_grade, profile.braille_code)
-            return open_page(frames, translator, settings.speed_wpm)
+            translator = BrailleTranslator(
+                profile.braille_grade, profile.braille_code, braille_lang
+            )
+            return open_page(frames, translator, settings.speed_wpm, lang=ocr_lang)
 
         ocr = sources.close_view_ocr
         reader = None
         if ocr or (ocr is None and not frames.simulated):
             from vision.page_model import WordOcrWorker
 
-            reader = WordOcrWorker()
+            reader = WordOcrWorker(lang=ocr_lang)
         backend = FollowReadingBackend(
             early or open_followed_page,
             outputs.braille,
@@ -205,12 +234,20 @@ def _read_early(
     """Read the page now; returns what the backend's load() calls (it re-raises a failure, so
     the reader hears about a bad page the usual way, once the outputs are open)."""
     try:
+        from app.languages import ocr_languages
+        from profiles import languages
+
+        lang = reading_language(profile, sources)
         if sources.reading == READ_TO_ME:
             grade, code = profile.braille_grade, profile.braille_code
-            done: Any = list(page_loader(sources.frames.page, grade, code)())
+            done: Any = list(page_loader(sources.frames.page, grade, code, lang)())
         else:
-            translator = BrailleTranslator(profile.braille_grade, profile.braille_code)
-            done = open_page(sources.frames, translator, settings.speed_wpm)
+            translator = BrailleTranslator(
+                profile.braille_grade, profile.braille_code, languages.primary(lang).code
+            )
+            done = open_page(
+                sources.frames, translator, settings.speed_wpm, lang=ocr_languages(lang).tesseract
+            )
     except Exception as exc:
         failure = exc
 
@@ -221,13 +258,15 @@ def _read_early(
     return lambda: done
 
 
-def page_loader(page: str | Path | None = None, grade: int = 2, code: str = "ueb") -> WordLoader:
+def page_loader(
+    page: str | Path | None = None, grade: int = 2, code: str = "ueb", language: str = "en"
+) -> WordLoader:
     """ "Read to me"'s words: a page image's, by default the bundled sample's (OCR takes about a
     second: the backend calls it in a worker)."""
 
     def load() -> Sequence[DemoWord]:
         from app.demo import page_words, sample_page_path
 
-        return page_words(Path(page) if page else sample_page_path(), grade, code)
+        return page_words(Path(page) if page else sample_page_path(), grade, code, language)
 
     return load

@@ -29,6 +29,7 @@ from drivers.speech.base import open_speech as open_speech_driver
 
 if TYPE_CHECKING:
     from app.presenter.lcd_status import LcdStatusListener
+    from drivers.braille_out.glove import GloveHandle
 
 log = logging.getLogger(__name__)
 
@@ -158,7 +159,8 @@ class Outputs:
     listeners: list[Callable[[PresenterEvent], None]] = field(default_factory=list)
 
     @property
-    def driver(self) -> object | None:
+    def driver(self) -> GloveHandle | None:
+        """The glove's driver (in-process) or its service client, when the glove is open."""
         return getattr(self.glove, "driver", None)
 
     def close(self) -> None:

@@ -97,12 +97,12 @@ def sample_page_path() -> Path:
     return sample()
 
 
-def build_model(path: Path, engine: str | None = None) -> PageModel:
+def build_model(path: Path, engine: str | None = None, lang: str = "eng") -> PageModel:
     """The page model of an image (OCR in a child process, ``engine`` by name), or
     ``PageUnreadable``."""
     try:
         load_image(path)  # a clear message for a bad image before the child reads it
-        return build_page_model_isolated(path, engine)
+        return build_page_model_isolated(path, engine, lang=lang)
     except PageModelError as exc:
         raise PageUnreadable(f"this page has no print I can follow ({exc})") from exc
     except VisionError as exc:
@@ -114,6 +114,7 @@ def open_page(
     translator: BrailleTranslator,
     reading_speed_wpm: float,
     engine: str | None = None,
+    lang: str = "eng",
 ) -> FollowPage:
     """Open the frame source and read its page once. Blocks (OCR): call it in a worker.
 
@@ -125,7 +126,7 @@ def open_page(
         from vision.synth.trajectory import TrajectorySettings
 
         path = sources.page or sample_page_path()
-        model = build_model(path, engine)
+        model = build_model(path, engine, lang)
         fingertip = SimulatedFingertip(
             load_image(path),
             model,
@@ -148,9 +149,9 @@ def open_page(
     try:
         source.open()
         model = (
-            build_model(sources.page, engine)
+            build_model(sources.page, engine, lang)
             if sources.page
-            else model_from_first_frame(source, engine)
+            else model_from_first_frame(source, engine, lang)
         )
     except DriverError as exc:  # not there, or opens and gives nothing in time
         source.close()
@@ -162,7 +163,9 @@ def open_page(
     return FollowPage(model, source, PageBraille.from_model(model, translator), not live, not live)
 
 
-def model_from_first_frame(source: CameraSource, engine: str | None = None) -> PageModel:
+def model_from_first_frame(
+    source: CameraSource, engine: str | None = None, lang: str = "eng"
+) -> PageModel:
     """The research's way: the camera first sees the whole page from a distance."""
     gate = QualityGate()
     for _ in range(FIRST_FRAMES):
@@ -173,7 +176,7 @@ def model_from_first_frame(source: CameraSource, engine: str | None = None) -> P
             with tempfile.TemporaryDirectory() as tmp:
                 path = Path(tmp) / "page.png"
                 cv2.imwrite(str(path), np.ascontiguousarray(frame.image))
-                return build_model(path, engine)
+                return build_model(path, engine, lang)
     raise PageUnreadable("no usable picture of the whole page at the start; give it with --page")
 
 

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 from textual.binding import Binding, BindingType
 
+from app.i18n import N_, _, current_language
+
 
 @dataclass(frozen=True)
 class Key:
@@ -64,29 +66,31 @@ GLOBAL_KEYS: tuple[Key, ...] = (
         "voice",
         "f9",
         "app.toggle_self_voicing",
-        "Self-voicing on or off",
-        "F9",
+        N_("Self-voicing on or off"),
+        N_("F9"),
         aliases=("self-voicing",),
     ),
     Key(
         "talk",
         "f8",
         "app.push_to_talk",
-        "Voice: listen for one spoken command (stop is always heard)",
-        "F8",
+        N_("Voice: listen for one spoken command (stop is always heard)"),
+        N_("F8"),
         aliases=("listen",),
     ),
     Key(
         "stop",
         "ctrl+x,f12",
         "app.emergency_stop",
-        "Emergency stop: stimulation off now",
-        "Control X or F12",
+        N_("Emergency stop: stimulation off now"),
+        N_("Control X or F12"),
         priority=True,
         aliases=("x", "halt"),
     ),
-    Key("back", "escape", "app.go_back", "Back to the previous screen", "Escape"),
-    Key("quit", "ctrl+q", "app.quit_app", "Quit Finger-Eye", "Control Q", aliases=("exit",)),
+    Key("back", "escape", "app.go_back", N_("Back to the previous screen"), N_("Escape")),
+    Key(
+        "quit", "ctrl+q", "app.quit_app", N_("Quit Finger-Eye"), N_("Control Q"), aliases=("exit",)
+    ),
 )
 
 READING_KEYS: tuple[Key, ...] = (
@@ -94,20 +98,20 @@ READING_KEYS: tuple[Key, ...] = (
         "play",
         "p",
         "app.command('play')",
-        "Start, pause or resume reading",
-        "P",
+        N_("Start, pause or resume reading"),
+        N_("P"),
         "reading",
         aliases=("go", "start", "pause", "resume"),
     ),
-    Key("repeat", "r", "app.command('repeat')", "Repeat the word", "R", "reading"),
-    Key("spell", "s", "app.command('spell')", "Spell the word", "S", "reading"),
-    Key("next", "n", "app.command('next')", "Next word", "N", "reading"),
+    Key("repeat", "r", "app.command('repeat')", N_("Repeat the word"), N_("R"), "reading"),
+    Key("spell", "s", "app.command('spell')", N_("Spell the word"), N_("S"), "reading"),
+    Key("next", "n", "app.command('next')", N_("Next word"), N_("N"), "reading"),
     Key(
         "previous",
         "b",
         "app.command('previous')",
-        "Previous word",
-        "B",
+        N_("Previous word"),
+        N_("B"),
         "reading",
         aliases=("back-word", "prev"),
     ),
@@ -121,8 +125,8 @@ READING_KEYS: tuple[Key, ...] = (
         "stronger",
         "plus,equals_sign",
         "app.command('stronger')",
-        "Stronger stimulation",
-        "Plus",
+        N_("Stronger stimulation"),
+        N_("Plus"),
         "reading",
         aliases=("up",),
     ),
@@ -130,8 +134,8 @@ READING_KEYS: tuple[Key, ...] = (
         "weaker",
         "minus",
         "app.command('weaker')",
-        "Weaker stimulation",
-        "Minus",
+        N_("Weaker stimulation"),
+        N_("Minus"),
         "reading",
         aliases=("down",),
     ),
@@ -150,7 +154,9 @@ LEVEL_KEYS: tuple[Key, ...] = tuple(
     )
     for n in range(1, 11)
 )
-LEVEL_HELP = "1 to 9, and 0 for 10: Intensity level, in tenths of the ceiling"
+#: Said after the keys when the app speaks another language (voice commands stay English).
+VOICE_COMMANDS_NOTICE = N_("Voice commands stay in English.")
+LEVEL_HELP = N_("1 to 9, and 0 for 10: Intensity level, in tenths of the ceiling")
 
 #: Keys of the Comfort screen (bound there; the plain mode's command word is the id).
 COMFORT_KEYS: tuple[Key, ...] = (
@@ -158,8 +164,8 @@ COMFORT_KEYS: tuple[Key, ...] = (
         "calibrate",
         "g",
         "guided_calibration",
-        "Comfort screen: guided calibration of threshold and comfort maximum (clinician PIN)",
-        "G",
+        N_("Comfort screen: guided calibration of threshold and comfort maximum (clinician PIN)"),
+        N_("G"),
         "comfort",
     ),
 )
@@ -170,24 +176,24 @@ CALIBRATION_KEYS: tuple[Key, ...] = (
         "yes",
         "y",
         "answer(True)",
-        "Calibration: yes, I feel it, or yes, it is comfortable (also said: yes)",
-        "Y",
+        N_("Calibration: yes, I feel it, or yes, it is comfortable (also said: yes)"),
+        N_("Y"),
         "calibration",
     ),
     Key(
         "no",
         "n",
         "answer(False)",
-        "Calibration: no (also said: no)",
-        "N",
+        N_("Calibration: no (also said: no)"),
+        N_("N"),
         "calibration",
     ),
     Key(
         "cancel",
         "escape",
         "cancel_or_back",
-        "Calibration: cancel the run (stimulation off, nothing stored), or go back",
-        "Escape",
+        N_("Calibration: cancel the run (stimulation off, nothing stored), or go back"),
+        N_("Escape"),
         "calibration",
     ),
 )
@@ -198,24 +204,24 @@ CONTROL_KEYS: tuple[Key, ...] = (
         "activate",
         "space,enter",
         "press",
-        "Activate the focused control",
-        "Space or Enter",
+        N_("Activate the focused control"),
+        N_("Space or Enter"),
         "controls",
     ),
     Key(
         "adjust",
         "left,right",
         "adjust",
-        "Change the focused setting's value",
-        "Left or Right arrow",
+        N_("Change the focused setting's value"),
+        N_("Left or Right arrow"),
         "controls",
     ),
     Key(
         "focus",
         "tab,down",
         "focus_next",
-        "Next control (Shift Tab or Up: previous)",
-        "Tab or Down arrow",
+        N_("Next control (Shift Tab or Up: previous)"),
+        N_("Tab or Down arrow"),
         "controls",
     ),
 )
@@ -234,11 +240,14 @@ def help_lines() -> list[str]:
     lines = []
     for k in ALL_KEYS:
         if not k.group:
-            lines.append(f"{k.spoken}: {k.description}")
+            lines.append(f"{_(k.spoken)}: {_(k.description)}")
         elif k is LEVEL_KEYS[0]:
-            lines.append(LEVEL_HELP)
+            lines.append(_(LEVEL_HELP))
     return lines
 
 
 def spoken_help() -> str:
-    return "Keys. " + ". ".join(help_lines()) + "."
+    said = _("Keys.") + " " + ". ".join(help_lines()) + "."
+    if current_language() != "en":  # the recogniser knows only US English
+        said += " " + _(VOICE_COMMANDS_NOTICE)
+    return said

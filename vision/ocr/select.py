@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 
 from vision.errors import MissingOcrEngine
-from vision.ocr.base import OcrEngine
+from vision.ocr.base import DEFAULT_LANG, OcrEngine
 from vision.ocr.pytesseract_engine import PytesseractEngine
 from vision.ocr.rapidocr_engine import RapidOcrEngine
 from vision.ocr.tesserocr_engine import TesserocrEngine
@@ -24,21 +24,36 @@ def available_engines() -> list[type[OcrEngine]]:
     return [cls for cls in PRIORITY if cls.check()]
 
 
-def open_engine(classes: tuple[type[OcrEngine], ...]) -> OcrEngine | None:
-    """The first of ``classes`` that is there and loads; a load failure is logged once."""
+def open_engine(classes: tuple[type[OcrEngine], ...], lang: str = DEFAULT_LANG) -> OcrEngine | None:
+    """The first of ``classes`` that is there and loads; a load failure is logged once.
+
+    Tesseract's engines read ``lang``; RapidOCR's bundled model reads Latin-script English (and
+    Chinese), so it is offered only for English.
+    """
     for cls in classes:
         if not cls.check():
             continue
+        if cls is RapidOcrEngine and not _rapidocr_reads(lang):
+            continue
         try:
-            return cls()
+            return cls() if cls is RapidOcrEngine else cls(lang=lang)  # type: ignore[call-arg]
         except MissingOcrEngine as exc:
             log.warning("OCR engine %s could not start: %s", cls.name, exc)
     return None
 
 
-def best_engine(name: str | None = None) -> OcrEngine:
+def _rapidocr_reads(lang: str) -> bool:
+    return all(part == "eng" for part in lang.split("+"))
+
+
+def best_engine(name: str | None = None, lang: str = DEFAULT_LANG) -> OcrEngine:
     """The engine asked for (see ENGINE_CHOICES; None means auto), or the other if it is
-    missing or fails to load (one logged line); MissingOcrEngine when none works."""
+    missing or fails to load (one logged line); MissingOcrEngine when none works.
+
+    Args:
+        name: an engine's name, or None for auto.
+        lang: Tesseract's languages (``deu+eng``); MissingOcrEngine names a missing pack.
+    """
     from vision.ocr.auto import AutoEngine, LazyEngine
 
     wanted = name or DEFAULT_ENGINE
@@ -47,9 +62,11 @@ def best_engine(name: str | None = None) -> OcrEngine:
             f"unknown OCR engine {wanted!r}: use one of {', '.join(ENGINE_CHOICES)}"
         )
     if wanted == "auto":
-        tess = open_engine(TESSERACT_PRIORITY)
+        tess = open_engine(TESSERACT_PRIORITY, lang)
         # RapidOCR is loaded when a page first needs it
-        rapid = LazyEngine(RapidOcrEngine) if RapidOcrEngine.check() else None
+        rapid = (
+            LazyEngine(RapidOcrEngine) if RapidOcrEngine.check() and _rapidocr_reads(lang) else None
+        )
         if tess is None and rapid is None:
             raise MissingOcrEngine(
                 "no OCR engine is available: install tesseract-ocr and tesseract-ocr-eng"
@@ -64,13 +81,13 @@ def best_engine(name: str | None = None) -> OcrEngine:
         "rapidocr": (RapidOcrEngine,),
     }
     first = by_name.get(wanted) or tuple(c for c in PRIORITY if c.name == wanted)
-    engine = open_engine(first)
+    engine = open_engine(first, lang)
     if engine is not None:
         return engine
     fallback = TESSERACT_PRIORITY if wanted == "rapidocr" else (RapidOcrEngine,)
     if wanted in ("tesserocr", "pytesseract"):
         fallback = (*(c for c in TESSERACT_PRIORITY if c.name != wanted), RapidOcrEngine)
-    engine = open_engine(fallback)
+    engine = open_engine(fallback, lang)
     if engine is None:
         raise MissingOcrEngine(
             f"OCR engine {wanted!r} is not available, nor any other: install tesseract-ocr "
