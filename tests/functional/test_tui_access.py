@@ -6,7 +6,7 @@ from __future__ import annotations
 import asyncio
 from pathlib import Path
 
-from app.reading.demo_backend import DemoReadingBackend
+from app.reading.presenter_backend import PresenterReadingBackend
 
 from app.reading.backend import ReadingMode
 from app.reading.profiles import InMemoryProfiles, TuiProfile
@@ -235,7 +235,7 @@ async def _one_early_key_run(log: Path) -> list[dict[str, object]]:
         time.sleep(0.05)
         return list(WORDS)
 
-    backend = DemoReadingBackend(slow_page, braille, speech)  # type: ignore[arg-type]
+    backend = PresenterReadingBackend(slow_page, braille, speech)  # type: ignore[arg-type]
     app = FingerEyeApp(
         backend,
         InMemoryProfiles([TuiProfile("Ana")]),
