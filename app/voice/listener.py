@@ -112,7 +112,7 @@ class VoiceListener:
         # a spoken level above the middle of the comfort range waits for a spoken "yes"
         self.confirm_above_level = confirm_above_level
         self.confirm_window_s = confirm_window_s
-        self._awaiting: tuple[Heard, float, bool] | None = None  # heard, deadline, answers before
+        self._awaiting: tuple[Heard, float] | None = None  # the level asked for, and until when
         self.prompts: list[str] = []  # questions and refusals spoken by the listener
 
     # control (any thread)
@@ -243,7 +243,7 @@ class VoiceListener:
                 if self._speculation is not None:
                     self._speculation[1].cancel()
                 audio = event.audio
-                job = self._decoder_pool.submit(_timed, rec.decode, audio, self.answers_expected)
+                job = self._decoder_pool.submit(_timed, rec.decode, audio, self._answers_now)
                 self._speculation = (len(audio), job)
                 self._judged = False
             else:
@@ -255,7 +255,7 @@ class VoiceListener:
                 if speculation is not None and speculation[0] == len(audio):
                     decision, timing = speculation[1].result()
                 else:  # speech resumed after the pause, or the utterance was cut
-                    decision, timing = _timed(rec.decode, audio, self.answers_expected)
+                    decision, timing = _timed(rec.decode, audio, self._answers_now)
                 if decision.action is None or decision.text is None:
                     continue
                 heard = Heard(
@@ -275,11 +275,14 @@ class VoiceListener:
         if self._awaiting is not None and time.monotonic() > self._awaiting[1]:
             self._end_confirmation()
 
+    @property
+    def _answers_now(self) -> bool:
+        """Answers are listened for while a front end's question or a confirmation waits."""
+        return self.answers_expected or self._awaiting is not None
+
     def _end_confirmation(self) -> Heard:
         assert self._awaiting is not None
-        heard, _, answers_before = self._awaiting
-        self._awaiting = None
-        self.answers_expected = answers_before
+        heard, self._awaiting = self._awaiting[0], None
         return heard
 
     def _deliver(self, heard: Heard, timing: DecodeTiming) -> None:
@@ -296,12 +299,7 @@ class VoiceListener:
                 heard = asked  # confirmed: the level asked for goes through now
                 action = heard.action
         elif self.needs_confirmation(action):
-            self._awaiting = (
-                heard,
-                time.monotonic() + self.confirm_window_s,
-                self.answers_expected,
-            )
-            self.answers_expected = True
+            self._awaiting = (heard, time.monotonic() + self.confirm_window_s)
             self._say(f"Level {action.level}, confirm?")  # type: ignore[attr-defined]
             return
         if not self.always_listening:
