@@ -15,6 +15,10 @@ import time
 from pathlib import Path
 
 
+# Modules of benchmarks/ that are tools, not benchmarks (the team's word scorer, kept verbatim).
+LIBRARIES = frozenset({"wordscore"})
+
+
 def machine() -> dict[str, object]:
     return {
         "machine": platform.machine(),
@@ -29,7 +33,9 @@ def main(argv: list[str]) -> int:
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
     here = Path(__file__).parent
     names = argv or sorted(
-        m.name for m in pkgutil.iter_modules([str(here)]) if not m.name.startswith("_")
+        m.name
+        for m in pkgutil.iter_modules([str(here)])
+        if not m.name.startswith("_") and m.name not in LIBRARIES
     )
     results: dict[str, object] = {"machine": machine()}
     for name in names:

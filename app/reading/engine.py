@@ -173,7 +173,6 @@ def _backend(
     early: Callable[[], Any] | None = None,
 ) -> PresenterReadingBackend:
     from app.languages import ocr_languages
-    from drivers.glove.driver import GloveDriver
     from profiles import languages
 
     lang = reading_language(profile, sources)
@@ -181,7 +180,7 @@ def _backend(
     ocr_lang = ocr_languages(lang).tesseract if lang != languages.AUTO else "eng"
     driver = outputs.driver
     common: dict[str, Any] = {
-        "driver": driver if isinstance(driver, GloveDriver) else None,
+        "driver": driver,  # the glove service's client (or an in-process driver)
         "settings": settings,
         "presenter_settings": presenter_settings(profile, settings, lang),
         "session": session,
