@@ -14,7 +14,6 @@ import sys
 import time
 from pathlib import Path
 
-
 # Modules of benchmarks/ that are tools, not benchmarks (the team's word scorer, kept verbatim).
 LIBRARIES = frozenset({"wordscore"})
 
