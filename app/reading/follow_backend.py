@@ -97,6 +97,10 @@ class FollowReadingBackend(PresenterReadingBackend):
             log.exception("opening the page failed")
             self._unreadable(f"the page could not be read: {exc}")
             return
+        with self._lock:
+            old, self._page_src = self._page_src, None
+        if old is not None and old.source is not page.source:
+            old.source.close()  # a page loaded again: the old source is done with
         model = page.model
         words = [
             DemoWord(model.words[w].text, page.braille.cells(w), model.line_of_word[w])

@@ -9,7 +9,6 @@ at the profile's speed), a live camera, a recorded video or a folder of frames.
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -169,8 +168,3 @@ def model_from_first_frame(source: CameraSource) -> PageModel:
                 cv2.imwrite(str(path), np.ascontiguousarray(frame.image))
                 return build_model(path)
     raise PageUnreadable("no usable picture of the whole page at the start; give it with --page")
-
-
-def reading_order_words(model: PageModel) -> Sequence[tuple[str, int, int]]:
-    """(text, line, word_id) of every word in reading order."""
-    return [(model.words[w].text, model.line_of_word[w], w) for w in model.reading_order]
