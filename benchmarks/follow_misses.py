@@ -39,7 +39,8 @@ def misses(page: Path, wpm: float = 120.0) -> dict[str, object]:
         load_image(page), model, TrajectorySettings(reading_speed_wpm=wpm), RenderSettings()
     )
     emitted = [e for e in run.events if e.kind is FollowKind.WORD]
-    pairs = in_order_matches(run.word_sequence, [e.word_id or -1 for e in emitted])
+    ids = [e.word_id if e.word_id is not None else -1 for e in emitted]  # word 0 is a word
+    pairs = in_order_matches(run.word_sequence, ids)
     hit = {run.word_sequence[i] for i, _ in pairs}
     where: Counter[str] = Counter()
     examples: list[str] = []
