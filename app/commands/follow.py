@@ -30,6 +30,7 @@ from vision.page_model import WordOcrWorker
 if TYPE_CHECKING:
     from app.presenter.follow import LivePresenter
     from app.reading.outputs import Outputs
+    from drivers.braille_out.base import BrailleOutput
 
 CUE_WORDS = {
     "line_end": "end of line",
@@ -220,6 +221,11 @@ class _FollowOutputs:
             live.presenter.add_listener(listener)
         if outputs.display is not None:
             outputs.display.start_keys(live.presenter.command)
+
+    @property
+    def braille(self) -> BrailleOutput:
+        """The braille output words are paced on (the glove)."""
+        return self.outputs.braille
 
     def present_word(self, text: str, line: int, cells: Sequence[Cell] | None = None) -> None:
         self.live.present_word(text, line, cells)
