@@ -6,9 +6,8 @@ from __future__ import annotations
 import asyncio
 from pathlib import Path
 
-from app.reading.presenter_backend import PresenterReadingBackend
-
 from app.reading.backend import ReadingMode
+from app.reading.presenter_backend import PresenterReadingBackend
 from app.reading.profiles import InMemoryProfiles, TuiProfile
 from app.reading.speech_log import LoggedSpeech, heard, read_log
 from app.tui import keymap
