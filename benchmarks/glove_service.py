@@ -95,6 +95,11 @@ def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
         "max_gap_after_first_5_ms": round(max(steady), 3) if steady else None,
         "gaps_over_20_ms": sum(g > 20 for g in gaps_ms),
         "watchdog_trips": board["watchdog_trips"],
+        # the service's own account of the long gaps (the current client's driver only)
+        "slow_beats_last_run": status.get("slow_beats", [])[-20:],
+        "slow_gc": status.get("slow_gc", [])[-20:],
+        "long_gaps": board.get("long_gaps", [])[-40:],
+        "released_at_s": status.get("released_at_s", []),
         "realtime": status["realtime"],
         "loadavg_before": load_before,
         "loadavg_end": load_during,

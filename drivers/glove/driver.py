@@ -10,6 +10,7 @@ output to zero, latches, and is reported to listeners as a typed event; ``rearm(
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import logging
 import math
@@ -87,6 +88,10 @@ class GloveDriver:
         if not 0.001 <= heartbeat_s <= HEARTBEAT_S:
             raise ValueError(f"heartbeat period {heartbeat_s} s must be 1-20 ms")
         self.heartbeat_s = heartbeat_s
+        # beats that took longer than the period: (start, seconds, "service" or "beat")
+        self.slow_beats: collections.deque[tuple[float, float, str]] = collections.deque(
+            maxlen=1000
+        )
         self._service_every = max(1, round(HEARTBEAT_S / heartbeat_s))
         self._map = electrode_map
         self.identity: R.Identity | None = None
@@ -508,8 +513,10 @@ class GloveDriver:
         # stay at the period instead of the period plus each beat's own time.
         while not self._closing.wait(max(0.0, next_s - self.clock.now())):
             tick += 1
+            started = self.clock.now()
+            full = tick % self._service_every == 0
             try:
-                if tick % self._service_every == 0:
+                if full:
                     self.service()
                 else:
                     self._beat()
@@ -519,6 +526,8 @@ class GloveDriver:
                     self._latch(FaultKind.INTERNAL, None, f"driver error: {exc}")
             next_s += period
             now = self.clock.now()
+            if now - started > period:
+                self.slow_beats.append((started, now - started, "service" if full else "beat"))
             if next_s < now - period:  # stalled (a suspended machine): no burst to catch up
                 next_s = now
 

@@ -16,7 +16,9 @@ Run: ``python -m drivers.glove.service --socket PATH (--sim | --bus N) [--db PRO
 from __future__ import annotations
 
 import argparse
+import collections
 import contextlib
+import gc
 import logging
 import os
 import signal
@@ -106,7 +108,10 @@ class GloveService:
         self._idle_since = time.monotonic()
         self._listener: socket.socket | None = None
         self.socket_mode = 0o600  # or 0o660 with a group for the device's users (systemd unit)
-        self.released_at_s: list[float] = []  # when each client let go or was seen gone
+        self.released_at_s: list[float] = []
+        self.slow_beats: collections.deque[tuple[float, float, str]] = collections.deque(
+            maxlen=1000
+        )  # when each client let go or was seen gone
 
     # ----------------------------------------------------------------- the driver
     @property
@@ -154,6 +159,7 @@ class GloveService:
         driver, self._driver = self._driver, None
         if driver is not None:
             driver.close()  # outputs at zero, heartbeat stopped: the board disarmed
+            self.slow_beats.extend(driver.slow_beats)
 
     # ----------------------------------------------------------------- life cycle
     def listen(self) -> None:
@@ -533,7 +539,10 @@ class GloveService:
         return board_summary(self._sim())
 
     def _status(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
+        driver = self._driver
         return {
+            "slow_beats": [*self.slow_beats, *([] if driver is None else driver.slow_beats)][-50:],
+            "slow_gc": list(SLOW_GC)[-50:],
             "pid": os.getpid(),
             "busy": self._owner is not None,
             "released_at_s": self.released_at_s[-10:],
@@ -642,6 +651,24 @@ def _stored_calibration(bus: I2CBus, directory: str | Path | None) -> HvCalibrat
     return cal if cal.serial == ident.serial else None
 
 
+SLOW_GC: collections.deque[tuple[float, float, int]] = collections.deque(maxlen=200)
+
+
+def _watch_gc() -> None:
+    """Record garbage collections over 2 ms (start, seconds, generation): they hold the GIL."""
+    started: list[float] = []
+
+    def callback(phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            started[:] = [time.monotonic()]
+        elif started:
+            took = time.monotonic() - started[0]
+            if took > 0.002:
+                SLOW_GC.append((started[0], took, info.get("generation", -1)))
+
+    gc.callbacks.append(callback)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m drivers.glove.service", description=__doc__)
     p.add_argument("--socket", required=True, help="the Unix socket to listen on")
@@ -667,6 +694,7 @@ def main(argv: list[str] | None = None) -> int:
         format="%(asctime)s glove-service[%(process)d] %(levelname)s %(message)s",
     )
     sys.setswitchinterval(0.001)  # the heartbeat thread gets the interpreter back quickly
+    _watch_gc()
     if not args.no_realtime:
         # Every thread of this process on SCHED_FIFO (below the heartbeat's priority): one
         # preempted by an ordinary process while holding the interpreter (the GIL) or the

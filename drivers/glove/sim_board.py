@@ -83,6 +83,7 @@ def board_summary(sim: GloveSimulator) -> dict[str, Any]:
             "max_heartbeat_gap_us": sim.max_heartbeat_gap_us,
             "heartbeat_gaps_us": gaps,
             "watchdog_trips": sim.watchdog_trips,
+            "long_gaps": list(sim.long_gaps),
             "armed": sim.armed,
             "faults": int(sim.faults),
             "fault_time_s": sim.fault_time_s,

@@ -113,6 +113,7 @@ class GloveSimulator:
         # every such gap (the latest million: 5.5 hours of heartbeats), and the watchdog's trips
         self.heartbeat_gaps_us: collections.deque[int] = collections.deque(maxlen=1_000_000)
         self.watchdog_trips = 0
+        self.long_gaps: collections.deque[tuple[float, int]] = collections.deque(maxlen=1000)
         self.phase_width_us = 100
         self.pulse_rate_hz = 350
         self.burst_pulses = 6
@@ -345,6 +346,8 @@ class GloveSimulator:
                     gap_us = now - self._last_heartbeat_us
                     self.max_heartbeat_gap_us = max(self.max_heartbeat_gap_us, gap_us)
                     self.heartbeat_gaps_us.append(gap_us)
+                    if gap_us > 15_000:  # when the long ones ended (benchmarks look into them)
+                        self.long_gaps.append((now / 1e6, gap_us))
                 self._last_heartbeat_value = value
                 self._last_heartbeat_us = now
         elif reg is R.ARM:
