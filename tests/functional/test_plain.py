@@ -22,10 +22,11 @@ PIN = "975310"
 
 
 def set_pin(home: Path, pin: str) -> None:
-    """What `fingereye sessions pin` does: the PIN's scrypt hash in the session log."""
+    """What `fingereye sessions pin` does: the PIN's peppered scrypt hash in the session log,
+    with the device key where the app run with ``FINGEREYE_HOME=home`` looks for it."""
     conn = open_database(home / "data" / "fingereye.sqlite3")
     try:
-        ClinicianAccess(conn).set_pin(pin)
+        ClinicianAccess(conn, key_path=home / "device" / "pin.key").set_pin(pin)
     finally:
         conn.close()
 
