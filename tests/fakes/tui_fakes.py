@@ -26,7 +26,7 @@ WORDS: tuple[DemoWord, ...] = (
     DemoWord("lot", (0x07, 0x15, 0x1E), 1),
 )
 
-PIN = "2468"
+PIN = "246813"
 
 
 class SlowSpeech(RecordingSpeech):
