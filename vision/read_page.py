@@ -242,9 +242,15 @@ def read_straightened_lines(
         if second is not None:
             other = second.recognize(strip, PageSegMode.SINGLE_LINE)
             other_found = [w for w in other.words if any(ch.isalnum() for ch in w.text)]
+            short = sum(ch.isalnum() for w in other_found for ch in w.text) < MIN_LINE_CHARS
+            agree = [w.text for w in found] == [w.text for w in other_found]
             if other_found and (
                 not found or _mean_conf(other_found) > _mean_conf(found) + SECOND_MARGIN
             ):
+                # RapidOCR reads a picture's edge in a strip as a sure "1" or "4": a line of
+                # one or two characters counts only when both engines read it alike
+                if short and not agree:
+                    continue
                 found = other_found
         # A "line" chained through a picture reads as a string of unsure fragments: a whole
         # line that Tesseract is unsure of is left out rather than read to the user as noise.
