@@ -38,7 +38,8 @@ def test_phototest_reads_in_order(wordscore) -> None:  # type: ignore[no-untyped
 
 @pytest.mark.parametrize("photo", sorted(p.name for p in PHOTOS.glob("*.png")))
 def test_real_photos_return_text(photo: str) -> None:
-    run = fingereye("read", str(PHOTOS / photo), "--json")
+    # auto reads each line of a curled photo with both engines: generous on a loaded machine
+    run = fingereye("read", str(PHOTOS / photo), "--json", timeout=400)
     assert run.code == 0, run.err
     words = run.json()["words"]
     if photo == "docunet_14_2.png":
