@@ -84,7 +84,7 @@ MIGRATIONS: list[Migration] = [
     "CREATE TABLE profile_state (key TEXT PRIMARY KEY, value TEXT NOT NULL)",
     # 4: which OCR engine reads this user's pages.
     "ALTER TABLE profiles ADD COLUMN ocr_engine TEXT NOT NULL DEFAULT 'auto'",
-    # 4: the reader's language (profiles/languages.py); existing profiles read English.
+    # 5: the reader's language (profiles/languages.py); existing profiles read English.
     "ALTER TABLE profiles ADD COLUMN language TEXT NOT NULL DEFAULT 'en'",
 ]
 
