@@ -43,8 +43,11 @@ def _sessions(db: Path) -> int | None:
         conn.close()
 
 
-def kill_once(home: Path, after_s: float, speech: bool = True) -> dict[str, Any]:
-    """One demo killed ``after_s`` seconds after its start; what it had shown and saved."""
+def kill_once(
+    home: Path, after_s: float, speech: bool = True, after_first_word: bool = False
+) -> dict[str, Any]:
+    """One demo killed ``after_s`` seconds after its start (or after its first word is shown,
+    with ``after_first_word``); what it had shown and saved."""
     args = [sys.executable, "-m", "app", "--home", str(home), "demo", "--headless"]
     if not speech:
         args.append("--no-speech")
@@ -57,17 +60,23 @@ def kill_once(home: Path, after_s: float, speech: bool = True) -> dict[str, Any]
     shown: list[str] = []
 
     first_word_s: list[float] = []
+    first_word = threading.Event()
 
     def read() -> None:
         assert proc.stdout is not None
         for raw in proc.stdout:
             if not first_word_s:
                 first_word_s.append(time.monotonic() - t0)
+                first_word.set()
             shown.append(raw.decode("utf-8", "replace"))
 
     reader = threading.Thread(target=read, daemon=True)
     reader.start()
-    time.sleep(max(0.0, t0 + after_s - time.monotonic()))
+    if after_first_word:  # however loaded the machine, right after the first word
+        first_word.wait(120)
+        time.sleep(after_s)
+    else:
+        time.sleep(max(0.0, t0 + after_s - time.monotonic()))
     killed_at = time.monotonic() - t0
     proc.send_signal(signal.SIGKILL)
     proc.wait()
@@ -87,8 +96,8 @@ def kill_once(home: Path, after_s: float, speech: bool = True) -> dict[str, Any]
 def run_kills(
     kills: int, seed: int = 14, speech: bool = True, near_first_word: int = 0
 ) -> dict[str, Any]:
-    """``kills`` at uniform moments from 0.2 s, then ``near_first_word`` within 0.6 s of when
-    the probe showed its first word (the moment a session row used to be missing)."""
+    """``kills`` at uniform moments from 0.2 s, then ``near_first_word`` within 0.3 s after the
+    demo showed its first word (the moment a session row used to be missing)."""
     rng = random.Random(seed)
     runs = []
     with tempfile.TemporaryDirectory(prefix="fe-sigkill-") as tmp:
@@ -101,8 +110,7 @@ def run_kills(
             runs.append(kill_once(home, rng.uniform(FIRST_KILL_S, last_kill_s), speech))
         for n in range(near_first_word):
             home = Path(tmp) / f"near{n}"
-            moment = max(FIRST_KILL_S, first + rng.uniform(-0.3, 0.6))
-            runs.append(kill_once(home, moment, speech))
+            runs.append(kill_once(home, rng.uniform(0.0, 0.3), speech, after_first_word=True))
     after_words = [r for r in runs if r["words_shown"]]
     return {
         "kills": len(runs),
