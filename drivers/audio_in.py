@@ -75,6 +75,8 @@ def read_recording(
             raise RecordingError(f"{name}: {exc.strerror or exc}") from None
         except (wave.Error, EOFError, ValueError) as exc:
             raise RecordingError(f"{name} is not a WAV file: {exc}") from None
+        except RuntimeError:  # the standard library's chunk reader, on a chunk past the end
+            raise RecordingError(f"{name} is not a WAV file: a chunk runs past its end") from None
 
 
 def _read_wav(f: BinaryIO, name: str, max_seconds: float) -> np.ndarray:

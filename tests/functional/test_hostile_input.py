@@ -483,3 +483,16 @@ def test_speech_and_trace_outputs_refuse_a_fifo(tmp_path: Path, command: str) ->
     assert run.code == 5
     assert "only a new path or a regular file is written" in one_line(run)
     assert stat.S_ISFIFO(os.lstat(out).st_mode)
+
+
+def test_a_wav_whose_chunk_runs_past_its_end_is_bad_input(tmp_path: Path) -> None:
+    # Found by benchmarks/fuzz_cli (4 of 10,020 runs): Python's chunk reader raised a bare
+    # RuntimeError, "fingereye: unexpected RuntimeError" and exit 1.
+    wav = tmp_path / "f.WAV"
+    wav.write_bytes(
+        b"RIFF$\x00\x00\x00WAVEfmt\x00\x10\x00\x00\x00\x01\x00\x01\x00\x00\x00\x00\x80\x00\x00"
+        b'"\x00\x02\x08\x10\x00f!ta\xfe\xdf\xff\xff'
+    )
+    run = fingereye("voice", "--wav", str(wav))
+    assert run.code == 5
+    assert one_line(run) == f"fingereye: {wav} is not a WAV file: a chunk runs past its end"
