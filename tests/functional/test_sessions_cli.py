@@ -150,7 +150,7 @@ def test_limits_set_and_shown(home: Path) -> None:
     bad = fe("limits", "--user", "ana", "--daily-min", "-3", "--pin-stdin", stdin=PIN + "\n",
              home=home)  # fmt: skip
     assert bad.returncode == 5 and bad.stderr.strip() == (
-        "fingereye: --daily-min must be a positive number of minutes"
+        "fingereye: --daily-min must be a number of minutes, more than 0, at most 1440 (a day)"
     )
 
 
