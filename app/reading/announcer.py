@@ -68,20 +68,22 @@ class Announcer:
                 self._answers.append(_Item(text, kind))
             else:
                 self._answers = [_Item(text, kind)]
-                cut = self._cut_playing_locked()
+                self._cut_playing_locked()
+                cut = True
             self._cv.notify_all()
         if cut:
-            self.speech.stop()  # cut off the current utterance now, not after rendering the next
+            # Cut off what is playing now (an answer of ours, a notice, or a word being read
+            # aloud), not after rendering the next.
+            self.speech.stop()
 
-    def _cut_playing_locked(self) -> bool:
-        """An answer arrives: cut what is playing; a notice not heard to the end comes again."""
+    def _cut_playing_locked(self) -> None:
+        """An answer arrives: what plays is cut; a notice not heard to the end comes again."""
         playing = self._playing
         if playing is None or time.monotonic() >= self._playing_until:
-            return False
+            return
         if playing.kind == NOTICE:
             self._notices.insert(0, playing)
         self._playing = None
-        return True
 
     def silence(self) -> None:
         """Stop the answer playing and drop the answers waiting (notices wait on)."""
