@@ -257,7 +257,7 @@ class PlainApp(ClinicianCommands):
             "comfort": lambda _a: self.go("comfort"),
             "clinician": lambda _a: self.clinician(),
             "where": lambda _a: self.where(),
-            "last": lambda _a: self.line(self.announcer.last_message or "nothing said yet"),
+            "last": lambda _a: self.last_message(),
             "voice": lambda _a: self.toggle_voice(),
             "talk": lambda _a: self.talk(),
             "back": lambda _a: self.go("reading"),
@@ -313,14 +313,18 @@ class PlainApp(ClinicianCommands):
                 "q": lambda _a: self.quit(),
             }
         )
-        # G: the guided calibration on the Comfort screen (as in the TUI), else the grade.
-        table["g"] = lambda a: self.calibrate(a) if self.screen == "comfort" else self.grade(a)
+        # "g" stays the guided calibration (as before: scripts use it); the grade is `grade`.
+        table["g"] = self.calibrate
         return table
 
     def help(self) -> None:
         self.line("Commands (word or key, then Enter; any key stops the list being read):")
         for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
-            typed = [c for c in (_typed(k) for k in key.keys.split(",")) if c]
+            typed = [
+                c
+                for c in (_typed(k) for k in key.keys.split(","))
+                if c and self._commands.get(c) is self._commands.get(key.id)  # "g" is calibrate
+            ]
             fkeys = [k.upper() for k in key.keys.split(",") if k.startswith("f")]
             alias = ", ".join([*typed, *key.aliases, *fkeys])
             self.line(f"{key.id}{f' ({alias})' if alias else ''}: {key.description}")
@@ -417,11 +421,14 @@ class PlainApp(ClinicianCommands):
         self._quit = True
         self.line("goodbye")  # heard to its end before the app goes (run() waits for it)
 
+    def last_message(self) -> None:
+        notice = self.announcer.last_notice
+        last = f"last notice: {notice}" if notice else self.announcer.last_message
+        self.line(last or "nothing said yet")
+
     def where(self) -> None:
         st = self.backend.state()
-        notice = self.announcer.last_notice
-        last = f". Last notice: {notice}" if notice else ""
-        self.line(f"{self.screen} screen. {where_phrase(st)}{last}")
+        self.line(f"{self.screen} screen. {where_phrase(st)}")
 
     def grade(self, arg: str) -> None:
         st = self.backend.state()

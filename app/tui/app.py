@@ -274,13 +274,12 @@ class FingerEyeApp(App[int]):
             if run is not None
             else where_phrase(st)
         )
-        notice = self.announcer.last_notice
-        last = f". Last notice: {notice}" if notice else ""
-        self.announce(f"{title}. {focused}. {where}{last}")
+        self.announce(f"{title}. {focused}. {where}")
 
     def action_last_message(self) -> None:
-        """F7: the last thing said, again (an answer or a notice)."""
-        last = self.announcer.last_message
+        """F7: the last notice again (page ready, no microphone, a limit), else the last answer."""
+        notice = self.announcer.last_notice
+        last = f"last notice: {notice}" if notice else self.announcer.last_message
         self.announce(last or "nothing has been said yet")
 
     # -- every key gets an answer ----------------------------------------------------------------

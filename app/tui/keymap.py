@@ -56,7 +56,7 @@ GLOBAL_KEYS: tuple[Key, ...] = (
         "last",
         "f7",
         "app.last_message",
-        "Repeat the last message",
+        "Repeat the last message (the last notice, such as page ready)",
         "F7",
         aliases=("again", "last-message"),
     ),

@@ -84,7 +84,7 @@ async def test_where_am_i_says_stopped_after_the_emergency_stop_and_f7_repeats()
         assert ", line 1" in where
         await pilot.press("f7")
         await settle(rig.app, pilot)
-        assert rig.spoken[-1] == where  # the last message, again
+        assert rig.spoken[-1] == "last notice: page ready, 4 words"  # the notice, again
         await pilot.press("p")
         await settle(rig.app, pilot)
         await pilot.press("f6")
