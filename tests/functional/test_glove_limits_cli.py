@@ -149,7 +149,8 @@ def test_headless_demo_holds_the_prolonged_use_limit(fe_home: Path, tmp_path: Pa
     )  # fmt: skip
     assert run.code == 0, run.err
     assert run.json()["limit_reached"] is True
-    said = [json.loads(line)["text"] for line in spoken.read_text().splitlines()]
+    entries = [json.loads(line) for line in spoken.read_text().splitlines()]
+    said = [e["text"] for e in entries if "text" in e]  # a cut is logged as {"stop": true}
     assert any(s.startswith("Reading time: ") and "left this session" in s for s in said), said
     assert "Session time limit reached. Stimulation is stopping now." in said
     conn = sqlite3.connect(db(fe_home))
