@@ -24,6 +24,18 @@ TARGET_S = 1.5
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _first_utterance(log: Path) -> dict[str, object] | None:
+    """The first thing said (the log also records where speech was cut: no text)."""
+    if not log.exists():
+        return None
+    for line in log.read_text(encoding="utf-8").splitlines():
+        with contextlib.suppress(ValueError):
+            entry = json.loads(line)
+            if "text" in entry:
+                return dict(entry)
+    return None
+
+
 def one_start(timeout_s: float = 30.0) -> tuple[float, str]:
     import pexpect
 
@@ -42,13 +54,12 @@ def one_start(timeout_s: float = 30.0) -> tuple[float, str]:
             timeout=timeout_s,
         )
         try:
-            while not (log.exists() and log.stat().st_size):
+            while not (first := _first_utterance(log)):
                 if time.monotonic() - t0 > timeout_s:
                     raise RuntimeError("the TUI never spoke")
                 # Keep the pty drained so the app never blocks writing its first frame.
                 with contextlib.suppress(pexpect.TIMEOUT):
                     child.read_nonblocking(65536, timeout=0.005)
-            first = json.loads(log.read_text(encoding="utf-8").splitlines()[0])
         finally:
             quit_app(child)
     return float(first["t_s"]) - t0, str(first["text"])
