@@ -54,7 +54,9 @@ def speed_phrase(state: ReadingState) -> str:
 
 
 def braille_phrase(state: ReadingState) -> str:
-    return f"braille grade {state.braille_grade} {state.braille_code.upper()}"
+    return _("braille grade {grade} {code}").format(
+        grade=state.braille_grade, code=state.braille_code.upper()
+    )
 
 
 def plural(n: int, one: str, many: str | None = None) -> str:

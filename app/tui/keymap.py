@@ -42,24 +42,30 @@ class Key:
 
 
 GLOBAL_KEYS: tuple[Key, ...] = (
-    Key("help", "f1", "app.help", "Help: list and speak every key", "F1"),
-    Key("reading", "f2", "app.show('reading')", "Reading screen", "F2"),
-    Key("profiles", "f3", "app.show('profiles')", "Profiles screen", "F3"),
-    Key("comfort", "f4", "app.show('comfort')", "Comfort screen: adjust the intensity", "F4"),
-    Key("clinician", "f5", "app.show('clinician')", "Clinician screen, needs the PIN", "F5"),
+    Key("help", "f1", "app.help", N_("Help: list and speak every key"), N_("F1")),
+    Key("reading", "f2", "app.show('reading')", N_("Reading screen"), N_("F2")),
+    Key("profiles", "f3", "app.show('profiles')", N_("Profiles screen"), N_("F3")),
+    Key(
+        "comfort", "f4", "app.show('comfort')", N_("Comfort screen: adjust the intensity"), N_("F4")
+    ),
+    Key(
+        "clinician", "f5", "app.show('clinician')", N_("Clinician screen, needs the PIN"), N_("F5")
+    ),
     Key(
         "where",
         "f6",
         "app.where_am_i",
-        "Where am I: the screen, the focus, reading or paused or stopped, the word and the line",
-        "F6",
+        N_(
+            "Where am I: the screen, the focus, reading or paused or stopped, the word and the line"
+        ),
+        N_("F6"),
     ),
     Key(
         "last",
         "f7",
         "app.last_message",
-        "Repeat the last message (the last notice, such as page ready)",
-        "F7",
+        N_("Repeat the last message (the last notice, such as page ready)"),
+        N_("F7"),
         aliases=("again", "last-message"),
     ),
     Key(
@@ -115,12 +121,26 @@ READING_KEYS: tuple[Key, ...] = (
         "reading",
         aliases=("back-word", "prev"),
     ),
-    Key("line", "l", "app.command('line')", "Next line", "L", "reading"),
-    Key("mode", "m", "app.command('mode')", "Output mode: braille, audio or both", "M", "reading"),
-    Key("grade", "g", "app.command('grade')", "Braille grade 1 or 2", "G", "reading"),
-    Key("code", "c", "app.command('code')", "Braille code: UEB or EBAE", "C", "reading"),
-    Key("faster", "full_stop", "app.command('faster')", "Faster reading", "Period", "reading"),
-    Key("slower", "comma", "app.command('slower')", "Slower reading", "Comma", "reading"),
+    Key("line", "l", "app.command('line')", N_("Next line"), N_("L"), "reading"),
+    Key(
+        "mode",
+        "m",
+        "app.command('mode')",
+        N_("Output mode: braille, audio or both"),
+        N_("M"),
+        "reading",
+    ),
+    Key("grade", "g", "app.command('grade')", N_("Braille grade 1 or 2"), N_("G"), "reading"),
+    Key("code", "c", "app.command('code')", N_("Braille code: UEB or EBAE"), N_("C"), "reading"),
+    Key(
+        "faster",
+        "full_stop",
+        "app.command('faster')",
+        N_("Faster reading"),
+        N_("Period"),
+        "reading",
+    ),
+    Key("slower", "comma", "app.command('slower')", N_("Slower reading"), N_("Comma"), "reading"),
     Key(
         "stronger",
         "plus,equals_sign",

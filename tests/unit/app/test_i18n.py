@@ -98,7 +98,7 @@ def test_the_reader_hears_the_apps_words_in_french() -> None:
     i18n.use("fr")
     assert status_phrase(state) == (
         "suit la ligne, mot 'chat', mot 3 sur 12, ligne 1, mode braille, intensité 2.5"
-        " milliampères sur au plus 4 milliampères, vitesse 90 mots par minute"
+        " milliampères sur au plus 4 milliampères, vitesse 90 mots par minute, braille degré 2 UEB"
     )
     assert event_phrase(ReadingEvent(EventKind.LOADED, state)) == "page prête, 12 mots"
     help_said = keymap.spoken_help()

@@ -43,6 +43,7 @@ def test_a_database_from_before_the_setting_reads_with_auto(tmp_path: Path) -> N
     migrate(conn, COMPONENT, MIGRATIONS[:3])
     old = {k: v for k, v in Profile(name="bob", braille_grade=1).as_dict().items()}
     del old["ocr_engine"]
+    del old["language"]  # a later migration (5) than the OCR engine's (4)
     old["electrode_gains"] = json.dumps(old["electrode_gains"])
     cols = ", ".join((*old, "created_at", "updated_at"))
     marks = ", ".join("?" for _ in range(len(old) + 2))
