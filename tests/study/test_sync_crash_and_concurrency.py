@@ -72,7 +72,8 @@ def assert_server_matches(study: Study, home: Path, audit_behind: int = 1) -> No
 def test_five_random_sigkills_then_a_clean_sync_lose_and_double_nothing(
     study: Study, tmp_path: Path
 ) -> None:
-    home = make_device(tmp_path / "dev", users=("ana", "ben"), sessions=3, seconds=600)
+    # Big enough that a sync on a quiet machine is still under way when it is killed.
+    home = make_device(tmp_path / "dev", users=("ana", "ben"), sessions=3, seconds=1800)
     rng = random.Random(17)
     killed = 0
     for _ in range(5):
@@ -92,7 +93,7 @@ def test_five_random_sigkills_then_a_clean_sync_lose_and_double_nothing(
         while acked_samples(home) == before and proc.poll() is None:
             assert time.monotonic() < deadline, "the sync made no progress"
             time.sleep(0.01)
-        time.sleep(rng.uniform(0.0, 0.2))
+        time.sleep(rng.uniform(0.0, 0.05))
         if proc.poll() is None:
             proc.send_signal(signal.SIGKILL)
             killed += 1
