@@ -57,7 +57,7 @@ def test_the_demo_acts_on_a_spoken_number_and_confirms_it(tmp_path: Path) -> Non
     )
     try:
         deadline = time.monotonic() + 45
-        while time.monotonic() < deadline and "Level 3." not in _spoken(log):
+        while time.monotonic() < deadline and not _confirmed(_spoken(log)):
             with contextlib.suppress(pexpect.TIMEOUT):
                 child.read_nonblocking(65536, timeout=0.2)
         said = _spoken(log)
@@ -67,6 +67,15 @@ def test_the_demo_acts_on_a_spoken_number_and_confirms_it(tmp_path: Path) -> Non
             child.expect(pexpect.EOF, timeout=10)
         child.close(force=True)
     assert "Level 3." in said, said
-    # the level is a tenth of the limit per step and said in milliamps right after
-    after = said[said.index("Level 3.") + 1 :]
-    assert after and after[0].startswith("intensity ") and after[0].endswith("milliamps")
+    # the level is a tenth of the limit per step and said in milliamps right after (a tracking
+    # notice of the simulated finger, "drifting below the line", may come between)
+    after = said[said.index("Level 3.") + 1 :][:3]
+    current = [s for s in after if s.startswith("intensity ")]
+    assert current and current[0].endswith("milliamps"), said
+
+
+def _confirmed(said: list[str]) -> bool:
+    """ "Level 3." said, and the intensity in milliamps after it."""
+    if "Level 3." not in said:
+        return False
+    return any(s.startswith("intensity ") for s in said[said.index("Level 3.") + 1 :])
