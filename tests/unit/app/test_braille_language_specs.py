@@ -21,7 +21,7 @@ from app.braille import EMPHASIS, BrailleTranslator
 from drivers.cells import to_unicode
 from profiles import languages
 from tests.conftest import DATA
-from tests.unit.app.test_braille_specs import _py, unescape
+from tests.unit.app.test_braille_specs import _py, spec_params, unescape
 
 SPECS = DATA / "braille" / "languages"
 
@@ -92,17 +92,7 @@ def load_cases(path: Path) -> list[Case]:
 
 
 def all_cases() -> list[Any]:
-    params = []
-    for path in sorted(SPECS.glob("*.yaml")):
-        for case in load_cases(path):
-            marks = []
-            xfail = case.options.get("xfail")
-            if xfail and str(xfail).lower() != "false":
-                marks.append(
-                    pytest.mark.xfail(reason="liblouis 3.24 expects this to fail", strict=True)
-                )
-            params.append(pytest.param(case, id=case.id, marks=marks))
-    return params
+    return spec_params([c for path in sorted(SPECS.glob("*.yaml")) for c in load_cases(path)])
 
 
 CASES = all_cases()

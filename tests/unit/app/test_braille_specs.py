@@ -111,18 +111,22 @@ def load_cases(path: Path) -> list[Case]:
     return cases
 
 
-def all_cases() -> list[Any]:
+def spec_params(cases: list[Any]) -> list[Any]:
+    """The cases as pytest params: a spec's own ``xfail`` is a strict xfail here."""
     params = []
-    for path in sorted(SPECS.glob("*.yaml")):
-        for case in load_cases(path):
-            marks = []
-            xfail = case.options.get("xfail")
-            if xfail and str(xfail).lower() != "false":
-                marks.append(
-                    pytest.mark.xfail(reason="liblouis 3.24 expects this to fail", strict=True)
-                )
-            params.append(pytest.param(case, id=case.id, marks=marks))
+    for case in cases:
+        marks = []
+        xfail = case.options.get("xfail")
+        if xfail and str(xfail).lower() != "false":
+            marks.append(
+                pytest.mark.xfail(reason="liblouis 3.24 expects this to fail", strict=True)
+            )
+        params.append(pytest.param(case, id=case.id, marks=marks))
     return params
+
+
+def all_cases() -> list[Any]:
+    return spec_params([c for path in sorted(SPECS.glob("*.yaml")) for c in load_cases(path)])
 
 
 def typeform_of(case: Case) -> list[int] | None:
