@@ -52,6 +52,11 @@ CUE_TRACKING: dict[FollowKind, tuple[Tracking, bool]] = {
     FollowKind.LINE_JUMP: (Tracking.FOLLOWING, False),
 }
 
+#: A finger wobbles about its line all the time: drifting is said at most once in this long
+#: (the screen still shows every change), so the reader hears words, not a running commentary.
+DRIFT_SPOKEN_EVERY_S = 10.0
+_DRIFTS = (Tracking.DRIFT_ABOVE, Tracking.DRIFT_BELOW)
+
 PageOpener = Callable[[], FollowPage]
 
 
@@ -84,6 +89,7 @@ class FollowReadingBackend(PresenterReadingBackend):
         #: (word as presented, monotonic time its frame arrived): what the benchmarks time
         self.word_frames: collections.deque[tuple[str, float]] = collections.deque(maxlen=4096)
         super().__init__(lambda: [], *args, **kwargs)
+        self._drift_said_at = -DRIFT_SPOKEN_EVERY_S
 
     # -- loading the page -------------------------------------------------------------------
 
@@ -266,6 +272,11 @@ class FollowReadingBackend(PresenterReadingBackend):
         self._presenter.cue(event.kind.value)
         tracking, spoken = CUE_TRACKING.get(event.kind, (Tracking.FOLLOWING, False))
         if tracking is not self.state().tracking:
+            if spoken and tracking in _DRIFTS:
+                if arrived - self._drift_said_at < DRIFT_SPOKEN_EVERY_S:
+                    spoken = False
+                else:
+                    self._drift_said_at = arrived
             self._change(EventKind.TRACKING if spoken else EventKind.STATUS, tracking=tracking)
 
     def _lost(self, verdicts: collections.Counter[str], never_found: bool) -> None:
