@@ -7,11 +7,13 @@ command runs anywhere; the stimulate trace is the simulator's own electrode reco
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import os
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +24,7 @@ from drivers.braille_out.glove import GloveBraille
 from drivers.bus import I2CBus, available_buses, open_bus
 from drivers.cells import dots_label, to_unicode
 from drivers.glove import registers as R
+from drivers.glove.board_lock import BoardInUse, BoardLock
 from drivers.glove.client import (
     GloveBusy,
     GloveClient,
@@ -116,12 +119,34 @@ def _bus_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON document")
 
 
-def _open(args: argparse.Namespace) -> tuple[I2CBus, GloveSimulator | None]:
-    """The bus to use: --bus N, --sim, else the first I2C bus, else the simulator."""
+@contextlib.contextmanager
+def _board(args: argparse.Namespace, holder: str) -> Iterator[tuple[I2CBus, GloveSimulator | None]]:
+    """The bus to use: --bus N, --sim, else the first I2C bus, else the simulator.
+
+    A real board is held for the whole command against the glove service (which alone drives
+    it while a reader reads): refused while the service runs, and no service starts meanwhile.
+    """
     if args.sim or (args.bus is None and not available_buses()):
         sim = GloveSimulator(address=args.address)
-        return sim, sim
-    return open_bus(args.bus if args.bus is not None else available_buses()[0]), None
+        try:
+            yield sim, sim
+        finally:
+            sim.close()
+        return
+    number = args.bus if args.bus is not None else available_buses()[0]
+    socket_path = glove_service_address(number).socket_path
+    try:
+        lock = BoardLock(socket_path, f"fingereye glove {holder}")
+    except BoardInUse as exc:
+        raise HardwareError(f"{exc}: stop reading (or the service) first") from None
+    try:
+        bus = open_bus(number)
+        try:
+            yield bus, None
+        finally:
+            bus.close()
+    finally:
+        lock.release()
 
 
 def calibration_path(serial: int) -> Path:
@@ -157,15 +182,12 @@ def _identity_json(ident: R.Identity) -> dict[str, object]:
 
 # --------------------------------------------------------------------------- calibrate-hv
 def run_calibrate(args: argparse.Namespace) -> ExitCode:
-    bus, sim = _open(args)
-    try:
+    with _board(args, "calibrate-hv") as (bus, sim):
         link = BoardLink(bus, args.address)
         ident = _identity(link)
         link.write(R.ARM, 0)  # identification runs on the test load with electrodes off
         link.write(R.DOT_MASK, 0)
         cal, points = identify_hv(link, serial=ident.serial)
-    finally:
-        bus.close()
     path = calibration_path(ident.serial)
     cal.save(path)
     doc = {
@@ -192,11 +214,8 @@ def run_calibrate(args: argparse.Namespace) -> ExitCode:
 
 # --------------------------------------------------------------------------- selftest
 def run_selftest(args: argparse.Namespace) -> ExitCode:
-    bus, sim = _open(args)
-    try:
+    with _board(args, "selftest") as (bus, sim):
         doc = selftest(bus, sim, args.address, stored_calibration)
-    finally:
-        bus.close()
     if args.json:
         emit_json(doc)
     else:

@@ -33,6 +33,7 @@ from typing import Any
 from drivers.bus import I2CBus, open_bus
 from drivers.glove import protocol as P
 from drivers.glove import realtime
+from drivers.glove.board_lock import BoardLock
 from drivers.glove.driver import GloveDriver
 from drivers.glove.errors import GloveError, GloveNotFound, StimulationStopped
 from drivers.glove.events import UsageLimitReached, UsageWarning
@@ -107,6 +108,7 @@ class GloveService:
         self._clients = 0
         self._idle_since = time.monotonic()
         self._listener: socket.socket | None = None
+        self.board_lock: BoardLock | None = None  # a real board's, held until shutdown
         self.socket_mode = 0o600  # or 0o660 with a group for the device's users (systemd unit)
         self.released_at_s: list[float] = []
         self.slow_beats: collections.deque[tuple[float, float, str]] = collections.deque(
@@ -228,6 +230,9 @@ class GloveService:
             self._close_driver()
         with contextlib.suppress(Exception):
             self.bus.close()
+        if self.board_lock is not None:
+            self.board_lock.release()
+            self.board_lock = None
         if self._listener is not None:
             self._listener.close()
             self._listener = None
@@ -609,18 +614,27 @@ def open_service(
     info = {"memory_locked": realtime.lock_memory() if use_realtime else False}
     sim = (simulator or GloveSimulator()) if bus_number is None and not sim_board else None
     bus: I2CBus
+    board_lock: BoardLock | None = None
     if sim_board:
         bus = RemoteBus(sim_board)
     elif sim is not None:
         bus = sim
     else:
-        bus = open_bus(bus_number)  # type: ignore[arg-type]
+        # a real board: not while `glove selftest`/`calibrate-hv` holds it (BoardInUse)
+        board_lock = BoardLock(Path(socket_path), "the glove service")
+        try:
+            bus = open_bus(bus_number)  # type: ignore[arg-type]
+        except BaseException:
+            board_lock.release()
+            raise
     try:
         calibration = _stored_calibration(bus, calibration_dir)
     except BaseException:
         bus.close()
+        if board_lock is not None:
+            board_lock.release()
         raise
-    return GloveService(
+    service = GloveService(
         bus,
         socket_path,
         LimitStore(db_path),
@@ -630,6 +644,8 @@ def open_service(
         use_realtime=use_realtime,
         realtime_info=info,
     )
+    service.board_lock = board_lock
+    return service
 
 
 def _stored_calibration(bus: I2CBus, directory: str | Path | None) -> HvCalibration | None:

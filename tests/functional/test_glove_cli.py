@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -192,3 +193,52 @@ def test_follow_mode_refuses_an_unknown_profile_before_opening_anything() -> Non
     run = fingereye("follow", "--simulate", page, "--mode", "braille", "--profile", "nobody")
     assert run.code == 5 and "no profile named 'nobody'" in run.err
     assert "Traceback" not in run.err
+
+
+# ----------------------------------------------------------------- one holder of a real board
+def _service_socket(bus: int) -> Path:
+    from app.commands.glove import glove_service_address
+
+    return glove_service_address(bus).socket_path
+
+
+@pytest.mark.parametrize("action", ["selftest", "calibrate-hv"])
+def test_maintenance_is_refused_while_the_glove_service_holds_the_board(
+    fe_home: Path, action: str
+) -> None:
+    """`glove selftest`/`calibrate-hv` disarm the board and withhold its heartbeat: never while
+    the glove service drives it for a reader (the service alone drives the board then)."""
+    from drivers.glove.board_lock import hold_board
+
+    with hold_board(_service_socket(7), "the glove service"):
+        run = fingereye("glove", action, "--bus", "7")
+    assert run.code == 4, run.err
+    assert run.err.strip().splitlines() == [
+        f"fingereye: the glove is in use by the glove service (pid {os.getpid()}): "
+        "stop reading (or the service) first"
+    ]
+    # without the service the same command reaches the bus (absent here) and lets the board go
+    run = fingereye("glove", action, "--bus", "7")
+    assert run.code == 4 and "no I2C bus 7" in run.err, run.err
+    with hold_board(_service_socket(7), "a test"):
+        pass  # free again: the command released it
+
+
+def test_the_glove_service_does_not_start_while_a_selftest_holds_the_board(
+    fe_home: Path,
+) -> None:
+    from drivers.glove.board_lock import BoardInUse, hold_board
+    from drivers.glove.service import open_service
+
+    socket_path = _service_socket(7)
+    with (
+        hold_board(socket_path, "fingereye glove selftest"),
+        pytest.raises(BoardInUse, match="in use by fingereye glove selftest"),
+    ):
+        open_service(socket_path, bus_number=7, db_path=None, use_realtime=False)
+    # once the self-test let go, the service reaches the bus (absent here: its own error)
+    with pytest.raises(Exception) as caught:
+        open_service(socket_path, bus_number=7, db_path=None, use_realtime=False)
+    assert not isinstance(caught.value, BoardInUse)
+    with hold_board(socket_path, "a test"):
+        pass  # and a service that failed to open its bus holds nothing
