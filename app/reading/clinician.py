@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-from app.sessions.access import FREE_ATTEMPTS, ClinicianAccess
+from app.sessions.access import FREE_ATTEMPTS, MIN_PIN_DIGITS, ClinicianAccess
 from app.sessions.calibration import CalibrationResult, store_calibration
 from app.sessions.errors import AccessDenied, PinLocked
 from app.sessions.schema import open_database
@@ -43,8 +43,8 @@ class InMemoryPin:
         lockout_s: float = 60.0,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
-        if not pin.isdigit() or not 4 <= len(pin) <= 12:
-            raise ValueError("a clinician PIN is 4 to 12 digits")
+        if not pin.isdigit() or not MIN_PIN_DIGITS <= len(pin) <= 12:
+            raise ValueError(f"a clinician PIN is {MIN_PIN_DIGITS} to 12 digits")
         self._pin = pin
         self._max = max_attempts
         self._lockout_s = lockout_s

@@ -71,7 +71,7 @@ def test_seams_satisfy_their_protocols() -> None:
     try:
         assert isinstance(r.backend, ReadingBackend)
         assert isinstance(InMemoryProfiles(), ProfileSource)
-        assert InMemoryPin("1234").verify("1234").ok
+        assert InMemoryPin("123456").verify("123456").ok
     finally:
         r.close()
 
@@ -164,12 +164,12 @@ def test_profile_ranges_are_checked_with_clear_messages() -> None:
 
 def test_pin_lockout_uses_the_clock() -> None:
     now = [0.0]
-    pin = InMemoryPin("4321", max_attempts=2, lockout_s=30, clock=lambda: now[0])
+    pin = InMemoryPin("432109", max_attempts=2, lockout_s=30, clock=lambda: now[0])
     assert pin.verify("0000").message == "wrong PIN, 1 try left"
     assert pin.verify("0000").message == "wrong PIN, locked for 30 seconds"
-    assert not pin.verify("4321").ok
+    assert not pin.verify("432109").ok
     now[0] = 31.0
-    assert pin.verify("4321").ok
+    assert pin.verify("432109").ok
 
 
 def test_announcements_interrupt_each_other_but_news_waits_its_turn() -> None:
@@ -206,3 +206,9 @@ def test_every_event_kind_but_words_has_something_to_say() -> None:
         assert (phrase is None) == (kind in silent), kind
     assert event_phrase(ReadingEvent(EventKind.TRACKING, st)) == "lost the line"
     assert event_phrase(ReadingEvent(EventKind.INTENSITY, st)) == "intensity 4.5 milliamps"
+
+
+@pytest.mark.parametrize("short", ["1234", "12345", "12a456", ""])
+def test_a_clinician_pin_is_at_least_six_digits_in_memory_too(short: str) -> None:
+    with pytest.raises(ValueError, match="6 to 12 digits"):
+        InMemoryPin(short)
