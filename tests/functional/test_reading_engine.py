@@ -4,6 +4,7 @@ words spoken, the cells shown, the states said, the rows logged."""
 
 from __future__ import annotations
 
+import collections
 import sqlite3
 import threading
 import time
@@ -327,4 +328,43 @@ def test_a_camera_that_gives_no_frames_is_one_sentence(close_runs: list[Run]) ->
     finally:
         stop.set()
         thread.join(10)
+        backend.close()
+
+
+def test_drifting_is_said_at_most_once_in_ten_seconds_but_always_shown() -> None:
+    """A finger wobbles about its line all the time: the reader hears "drifting" once in 10 s
+    (a TRACKING event, which the front ends speak), while each change still reaches the screen
+    (a STATUS event)."""
+    from app.reading.follow_backend import DRIFT_SPOKEN_EVERY_S, FollowReadingBackend
+    from vision.follow import FollowEvent, FollowKind
+
+    backend = FollowReadingBackend(lambda: None, RecordingBraille(), RecordingSpeech())  # type: ignore[arg-type, return-value]
+    events: list[ReadingEvent] = []
+    backend.subscribe(events.append)
+    try:
+        wobble = [
+            (0.0, FollowKind.DRIFT_ABOVE),
+            (0.5, FollowKind.ON_LINE),
+            (2.0, FollowKind.DRIFT_BELOW),
+            (3.0, FollowKind.ON_LINE),
+            (9.5, FollowKind.DRIFT_ABOVE),
+            (9.9, FollowKind.ON_LINE),
+            (10.5, FollowKind.DRIFT_BELOW),  # 10.5 s after the first said: said again
+            (11.0, FollowKind.ON_LINE),
+            (12.0, FollowKind.DRIFT_ABOVE),
+        ]
+        t0 = 1000.0
+        for i, (t, kind) in enumerate(wobble):
+            backend._on_follow(FollowEvent(kind, i, t), t0 + t, collections.Counter())
+        said = [e.state.tracking for e in events if e.kind is EventKind.TRACKING]
+        shown = [
+            e.state.tracking
+            for e in events
+            if e.kind in (EventKind.TRACKING, EventKind.STATUS)
+            and e.state.tracking in (Tracking.DRIFT_ABOVE, Tracking.DRIFT_BELOW)
+        ]
+        assert DRIFT_SPOKEN_EVERY_S == 10.0
+        assert said == [Tracking.DRIFT_ABOVE, Tracking.DRIFT_BELOW]
+        assert len(shown) == 5  # every drift reached the screen
+    finally:
         backend.close()
