@@ -5,12 +5,14 @@ words spoken, the cells shown, the states said, the rows logged."""
 from __future__ import annotations
 
 import collections
+import contextlib
 import sqlite3
 import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -229,13 +231,56 @@ def test_a_video_that_ends_says_so_and_can_be_read_again(
     assert run.speech.texts[len(first)] == "This"
 
 
-def test_a_finger_off_the_page_is_said_once_with_the_reason(close_runs: list[Run]) -> None:
+@dataclass
+class CameraRun:
+    backend: Any
+    braille: RecordingBraille
+    speech: RecordingSpeech
+    events: list[ReadingEvent]
+
+    def kinds(self, kind: EventKind) -> list[ReadingEvent]:
+        return [e for e in self.events if e.kind is kind]
+
+
+@contextlib.contextmanager
+def _follow_camera(camera: object, wanted: Tracking, paced: bool) -> Iterator[CameraRun]:
+    """The real follow backend on the sample page's model with ``camera`` as the fingertip
+    camera, started and run until its tracking state is ``wanted``."""
     from app.reading.follow_backend import FollowReadingBackend
     from app.reading.page import FollowPage, PageBraille
-    from drivers.camera.base import CameraSource, Frame
     from vision.page_model import build_page_model_isolated
 
     model = build_page_model_isolated(PAGE)
+    page = FollowPage(
+        model,
+        camera,  # type: ignore[arg-type]
+        PageBraille.from_model(model, BrailleTranslator()),
+        paced,
+        False,
+    )
+    braille, speech = RecordingBraille(cells_at_once=1), RecordingSpeech()
+    backend = FollowReadingBackend(lambda: page, braille, speech)
+    run = CameraRun(backend, braille, speech, [])
+    backend.subscribe(run.events.append)
+    stop = threading.Event()
+    thread = threading.Thread(target=backend.run, args=(stop,), daemon=True)
+    thread.start()
+    try:
+        backend.load()
+        backend.start()
+        deadline = time.monotonic() + 10
+        while backend.state().tracking is not wanted:
+            assert time.monotonic() < deadline, f"never {wanted}"
+            time.sleep(0.02)
+        yield run
+    finally:
+        stop.set()
+        thread.join(10)
+        backend.close()
+
+
+def test_a_finger_off_the_page_is_said_once_with_the_reason() -> None:
+    from drivers.camera.base import CameraSource, Frame
 
     class DarkCamera(CameraSource):
         """A camera in a pocket: frames, all black."""
@@ -254,40 +299,15 @@ def test_a_finger_off_the_page_is_said_once_with_the_reason(close_runs: list[Run
             self.i += 1
             return Frame(np.zeros((240, 320, 3), np.uint8), self.i / 30, self.i)
 
-    page = FollowPage(
-        model, DarkCamera(), PageBraille.from_model(model, BrailleTranslator()), True, False
-    )
-    braille, speech = RecordingBraille(cells_at_once=1), RecordingSpeech()
-    backend = FollowReadingBackend(lambda: page, braille, speech)
-    events: list[ReadingEvent] = []
-    backend.subscribe(events.append)
-    stop = threading.Event()
-    thread = threading.Thread(target=backend.run, args=(stop,), daemon=True)
-    thread.start()
-    try:
-        backend.load()
-        backend.start()
-        deadline = time.monotonic() + 10
-        while backend.state().tracking is not Tracking.CAMERA_DARK:
-            assert time.monotonic() < deadline
-            time.sleep(0.02)
+    with _follow_camera(DarkCamera(), Tracking.CAMERA_DARK, paced=True) as run:
         time.sleep(1.0)
-        said = [e for e in events if e.kind is EventKind.TRACKING]
+        said = run.kinds(EventKind.TRACKING)
         assert [e.state.tracking for e in said] == [Tracking.CAMERA_DARK]  # once
-        assert not [s for s in braille.shown if s.cells]
-    finally:
-        stop.set()
-        thread.join(10)
-        backend.close()
+        assert not [s for s in run.braille.shown if s.cells]
 
 
-def test_a_camera_that_gives_no_frames_is_one_sentence(close_runs: list[Run]) -> None:
-    from app.reading.follow_backend import FollowReadingBackend
-    from app.reading.page import FollowPage, PageBraille
+def test_a_camera_that_gives_no_frames_is_one_sentence() -> None:
     from drivers.camera.base import CameraSource, CameraTimeout, Frame
-    from vision.page_model import build_page_model_isolated
-
-    model = build_page_model_isolated(PAGE)
 
     class SilentCamera(CameraSource):
         @classmethod
@@ -301,34 +321,15 @@ def test_a_camera_that_gives_no_frames_is_one_sentence(close_runs: list[Run]) ->
             time.sleep(0.05)
             raise CameraTimeout(f"no frame from the camera within {timeout_s:.1f} s")
 
-    page = FollowPage(
-        model, SilentCamera(), PageBraille.from_model(model, BrailleTranslator()), False, False
-    )
-    braille, speech = RecordingBraille(cells_at_once=1), RecordingSpeech()
-    backend = FollowReadingBackend(lambda: page, braille, speech)
-    events: list[ReadingEvent] = []
-    backend.subscribe(events.append)
-    stop = threading.Event()
-    thread = threading.Thread(target=backend.run, args=(stop,), daemon=True)
-    thread.start()
-    try:
-        backend.load()
-        backend.start()
-        deadline = time.monotonic() + 10
-        while backend.state().tracking is not Tracking.NO_CAMERA:
-            assert time.monotonic() < deadline
-            time.sleep(0.02)
+    with _follow_camera(SilentCamera(), Tracking.NO_CAMERA, paced=False) as run:
         time.sleep(0.5)
-        errors = [e for e in events if e.kind is EventKind.ERROR]
+        errors = run.kinds(EventKind.ERROR)
         assert len(errors) == 1 and "gives no pictures" in errors[0].detail
+        backend = run.backend
         assert not backend.state().playing
-        assert not [s for s in braille.shown if s.cells] and not speech.texts
+        assert not [s for s in run.braille.shown if s.cells] and not run.speech.texts
         backend.set_intensity(1.0)  # still usable
         assert backend.state().intensity_ma == 1.0
-    finally:
-        stop.set()
-        thread.join(10)
-        backend.close()
 
 
 def test_drifting_is_said_at_most_once_in_ten_seconds_but_always_shown() -> None:
