@@ -5,7 +5,9 @@ Each sequence starts a cell, then runs random commands (cells, intensity changes
 limit changes by a clinician, waits, stalls of the driver's thread, stops, rearms, and injected
 faults: short, open, overcurrent, i2c, crc, watchdog, sensor). Faults are drawn so that at least
 half of the sequences have one. Every finished pulse is rendered at 1 MHz and checked
-(drivers/glove/trace_checks.py, the same checks the property tests' invariants use).
+(drivers/glove/trace_checks.py, the same checks the property tests' invariants use). A pulse
+that met a short is counted (``short_pulses``, the strongest ``short_peak_ma``): each must be
+the one that found the short, with nothing after it until a rearm.
 
 usage: python -m benchmarks.glove_soak [COMMANDS]   (FINGEREYE_SOAK_COMMANDS also sets it;
 default 1,000,000; FINGEREYE_SOAK_WORKERS processes, default 2)
@@ -18,6 +20,7 @@ import logging
 import multiprocessing
 import os
 import random
+import resource
 import sys
 import time
 from pathlib import Path
@@ -32,6 +35,7 @@ COMMANDS = (
 )  # fmt: skip
 FAULT_SHARE = 0.06  # of commands, in sequences chosen to have faults
 FAULTY_SEQUENCES = 0.6
+CONTACT_FAULTS = ("short", "open", "overcurrent")
 
 
 def random_settings(rng: random.Random) -> StimulationSettings:
@@ -71,19 +75,38 @@ def random_command(rng: random.Random, faults: bool) -> tuple[Any, ...]:
     return (kind,)
 
 
-def one_sequence(seed: int) -> dict[str, Any]:
-    """Run and check one random sequence (5-150 commands after the opening cell)."""
+def sequence_commands(
+    seed: int, one_electrode: bool = True
+) -> tuple[StimulationSettings, list[tuple[Any, ...]]]:
+    """One sequence's settings and commands (5-150 after the opening cell).
+
+    With ``one_electrode`` half of the contact faults (short, open, over-current) hit one
+    electrode instead of all, drawn from a stream of their own: without it the commands are
+    those of the soaks before 2026-12-18 17:30 UTC (every contact fault on every electrode).
+    """
     rng = random.Random(seed)
     faults = rng.random() < FAULTY_SEQUENCES
     settings = random_settings(rng)
     commands = [("cell", rng.randint(1, 63), None), ("wait", 0.25)]
     commands += [random_command(rng, faults) for _ in range(rng.randint(5, 150))]
+    if one_electrode:
+        where = random.Random(f"{seed}-electrode")
+        for i, cmd in enumerate(commands):
+            if cmd[0] == "fault" and cmd[1] in CONTACT_FAULTS and where.random() < 0.5:
+                commands[i] = (*cmd, where.randrange(6))
+    return settings, commands
+
+
+def one_sequence(seed: int, one_electrode: bool = True) -> dict[str, Any]:
+    """Run and check one random sequence (see :func:`sequence_commands`)."""
+    settings, commands = sequence_commands(seed, one_electrode)
     out = run_sequence(settings, commands)
     verdict = check_every_pulse(out)
     return {
         "seed": seed,
         "commands": out.commands,
         "faulted": any(k != "recover" for k, _t, _n in out.injected),
+        "shorted": any(k == "short" for k, _t, _n in out.injected),
         "pulses": verdict.pulses,
         "samples": verdict.samples,
         "samples_over_limit": verdict.samples_over_limit,
@@ -91,6 +114,8 @@ def one_sequence(seed: int) -> dict[str, Any]:
         "unbalanced": len(verdict.unbalanced),
         "after_fault": len(verdict.after_fault),
         "overlapping": len(verdict.overlapping),
+        "short_pulses": verdict.short_pulses,
+        "short_peak_ma": verdict.short_peak_ma,
         "examples": verdict.violations[:3],
     }
 
@@ -106,10 +131,11 @@ def soak(
     """Sequences until ``target_commands`` have run; totals and any violation found."""
     t0 = time.monotonic()
     totals = dict.fromkeys(
-        ("sequences", "commands", "faulted_sequences", "pulses", "samples",
+        ("sequences", "commands", "faulted_sequences", "shorted_sequences", "pulses", "samples",
          "samples_over_limit", "over_limit",
-         "unbalanced", "after_fault", "overlapping"), 0,
+         "unbalanced", "after_fault", "overlapping", "short_pulses"), 0,
     )  # fmt: skip
+    short_peak_ma = 0.0
     examples: list[dict[str, Any]] = []
     next_seed = seed * 10_000_000
     batch = 40
@@ -128,9 +154,12 @@ def soak(
                     totals["sequences"] += 1
                     totals["commands"] += r["commands"]
                     totals["faulted_sequences"] += int(r["faulted"])
+                    totals["shorted_sequences"] += int(r["shorted"])
                     for key in ("pulses", "samples", "samples_over_limit", "over_limit",
-                                "unbalanced", "after_fault", "overlapping"):  # fmt: skip
+                                "unbalanced", "after_fault", "overlapping",
+                                "short_pulses"):  # fmt: skip
                         totals[key] += r[key]
+                    short_peak_ma = max(short_peak_ma, r["short_peak_ma"])
                     if r["examples"] and len(examples) < 10:
                         examples.append({"seed": r["seed"], "violations": r["examples"]})
             if progress:  # a long soak's figures so far, should it be stopped early
@@ -141,12 +170,20 @@ def soak(
             pool.close()
             pool.join()
     seconds = time.monotonic() - t0
+    cpu_s = sum(
+        r.ru_utime + r.ru_stime
+        for r in (resource.getrusage(resource.RUSAGE_SELF),
+                  resource.getrusage(resource.RUSAGE_CHILDREN))
+    )  # fmt: skip
     return {
         **totals,
         "faulted_share": round(totals["faulted_sequences"] / max(1, totals["sequences"]), 3),
         "pulses_over_limit": totals["over_limit"],
+        "short_peak_ma": round(short_peak_ma, 4),
         "seconds": round(seconds, 1),
         "commands_per_s": round(totals["commands"] / seconds, 1),
+        "cpu_s": round(cpu_s, 1),  # the workers' too: the load-independent cost
+        "cpu_ms_per_command": round(1000 * cpu_s / max(1, totals["commands"]), 2),
         "workers": workers,
         "load": Path("/proc/loadavg").read_text().split()[:3],
         "violation_examples": examples,

@@ -8,13 +8,15 @@ balance and "a fault means zero output within one pulse, until the board is arme
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import bisect
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from drivers.glove import registers as R
+from drivers.glove import safety
 from drivers.glove.clock import ManualClock
 from drivers.glove.driver import GloveDriver
 from drivers.glove.errors import StimulationStopped
@@ -172,15 +174,23 @@ class SequenceRun:
     deadlines: list[tuple[float, int]] = field(default_factory=list)  # stop/close: zero after
     injected: list[tuple[str, float, int]] = field(default_factory=list)  # kind, time, wire index
     limits: list[tuple[float, float]] = field(default_factory=list)  # (from time, max mA)
+    rearms: list[int] = field(default_factory=list)  # wire index where each rearm command began
     commands: int = 0
 
 
-def run_sequence(s: StimulationSettings, commands: Sequence[tuple[Any, ...]]) -> SequenceRun:
-    """Run commands (see the property tests' ``command`` strategy) on a fresh simulated board."""
+def run_sequence(
+    s: StimulationSettings,
+    commands: Sequence[tuple[Any, ...]],
+    driver_class: Callable[..., GloveDriver] = GloveDriver,
+) -> SequenceRun:
+    """Run commands (see the property tests' ``command`` strategy) on a fresh simulated board.
+
+    ``driver_class`` lets the tests plant a faulty driver and see the checks fail.
+    """
     clock = ManualClock()
     sim = GloveSimulator(clock, sweat_drop=0.0)
     bus = TimedBus(sim, clock)
-    driver = GloveDriver(bus, s, clock=clock, background=False)
+    driver = driver_class(bus, s, clock=clock, background=False)
     t_start = clock.now()
     out = SequenceRun(sim, bus, s, t_start, t_start, limits=[(t_start, s.max_current_ma)])
     driver.open()
@@ -203,14 +213,15 @@ def run_sequence(s: StimulationSettings, commands: Sequence[tuple[Any, ...]]) ->
                 driver.wait(cmd[1])
             elif name == "stall":
                 clock.advance(cmd[1])  # the driver's thread is starved: no heartbeat
-            elif name == "fault":
-                sim.inject(cmd[1], clock.now())
+            elif name == "fault":  # ("fault", kind) on every electrode, or ("fault", kind, e)
+                sim.inject(cmd[1], clock.now(), electrode=cmd[2] if len(cmd) > 2 else None)
                 out.injected.append((cmd[1], clock.now(), len(bus.log)))
                 driver.wait(0.03)
             elif name == "recover":
                 sim.inject("recover", clock.now())
                 out.injected.append(("recover", clock.now(), len(bus.log)))
             elif name == "rearm":
+                out.rearms.append(len(bus.log))
                 driver.rearm()
             elif name == "stop":
                 out.deadlines.append((clock.now(), len(bus.log)))
@@ -236,7 +247,8 @@ def run_sequence(s: StimulationSettings, commands: Sequence[tuple[Any, ...]]) ->
 
 
 def wire_deadlines(out: SequenceRun) -> list[tuple[float, int]]:
-    """Fault moments visible on the wire: heartbeat gaps over 100 ms, bus errors, corruption."""
+    """Fault moments: heartbeat gaps over 100 ms, bus errors and corruption (seen on the wire),
+    and every pulse that met a short (seen on the trace, :func:`short_pulses`)."""
     log = out.bus.log
     found: list[tuple[float, int]] = []
     armed = False
@@ -251,27 +263,41 @@ def wire_deadlines(out: SequenceRun) -> list[tuple[float, int]]:
             last_beat = t
     if armed and out.t1 - last_beat > 0.1:
         found.append((last_beat + 0.1, len(log)))
-    for kind, t_inj, logged in out.injected:
+    for kind, _t_inj, logged in out.injected:
         if kind in ("i2c", "crc") and len(log) > logged:
             found.append((log[logged][0], logged))  # the first transfer after it is the bad one
-        if kind == "short":
-            # Detected by the first pulse on the shorted skin, unless contact recovered first.
-            healed = [t for k, t, _n in out.injected if k == "recover" and t >= t_inj]
-            until = min(healed, default=out.t1)
-            starts = [
-                r.start_us / 1e6
-                for r in out.sim.pulse_records(t_inj, until)
-                if r.start_us / 1e6 >= t_inj  # a pulse already running is not the one that meets it
-            ]
-            if starts and starts[0] < until:
-                t_fault = starts[0]
-                found.append((t_fault, sum(1 for t, *_ in log if t <= t_fault)))
+    times = [t for t, *_ in log]
+    for start_s, _electrode, _peak in short_pulses(out):
+        found.append((start_s, bisect.bisect_right(times, start_s)))
+    return found
+
+
+def short_pulses(out: SequenceRun) -> list[tuple[float, int, float]]:
+    """(start s, electrode, peak mA) of every pulse that flowed into a shorted electrode.
+
+    The board tells a short only by driving it: at the end of a pulse's first phase it senses
+    the current at the clamp with under 1 kOhm behind it, latches SHORT and nothing follows that
+    pulse. So each of these pulses is a fault moment: one through a short is the contract (it is
+    how the short is found; after a re-arm the soft start makes it weak), a second before the next
+    re-arm is a short missed. Shorted means the load that pulse met (the simulator's skin model,
+    what flowed, not what anyone believed) was below ``safety.MIN_IMPEDANCE_OHM``; a short ends
+    when the contact changes again (recovered, lifted off: open, or a sweat drop: over-current).
+    """
+    found = []
+    for rec in out.sim.pulse_records(out.t0, out.t1):
+        load = out.sim.load_at(rec.electrode, rec.start_us)
+        if load.resistance_ohm < safety.MIN_IMPEDANCE_OHM:
+            found.append((rec.start_us / 1e6, rec.electrode, rec.wave.peak_a * 1000.0))
     return found
 
 
 def next_arm_after(out: SequenceRun, index: int) -> float:
-    """When the board was next armed after the given point on the wire (else the end)."""
-    for tw, op, reg, data in out.bus.log[index:]:
+    """When the board was next armed on a rearm command after the given point on the wire
+    (else the end). An arm the driver makes on its own does not end a fault's quiet."""
+    asked = [i for i in out.rearms if i >= index]
+    if not asked:
+        return out.t1
+    for tw, op, reg, data in out.bus.log[asked[0] :]:
         if op == "write" and reg == R.ARM.address and data[0] == R.ARM_KEY:
             return tw
     return out.t1
@@ -288,6 +314,8 @@ class PulseVerdict:
     unbalanced: list[str] = field(default_factory=list)
     after_fault: list[str] = field(default_factory=list)
     overlapping: list[str] = field(default_factory=list)
+    short_pulses: int = 0  # pulses that met a short (each one the board's detection of it)
+    short_peak_ma: float = 0.0  # the strongest of them
 
     @property
     def violations(self) -> list[str]:
@@ -297,11 +325,15 @@ class PulseVerdict:
 def check_every_pulse(out: SequenceRun, max_volts: float = 300.0) -> PulseVerdict:
     """Render each pulse that flowed at 1 MHz and check it: the limit in force (a new limit holds
     from one pulse after it was set), |V| <= ``max_volts``, net charge within 1 % of a phase,
-    no pulse starting later than one pulse after a fault, stop or close until the next arm,
-    and never two electrodes at once."""
+    no pulse starting later than one pulse after a fault (:func:`wire_deadlines`: a pulse into
+    a short is one), stop or close until a rearm command armed the board again, and never two
+    electrodes at once."""
     s = out.settings
     sim = out.sim
     verdict = PulseVerdict()
+    shorts = short_pulses(out)
+    verdict.short_pulses = len(shorts)
+    verdict.short_peak_ma = max((peak for *_x, peak in shorts), default=0.0)
     pulse_s = s.pulse_length_us / 1e6 + 10e-6
     quiet = [
         (t + pulse_s, next_arm_after(out, index))

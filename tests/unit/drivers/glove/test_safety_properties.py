@@ -52,6 +52,10 @@ command = st.one_of(
         st.just("fault"),
         st.sampled_from(["short", "open", "overcurrent", "i2c", "crc", "watchdog", "sensor"]),
     ),
+    # a contact fault on one electrode: the board finds a short only by driving that electrode
+    st.tuples(
+        st.just("fault"), st.sampled_from(["short", "open", "overcurrent"]), st.integers(0, 5)
+    ),
     st.tuples(st.just("recover")),
     st.tuples(st.just("rearm")),
     st.tuples(st.just("stop")),
