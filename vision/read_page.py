@@ -102,15 +102,14 @@ def read_page_with_fallback(
 ) -> tuple[PageReading, str]:
     """read_page, and if the engine fails on the page, the other engine (one logged line).
 
+    The other engine reads the same languages (``engine.lang``): a French page stays French.
     Returns the reading and the name of the engine(s) that produced it."""
-    from vision.ocr.auto import AutoEngine
-
     try:
         return read_page(image, engine, settings), getattr(engine, "parts", engine.name)
     except BadImage:
         raise
     except Exception as exc:  # an engine's own failure (onnxruntime, tesseract) on this page
-        other = _other_engine(engine)
+        other, opened = _other_engine(engine)
         if other is None:
             raise MissingOcrEngine(f"OCR engine {engine.name} failed on the page: {exc}") from exc
         log.warning(
@@ -122,22 +121,29 @@ def read_page_with_fallback(
         try:
             return read_page(image, other, settings), other.name
         finally:
-            if not isinstance(engine, AutoEngine):
+            if opened:
                 other.close()
 
 
-def _other_engine(engine: OcrEngine) -> OcrEngine | None:
-    """The engine to try when ``engine`` fails: auto's Tesseract, or a newly opened other one."""
+def _other_engine(engine: OcrEngine) -> tuple[OcrEngine | None, bool]:
+    """The engine to try when ``engine`` fails, reading its languages, and whether it was opened
+    here (to be closed): auto's Tesseract, else RapidOCR (English only) or the other way of
+    running Tesseract."""
     from vision.ocr.auto import AutoEngine
     from vision.ocr.select import TESSERACT_PRIORITY, RapidOcrEngine, open_engine
 
+    lang = engine.lang
     if isinstance(engine, AutoEngine):
         if engine.tesseract is not None and engine.rapid is not None:
-            return engine.tesseract
-        return None
+            return engine.tesseract, False
+        if engine.tesseract is None:
+            return None, False
+        engine = engine.tesseract
+        lang = engine.lang
     if engine.name == "rapidocr":
-        return open_engine(TESSERACT_PRIORITY)
-    return open_engine((RapidOcrEngine,))
+        return open_engine(TESSERACT_PRIORITY, lang), True
+    others = tuple(c for c in TESSERACT_PRIORITY if c.name != engine.name)
+    return open_engine((RapidOcrEngine, *others), lang), True
 
 
 def engines_of(engine: OcrEngine) -> tuple[OcrEngine | None, OcrEngine | None]:

@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> ExitCode:
         raise BadInput(f"speech rate {args.rate} wpm is outside 80-450")
     if args.max_pixels is not None and not 1 <= args.max_pixels <= 2_000_000_000:
         raise BadInput(f"--max-pixels {args.max_pixels} is outside 1-2000000000")
-    setting = checked(args.lang)
+    setting = checked(args.lang or profile_language(args))
     loaded = load_image_noted(args.image, args.max_pixels)
     if loaded.decoder_notes:
         warn(f"fingereye: warning: the image is damaged, read as far as it decodes: "
@@ -110,7 +110,9 @@ def add_engine_options(p: argparse.ArgumentParser) -> None:
         "tesseract, rapidocr (tesserocr, pytesseract: one way of running Tesseract)",
     )
     if not any(a.dest == "profile" for a in p._actions):
-        p.add_argument("--profile", metavar="NAME", help="read with this profile's OCR engine")
+        p.add_argument(
+            "--profile", metavar="NAME", help="read with this profile's OCR engine and language"
+        )
 
 
 def engine_name(args: argparse.Namespace) -> str:
@@ -129,6 +131,22 @@ def engine_name(args: argparse.Namespace) -> str:
         except ProfileError as exc:
             raise BadInput(f"profile {name}: {exc}") from None
     return "auto"
+
+
+def profile_language(args: argparse.Namespace) -> str | None:
+    """The --profile's language setting (read when --lang is not given), else None."""
+    name = getattr(args, "profile", None)
+    if not name:
+        return None
+    from app import paths
+    from profiles.errors import ProfileError
+    from profiles.store import ProfileStore
+
+    try:
+        with ProfileStore.open(paths.database_path()) as store:
+            return str(store.get(name).language)
+    except ProfileError as exc:
+        raise BadInput(f"profile {name}: {exc}") from None
 
 
 def _speak(text: str, rate: int, wav: str | None, voice: str | None = None) -> dict[str, object]:
