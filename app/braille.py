@@ -9,10 +9,9 @@ Other languages take their tables from their row in ``profiles/languages.py``.
 
 from __future__ import annotations
 
-import bisect
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
 
@@ -42,6 +41,8 @@ class BrailleWord:
     start: int  # position in the input text
     end: int
     cells: tuple[Cell, ...]
+    # for each cell, the input character it came from (as Translation.input_pos)
+    sources: tuple[int, ...] = field(default=(), compare=False)
 
     @property
     def unicode(self) -> str:
@@ -156,18 +157,19 @@ class BrailleTranslator:
         # One pass over the text and one over the cells (linear: a 100k-character line took
         # over two minutes when each word scanned every cell).
         matches = list(_WORD.finditer(text))
-        owner = [-1] * len(text)  # the word each input character belongs to
-        for index, m in enumerate(matches):
-            owner[m.start() : m.end()] = [index] * (m.end() - m.start())
+        owner = _owners(len(text), [(m.start(), m.end()) for m in matches])
         buckets: list[list[Cell]] = [[] for _ in matches]
+        sources: list[list[int]] = [[] for _ in matches]
         for c, src in zip(cells, in_pos, strict=False):
             # Every braille cell whose source character lies inside the word belongs to it;
             # indicators (capital, numeric) map to the first character of what they mark.
-            if c != 0 and 0 <= src < len(owner) and owner[src] >= 0:
-                buckets[owner[src]].append(c)
+            if c != 0 and owner and owner[min(max(src, 0), len(owner) - 1)] >= 0:
+                k = owner[min(max(src, 0), len(owner) - 1)]
+                buckets[k].append(c)
+                sources[k].append(src)
         return [
-            BrailleWord(m.group(), m.start(), m.end(), tuple(bucket))
-            for m, bucket in zip(matches, buckets, strict=True)
+            BrailleWord(m.group(), m.start(), m.end(), tuple(bucket), tuple(srcs))
+            for m, bucket, srcs in zip(matches, buckets, sources, strict=True)
         ]
 
     def translate_line_words(self, words: Sequence[str]) -> list[tuple[Cell, ...]]:
@@ -186,10 +188,14 @@ class BrailleTranslator:
         if not line.strip():
             return [() for _ in words]
         t = self.translate(line)
+        owner = _owners(
+            len(line), [(start, start + len(w)) for start, w in zip(spans, words, strict=True)]
+        )
         for cell, src in zip(t.cells, t.input_pos, strict=False):
-            # Indicators map to the first character they mark; a space's cell belongs to none.
-            k = bisect.bisect_right(spans, src) - 1
-            if cell != 0 and 0 <= k < len(words) and src < spans[k] + len(words[k]):
+            # Indicators map to the first character they mark; a cell liblouis writes for a
+            # space (a number's unit sign, a dash) goes with the word after it.
+            k = owner[min(max(src, 0), len(owner) - 1)]
+            if cell != 0 and k >= 0:
                 out[k].append(cell)
         return [tuple(c) for c in out]
 
@@ -235,6 +241,24 @@ class BrailleTranslator:
         if not cells:
             return ""
         return str(self._louis.dotsToChar([self.table], to_unicode(cells)))
+
+
+def _owners(length: int, spans: Sequence[tuple[int, int]]) -> list[int]:
+    """For each character, the word it belongs to: a character between words belongs to the word
+    after it (the last word at the end), so cells liblouis writes for a space reach a word:
+    German writes ``3 %`` as one number-and-unit group, the unit's cells from the space before
+    it; Portuguese writes `` -- `` as one dash."""
+    owner = [-1] * length
+    for index, (start, end) in enumerate(spans):
+        if end > start:
+            owner[start:end] = [index] * (end - start)
+    current = next((i for i, (s, e) in reversed(list(enumerate(spans))) if e > s), -1)
+    for pos in range(length - 1, -1, -1):
+        if owner[pos] >= 0:
+            current = owner[pos]
+        else:
+            owner[pos] = current
+    return owner
 
 
 def _is_unicode_braille(ch: str) -> bool:

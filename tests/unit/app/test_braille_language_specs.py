@@ -96,14 +96,6 @@ def all_cases() -> list[Any]:
 
 
 CASES = all_cases()
-# Cases where liblouis writes braille for a space between words (German joins "3 %" into
-# one number-and-unit sign group, attributing the unit's cells to the space; Portuguese writes
-# " -- " as one dash). The wrapper's per-word slices keep only cells whose source lies inside a
-# word, so those cells reach no word: a real gap, owned by the slicing work of issue 14. Kept
-# here so a fix shows up (these then fail and leave the list).
-SLICE_GAPS = {
-    f"{spec}:{n}" for spec in ("de-g1", "de-g2") for n in (384, 385, 386, 392, 393, 407)
-} | {"pt-g1:168"}
 _translators: dict[tuple[str, int], BrailleTranslator] = {}
 
 
@@ -158,13 +150,10 @@ def test_liblouis_language_spec(case: Case) -> None:
     if case.mode in ("forward", "bothDirections"):
         result = t.translate(case.text, typeform=typeform_of(case))
         assert shown(case, result.cells) == case.braille
-        # per-word slices equal the in-context translation (blanks between words aside)
+        # per-word slices equal the in-context translation (blanks between words aside), also
+        # where liblouis writes cells for a space (German "3 %": the unit's cells go to "%")
         sliced = tuple(c for w in result.words for c in w.cells)
-        in_context = tuple(c for c in result.cells if c != 0)
-        if f"{case.spec}:{case.number}" in SLICE_GAPS:
-            assert sliced != in_context
-        else:
-            assert sliced == in_context
+        assert sliced == tuple(c for c in result.cells if c != 0)
     if case.mode == "backward":
         assert t.back_translate(case.text).text == case.braille
     if case.mode == "bothDirections":
