@@ -33,7 +33,7 @@ class Language:
     braille_system: str  # the braille code those tables write, in the reader's words
     voice: str  # espeak-ng voice
     common_words: frozenset[str]  # frequent short words, to tell a page's language
-    hyphenation: str = ""  # liblouis hyphenation dictionary shipped for it, if any
+    hyphenation: str = ""  # pyphen (LibreOffice) hyphenation dictionary, if one ships
 
     @property
     def tesseract_package(self) -> str:
@@ -57,50 +57,50 @@ LANGUAGES: dict[str, Language] = {
         Language("en", "English", "English", "Latin", "eng",
                  {1: "en-ueb-g1.ctb", 2: "en-ueb-g2.ctb"}, "Unified English Braille", "en-us",
                  _words("the of and to in is that it was for on are with as his they be at"
-                        " by this had not but from or have"), "hyph_en_US.dic"),
+                        " by this had not but from or have"), "en_US"),
         Language("de", "German", "Deutsch", "Latin", "deu",
                  {1: "de-g1.ctb", 2: "de-g2.ctb"}, "German Vollschrift / Kurzschrift", "de",
                  _words("der die und in den von zu das mit sich des auf für ist im dem nicht"
                         " ein eine als auch es an werden aus er hat dass sie nach"),
-                 "hyph_de_DE.dic"),
+                 "de_DE"),
         Language("fr", "French", "français", "Latin", "fra",
                  {1: "fr-bfu-comp6.utb", 2: "fr-bfu-g2.ctb"}, "French intégral / abrégé", "fr",
                  _words("le la les de des et en un une du est que qui dans pour pas au sur"
-                        " par il elle ne se sont avec ce plus"), "hyph_fr_FR.dic"),
+                        " par il elle ne se sont avec ce plus"), "fr"),
         Language("es", "Spanish", "español", "Latin", "spa",
                  {1: "es-g1.ctb", 2: "es-g2.ctb"}, "Spanish braille (grade 1 / 2)", "es",
                  _words("el la de que y en los del se las por un para con no una su al lo"
-                        " como más pero sus le ya o este"), "hyph_es_ES.dic"),
+                        " como más pero sus le ya o este"), "es"),
         Language("pt", "Portuguese", "português", "Latin", "por",
                  {1: "pt-pt-g1.utb", 2: "pt-pt-g2.ctb"}, "Portuguese braille (grau 1 / 2)", "pt",
                  _words("o a de que e do da em um para é com não uma os no se na por mais"
-                        " as dos como mas ao ele das")),
+                        " as dos como mas ao ele das"), "pt_PT"),
         Language("nl", "Dutch", "Nederlands", "Latin", "nld",
                  {1: "nl.tbl"}, "Dutch braille (uncontracted)", "nl",
                  _words("de het een en van ik te dat die in is niet zijn op aan met voor"
-                        " er maar om ook als dan bij"), "hyph_nl_NL.dic"),
+                        " er maar om ook als dan bij"), "nl_NL"),
         Language("pl", "Polish", "polski", "Latin", "pol",
                  {1: "pl.tbl"}, "Polish braille", "pl",
                  _words("i w na z się nie do to że jest o jak a po co ale od za tak przez"
-                        " dla jego są czy"), "hyph_pl_PL.dic"),
+                        " dla jego są czy"), "pl_PL"),
         Language("cs", "Czech", "čeština", "Latin", "ces",
                  {1: "cs-g1.ctb"}, "Czech braille", "cs",
                  _words("a v se na je že s z do o to i k by ve jsou pro jako ale za od po"
-                        " jak tak jeho"), "hyph_cs_CZ.dic"),
+                        " jak tak jeho"), "cs_CZ"),
         Language("da", "Danish", "dansk", "Latin", "dan",
                  {1: "da-dk-g16.ctb", 2: "da-dk-g26.ctb"}, "Danish braille (6-dot, 1 / 2)",
                  "da",
                  _words("og i at det er en til på som de med han af for ikke der var mig sig"
-                        " men et har om vi"), "hyph_da_DK.dic"),
+                        " men et har om vi"), "da_DK"),
         Language("no", "Norwegian", "norsk", "Latin", "nor",
                  {1: "no-no-g1.ctb", 2: "no-no-g2.ctb"}, "Norwegian braille (kortskrift 1 / 2)",
                  "nb",
                  _words("og i det er som en på til av at for med har de ikke var den om et"
-                        " han men seg fra"), "hyph_nb_NO.dic"),
+                        " han men seg fra"), "nb_NO"),
         Language("ru", "Russian", "русский", "Cyrillic", "rus",
                  {1: "ru-litbrl.ctb"}, "Russian literary braille", "ru",
                  _words("и в не на я что он с как а то это по но его к из у за от она так"
-                        " же все")),
+                        " же все"), "ru_RU"),
         Language("hi", "Hindi", "हिन्दी", "Devanagari", "hin",
                  {1: "hi.tbl"}, "Bharati braille (Hindi)", "hi",
                  _words("के है में की और को से का एक पर यह हैं भी ने कि लिए तो था नहीं इस")),

@@ -7,6 +7,7 @@ import time
 
 from app.braille import BrailleTranslator
 from app.errors import BadInput, ExitCode
+from app.hyphenation import rejoin_lines
 from app.languages import add_lang_argument, checked, detect_page_language, ocr_languages
 from app.output import emit_json, say, warn, writable_target
 from drivers.speech.synth import Pyttsx3Synth, write_wav
@@ -59,8 +60,10 @@ def run(args: argparse.Namespace) -> ExitCode:
         reading, engine_used = read_page_with_fallback(image, engine)
     finally:
         engine.close()
-    text = reading.text
     reader = ocr.reader
+    # Words the page splits across lines with a hyphen are brailled and spoken whole; "text"
+    # stays the page's lines as printed (what OCR is scored against).
+    text = "\n".join(rejoin_lines(reading.text.splitlines(), reader.code))
     translator = BrailleTranslator(args.grade, args.code, reader.code)
     braille_lines = [translator.translate(line).unicode for line in text.splitlines()]
     braille = "\n".join(braille_lines)
@@ -69,7 +72,8 @@ def run(args: argparse.Namespace) -> ExitCode:
         spoken = _speak(text, args.rate, args.wav, reader.voice)
     if args.json:
         doc: dict[str, object] = {
-            "text": text,
+            "text": reading.text,
+            "reading_text": text,
             "words": [w.as_json() for w in reading.words],
             "braille": braille,
             "grade": args.grade,
