@@ -22,11 +22,11 @@ from app.reading.backend import EventKind, ReadingBackend, ReadingEvent, Reading
 from app.reading.clinician import PinCheck
 from app.reading.phrases import (
     NEWS,
-    NO_COMMAND,
+    NO_COMMAND_PLAIN,
     event_phrase,
     intensity_phrase,
     key_name,
-    plural,
+    profiles_count,
     status_phrase,
     where_phrase,
 )
@@ -133,15 +133,19 @@ class PlainApp(ClinicianCommands):
         if event.kind is EventKind.WORD and event.detail:
             st = event.state
             # The word is presented by the backend (braille, speech); the line is for the display.
-            self.line(f"word: {st.word}  {to_unicode(st.cells)}", speak=False)
+            self.line(
+                _("word: {word}").format(word=st.word) + f"  {to_unicode(st.cells)}", speak=False
+            )
             return
         if event.kind is EventKind.SPELL:
-            self.line(f"spelling: {event.detail}", speak=False)
+            self.line(_("spelling: {letters}").format(letters=event.detail), speak=False)
             return
         if event.kind is EventKind.STATUS:
             # Spoken by the session's prompter and limit monitor themselves: printed only.
             if event.detail == "comfort question":
-                self.line("comfort: how comfortable is the stimulation? Type 1 to 5", speak=False)
+                self.line(
+                    _("comfort: how comfortable is the stimulation? Type 1 to 5"), speak=False
+                )
             elif event.detail.startswith("reading time:"):
                 self.line(event.detail, speak=False)
             return
@@ -164,8 +168,10 @@ class PlainApp(ClinicianCommands):
         for w in workers:
             w.start()
         self.line(
-            "Finger-Eye, plain mode. Reading. Type a command and Enter: p reads, "
-            "help lists every command, quit ends."
+            _(
+                "Finger-Eye, plain mode. Reading. Type a command and Enter: p reads, "
+                "help lists every command, quit ends."
+            )
         )
         if self.voice is not None:
             self.voice.start(self.notice)
@@ -214,10 +220,10 @@ class PlainApp(ClinicianCommands):
     def key(self, key: str) -> None:
         """A key the line does not carry: the key map's command, else an answer saying so."""
         if key.startswith("unknown:"):
-            self.line(f"{key.removeprefix('unknown:')}: {NO_COMMAND.replace('F1', 'F1 or help')}")
+            self.line(f"{key.removeprefix('unknown:')}: {_(NO_COMMAND_PLAIN)}")
             return
         if key in ("up", "down"):
-            self.line(f"{key_name(key)}: no earlier line typed")
+            self.line(f"{key_name(key)}: {_('no earlier line typed')}")
             return
         if key == "ctrl+q":
             self.quit()
@@ -226,18 +232,18 @@ class PlainApp(ClinicianCommands):
             if key in k.keys.split(","):
                 self._commands[k.id]("")
                 return
-        self.line(f"{key_name(key)}: {NO_COMMAND.replace('F1', 'F1 or help')}")
+        self.line(f"{key_name(key)}: {_(NO_COMMAND_PLAIN)}")
 
     def handle(self, text: str) -> None:
         """Run one typed command."""
         if not text:
             return
-        word, _, arg = text.partition(" ")
+        word, _sep, arg = text.partition(" ")
         if self.calibration is not None and self._calibration_line(word.lower()):
             return
         command = self._commands.get(word.lower())
         if command is None:
-            self.line(f"unknown command {word!r}: type help for the list")
+            self.line(_("unknown command {word}: type help for the list").format(word=repr(word)))
             return
         try:
             command(arg.strip())
@@ -245,7 +251,11 @@ class PlainApp(ClinicianCommands):
             self.line(str(exc))
         except ValueError:
             example = EXAMPLES.get(word.lower(), "5")
-            self.line(f"{word} needs a number, for example: {word} {example}")
+            self.line(
+                _("{word} needs a number, for example: {word} {example}").format(
+                    word=word, example=example
+                )
+            )
 
     # -- commands ------------------------------------------------------------------------------
 
@@ -309,7 +319,7 @@ class PlainApp(ClinicianCommands):
                 # Only a running calibration takes these (handled before this table).
                 **dict.fromkeys(
                     ("y", "yes", "no", "cancel"),
-                    lambda _a: self.line("no calibration is running"),
+                    lambda _a: self.line(_("no calibration is running")),
                 ),
                 "q": lambda _a: self.quit(),
             }
@@ -319,7 +329,7 @@ class PlainApp(ClinicianCommands):
         return table
 
     def help(self) -> None:
-        self.line("Commands (word or key, then Enter; any key stops the list being read):")
+        self.line(_("Commands (word or key, then Enter; any key stops the list being read):"))
         for key in keymap.GLOBAL_KEYS + keymap.READING_KEYS + keymap.COMFORT_KEYS:
             typed = [
                 c
@@ -335,23 +345,31 @@ class PlainApp(ClinicianCommands):
     def go(self, screen: str) -> None:
         self.screen = screen
         if screen == "reading":
-            self.line(f"Reading. {status_phrase(self.backend.state())}")
+            self.line(_("Reading. {status}").format(status=status_phrase(self.backend.state())))
         elif screen == "profiles":
             names = self.profiles.names()
             self.line(
-                f"Profiles: {plural(len(names), 'profile')}. Type profile and a name or number; "
-                "create, duplicate, rename or delete and a name."
+                _(
+                    "Profiles: {profiles}. Type profile and a name or number; "
+                    "create, duplicate, rename or delete and a name."
+                ).format(profiles=profiles_count(len(names)))
             )
             for i, name in enumerate(names, start=1):
-                in_use = ", in use" if name == self.profile_name else ""
+                in_use = _(", in use") if name == self.profile_name else ""
                 summary = self.profiles.get(name).summary()
                 self.line(f"{i}. {name}{in_use}: {summary}")
         elif screen == "comfort":
             st = self.backend.state()
             self.line(
-                f"Comfort. {intensity_phrase(st)} of at most {st.limit_ma:g}. "
-                f"Threshold {_ma(self.threshold_ma)}, comfort maximum {_ma(self.comfort_max_ma)}. "
-                "stronger, weaker, threshold, comfort-max, save, calibrate."
+                _(
+                    "Comfort. {intensity} of at most {limit}. Threshold {threshold}, comfort"
+                    " maximum {comfort}. stronger, weaker, threshold, comfort-max, save, calibrate."
+                ).format(
+                    intensity=intensity_phrase(st),
+                    limit=f"{st.limit_ma:g}",
+                    threshold=_ma(self.threshold_ma),
+                    comfort=_ma(self.comfort_max_ma),
+                )
             )
 
     def mode(self, arg: str) -> None:
@@ -361,11 +379,11 @@ class PlainApp(ClinicianCommands):
         try:
             self.backend.set_mode(ReadingMode(arg.lower()))
         except ValueError:
-            self.line(f"mode {arg!r} is not braille, audio or both")
+            self.line(_("mode {mode} is not braille, audio or both").format(mode=repr(arg)))
 
     def level(self, level: int) -> None:
         if not 1 <= level <= 10:
-            self.line(f"level {level} is not between 1 and 10")
+            self.line(_("level {level} is not between 1 and 10").format(level=level))
             return
         commands.set_level(self.backend, level)
 
@@ -394,10 +412,10 @@ class PlainApp(ClinicianCommands):
                 self.comfort_max_ma,
             )
         except BadInput as exc:
-            self.line(f"not saved: {exc}")
+            self.line(_("not saved: {reason}").format(reason=exc))
             return
         self.backend.apply(profile.reading_settings())
-        self.line(f"saved to profile {profile.name}")
+        self.line(_("saved to profile {name}").format(name=profile.name))
 
     def talk(self) -> None:
         problem = commands.push_to_talk(self.voice)
@@ -411,21 +429,21 @@ class PlainApp(ClinicianCommands):
 
     def toggle_voice(self) -> None:
         if self.announcer.enabled:
-            self.line("self-voicing off")
+            self.line(_("self-voicing off"))
             self.announcer.enabled = False
         else:
             self.announcer.enabled = True
-            self.line("self-voicing on")
+            self.line(_("self-voicing on"))
 
     def quit(self) -> None:
         self._end_calibration()
         self._quit = True
-        self.line("goodbye")  # heard to its end before the app goes (run() waits for it)
+        self.line(_("goodbye"))  # heard to its end before the app goes (run() waits for it)
 
     def last_message(self) -> None:
         notice = self.announcer.last_notice
-        last = f"last notice: {notice}" if notice else self.announcer.last_message
-        self.line(last or "nothing said yet")
+        last = _("last notice: {notice}").format(notice=notice) if notice else None
+        self.line(last or self.announcer.last_message or _("nothing said yet"))
 
     def where(self) -> None:
         st = self.backend.state()
@@ -438,7 +456,7 @@ class PlainApp(ClinicianCommands):
         elif arg.strip() in ("1", "2"):
             self.backend.set_braille(int(arg), st.braille_code)
         else:
-            self.line(f"grade {arg!r} is not 1 or 2")
+            self.line(_("grade {grade} is not 1 or 2").format(grade=repr(arg)))
 
     def code(self, arg: str) -> None:
         st = self.backend.state()
@@ -447,30 +465,40 @@ class PlainApp(ClinicianCommands):
         elif arg.strip().lower() in ("ueb", "ebae"):
             self.backend.set_braille(st.braille_grade, arg.strip().lower())
         else:
-            self.line(f"code {arg!r} is not UEB or EBAE")
+            self.line(_("code {code} is not UEB or EBAE").format(code=repr(arg)))
 
     def profile_action(self, action: str, name: str) -> None:
         current = self.profiles.get(self.profile_name)
         clinician = self.clinician_unlocked
         if action == "create":
             new = commands.create_profile(self.profiles, name, current, clinician)
-            self.line(f"created profile {new.name}: {new.summary()}. profile {new.name} uses it")
+            self.line(
+                _("created profile {name}: {summary}. profile {name} uses it").format(
+                    name=new.name, summary=new.summary()
+                )
+            )
         elif action == "duplicate":
             new = commands.duplicate_profile(self.profiles, name, current, clinician)
-            self.line(f"duplicated {current.name} as {new.name}")
+            self.line(_("duplicated {old} as {new}").format(old=current.name, new=new.name))
         elif action == "rename":
             new = commands.rename_profile(self.profiles, current, name, clinician)
             self.use_profile(new.name)
-            self.line(f"renamed {current.name} to {new.name}, in use")
+            self.line(_("renamed {old} to {new}, in use").format(old=current.name, new=new.name))
         else:
             stored = commands.delete_profile_check(self.profiles, name, self.profile_name)
             if self._confirm_delete != stored:
                 self._confirm_delete = stored
-                self.line(f"delete {stored}? Type delete {stored} again to delete it")
+                self.line(
+                    _("delete {name}? Type delete {name} again to delete it").format(name=stored)
+                )
                 return
             self._confirm_delete = ""
             commands.delete_profile(self.profiles, stored, self.profile_name, clinician)
-            self.line(f"deleted profile {stored}; {commands.profiles_phrase(self.profiles)}")
+            self.line(
+                _("deleted profile {name}; {profiles}").format(
+                    name=stored, profiles=commands.profiles_phrase(self.profiles)
+                )
+            )
 
 
 #: For "speed needs a number, for example: speed 90".
@@ -493,4 +521,4 @@ def _typed(key: str) -> str:
 
 
 def _ma(value: float | None) -> str:
-    return "not measured" if value is None else f"{value:g} milliamps"
+    return _("not measured") if value is None else _("{value} milliamps").format(value=f"{value:g}")

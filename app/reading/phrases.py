@@ -10,7 +10,8 @@ from app.reading.backend import EventKind, ReadingEvent, ReadingMode, ReadingSta
 #: Changes nobody pressed a key for: queued rather than cutting off what is being said.
 NEWS = frozenset({EventKind.LOADED, EventKind.ERROR, EventKind.END, EventKind.TRACKING})
 
-NO_COMMAND = "no command; F1 lists the keys"
+NO_COMMAND = N_("no command; F1 lists the keys")
+NO_COMMAND_PLAIN = N_("no command; F1 or help lists the keys")
 
 
 #: The names of modes and tracking states as said (their values are English words).
@@ -62,6 +63,11 @@ def braille_phrase(state: ReadingState) -> str:
 def plural(n: int, one: str, many: str | None = None) -> str:
     """ "1 profile", "3 profiles"."""
     return f"{n} {one if n == 1 else (many or one + 's')}"
+
+
+def profiles_count(n: int) -> str:
+    """ "1 profile", "3 profiles", in the reader's language."""
+    return (_("{count} profile") if n == 1 else _("{count} profiles")).format(count=n)
 
 
 def reading_state_word(state: ReadingState) -> str:

@@ -19,6 +19,7 @@ from textual.widget import Widget
 from textual.widgets import Input
 
 from app.errors import BadInput
+from app.i18n import N_, _
 from app.reading import commands
 from app.reading.announcer import NOTICE, Announcer
 from app.reading.backend import (
@@ -37,6 +38,7 @@ from app.reading.phrases import (
     intensity_phrase,
     key_name,
     position_phrase,
+    said,
     speed_phrase,
     where_phrase,
 )
@@ -64,11 +66,11 @@ log = logging.getLogger(__name__)
 
 #: Reading keys that present only on the glove in braille mode, and their spoken answer there.
 SILENT_IN_BRAILLE = {
-    "repeat": "repeated on the glove",
-    "spell": "spelling on the glove",
-    "next": "next word",
-    "previous": "previous word",
-    "line": "next line",
+    "repeat": N_("repeated on the glove"),
+    "spell": N_("spelling on the glove"),
+    "next": N_("next word"),
+    "previous": N_("previous word"),
+    "line": N_("next line"),
 }
 
 SHOW_CURSOR = "\x1b[?25h"  # DECTCEM: Textual hides the cursor; screen readers follow it
@@ -186,7 +188,7 @@ class FingerEyeApp(App[int]):
         self.cancel_calibration()
         self.stop_reading()
         self.announcer.silence()
-        self.announcer.say("goodbye")
+        self.announcer.say(_("goodbye"))
         self._say_goodbye_then_exit()
 
     @work(thread=True, name="goodbye", exit_on_error=False)
@@ -265,12 +267,16 @@ class FingerEyeApp(App[int]):
     def action_where_am_i(self) -> None:
         """F6: the screen, the focus, the state (reading, paused, stopped, lost), word, line."""
         screen = self.screen
-        title = f"{screen.TITLE_TEXT} screen" if isinstance(screen, FingerEyeScreen) else ""
-        focused = spoken_for(screen.focused) if screen.focused else "nothing focused"
+        title = (
+            _("{title} screen").format(title=screen.title_text)
+            if isinstance(screen, FingerEyeScreen)
+            else ""
+        )
+        focused = spoken_for(screen.focused) if screen.focused else _("nothing focused")
         run = self.calibration
         st = self.backend.state()
         where = (
-            f"guided calibration running, trial {run.trial_number}"
+            _("guided calibration running, trial {number}").format(number=run.trial_number)
             if run is not None
             else where_phrase(st)
         )
@@ -279,8 +285,8 @@ class FingerEyeApp(App[int]):
     def action_last_message(self) -> None:
         """F7: the last notice again (page ready, no microphone, a limit), else the last answer."""
         notice = self.announcer.last_notice
-        last = f"last notice: {notice}" if notice else self.announcer.last_message
-        self.announce(last or "nothing has been said yet")
+        last = _("last notice: {notice}").format(notice=notice) if notice else None
+        self.announce(last or self.announcer.last_message or _("nothing has been said yet"))
 
     # -- every key gets an answer ----------------------------------------------------------------
 
@@ -296,7 +302,7 @@ class FingerEyeApp(App[int]):
     def no_command(self, key: str) -> None:
         if key in ("shift", "ctrl", "alt") or key.startswith("mouse"):
             return
-        self.announce(f"{key_name(key)}: {NO_COMMAND}")
+        self.announce(f"{key_name(key)}: {_(NO_COMMAND)}")
 
     def action_focus_next(self) -> None:
         before = self.screen.focused
@@ -311,16 +317,16 @@ class FingerEyeApp(App[int]):
     def _same_focus(self, before: Widget | None) -> None:
         """Tab on a screen with one control: say it again rather than nothing."""
         if self.screen.focused is before:
-            what = spoken_for(before) if before is not None else "nothing to focus"
-            self.announce(f"{what}, the only control here")
+            what = spoken_for(before) if before is not None else _("nothing to focus")
+            self.announce(_("{what}, the only control here").format(what=what))
 
     def action_toggle_self_voicing(self) -> None:
         if self.announcer.enabled:
-            self.announce("self-voicing off")
+            self.announce(_("self-voicing off"))
             self.announcer.enabled = False  # the message above is still spoken
         else:
             self.announcer.enabled = True
-            self.announce("self-voicing on")
+            self.announce(_("self-voicing on"))
 
     def action_help(self) -> None:
         self.action_show("help")  # a list of lines, each said as focus reaches it
@@ -347,7 +353,7 @@ class FingerEyeApp(App[int]):
         if len(self.screen_stack) > 2:
             self.pop_screen()
         else:
-            self.announce("Reading is the first screen. Control Q quits")
+            self.announce(_("Reading is the first screen. Control Q quits"))
 
     # -- reading commands ----------------------------------------------------------------------
 
@@ -377,7 +383,7 @@ class FingerEyeApp(App[int]):
             return  # a limit (first word, last line) was said instead
         if not st.stimulation_on or st.question:
             return  # refused: the refusal is said
-        self.announce(f"{SILENT_IN_BRAILLE[command_id]}, {position_phrase(st)}")
+        self.announce(f"{_(SILENT_IN_BRAILLE[command_id])}, {position_phrase(st)}")
 
     def action_level(self, level: int) -> None:
         commands.digit(self.backend, level)  # 1-5 answer a waiting comfort question
@@ -400,7 +406,7 @@ class FingerEyeApp(App[int]):
 
     def action_help_quit(self) -> None:
         # Textual only shows a silent pop-up for Control C; say it too.
-        self.announce("Control C does not quit: press Control Q to quit")
+        self.announce(_("Control C does not quit: press Control Q to quit"))
         super().action_help_quit()
 
     def on_button_pressed(self, event: Any) -> None:
@@ -414,7 +420,7 @@ class FingerEyeApp(App[int]):
             if message.step:
                 commands.next_mode(self.backend, message.step)
             else:
-                self.announce(f"mode {st.mode.value}")
+                self.announce(_("mode {mode}").format(mode=said(st.mode)))
         elif message.setting_id == "speed":
             if message.step:
                 commands.change_speed(self.backend, SPEED_STEP_WPM * message.step)
@@ -481,11 +487,11 @@ class FingerEyeApp(App[int]):
                 self.draft_comfort_max_ma,
             )
         except BadInput as exc:
-            self.announce(f"not saved: {exc}")
+            self.announce(_("not saved: {reason}").format(reason=exc))
             return
         self._quiet_profile_events += 1
         self.backend.apply(updated.reading_settings())
-        self.announce(f"saved to profile {updated.name}")
+        self.announce(_("saved to profile {name}").format(name=updated.name))
 
     def save_ceilings(self, max_intensity_ma: float, max_session_minutes: int) -> str:
         # Only reachable after the PIN (the Clinician screen).
@@ -505,11 +511,11 @@ class FingerEyeApp(App[int]):
     def begin_calibration(self, method: str, electrode: int | None = None) -> None:
         """Start a run for the profile in use (its screen is only reached after the PIN)."""
         if self.calibration is not None:
-            self.announce("the calibration is running already")
+            self.announce(_("the calibration is running already"))
             return
         backend = self.backend
         if not isinstance(backend, CalibrationHost):
-            self.announce("guided calibration is not possible with this reading backend")
+            self.announce(_("guided calibration is not possible with this reading backend"))
             return
 
         def prompt(text: str) -> None:  # the worker's thread: post_message is thread-safe
@@ -528,10 +534,12 @@ class FingerEyeApp(App[int]):
         if screen is not None:
             with contextlib.suppress(NoMatches):
                 screen.show_running()
-        where = "" if electrode is None else f", dot {electrode} alone"
+        where = "" if electrode is None else _(", dot {dot} alone").format(dot=electrode)
         self.announce(
-            f"guided calibration{where}, {method}, up to {run.ceiling_ma:g} milliamps."
-            " Feel the glove, then answer Y for yes or N for no. Escape cancels"
+            _(
+                "guided calibration{where}, {method}, up to {limit} milliamps."
+                " Feel the glove, then answer Y for yes or N for no. Escape cancels"
+            ).format(where=where, method=method, limit=f"{run.ceiling_ma:g}")
         )
         self._run_calibration(run)
 
@@ -549,9 +557,9 @@ class FingerEyeApp(App[int]):
     def answer_calibration(self, yes: bool, via: str = "key") -> None:
         run = self.calibration
         if run is None:
-            self.announce("no calibration is running: Start calibration begins one")
+            self.announce(_("no calibration is running: Start calibration begins one"))
         elif not run.answer(yes, via):
-            self.announce("wait for the question")
+            self.announce(_("wait for the question"))
 
     def cancel_calibration(self) -> None:
         if self.calibration is not None:

@@ -14,6 +14,7 @@ from textual.app import ComposeResult
 from textual.binding import BindingType
 from textual.widgets import Button, Header, Static
 
+from app.i18n import N_, _
 from app.reading.calibration import METHODS
 from app.tui import keymap
 from app.tui.messages import SettingChanged
@@ -32,7 +33,7 @@ class CalibrationPinScreen(ClinicianPinScreen):
     """The clinician PIN, asked as the Clinician screen asks it, before a guided calibration."""
 
     SCREEN_ID = "calibration-pin"
-    TITLE_TEXT = "Clinician PIN for the guided calibration"
+    TITLE_TEXT = N_("Clinician PIN for the guided calibration")
 
     def unlocked(self) -> None:
         self.app.switch_screen(CalibrationScreen())
@@ -48,8 +49,8 @@ class PromptLine(HelpLine):
 
 class CalibrationScreen(FingerEyeScreen):
     SCREEN_ID = "calibration"
-    TITLE_TEXT = "Guided calibration"
-    HINT = "Y yes, N no, Escape cancels; Control X stops stimulation"
+    TITLE_TEXT = N_("Guided calibration")
+    HINT = N_("Y yes, N no, Escape cancels; Control X stops stimulation")
 
     BINDINGS: ClassVar[list[BindingType]] = [
         *FingerEyeScreen.BINDINGS,
@@ -63,22 +64,24 @@ class CalibrationScreen(FingerEyeScreen):
         yield Header(show_clock=False, icon="")
         with Column(id="calibration-body"):
             yield Static(
-                f"Profile: {profile.name}. Never above the clinician ceiling of "
-                f"{profile.max_intensity_ma:g} mA. First the perception threshold, then the "
-                "comfort maximum; a whole-cell result is stored in the profile.",
+                _(
+                    "Profile: {name}. Never above the clinician ceiling of {limit} mA. First the"
+                    " perception threshold, then the comfort maximum; a whole-cell result is"
+                    " stored in the profile."
+                ).format(name=profile.name, limit=f"{profile.max_intensity_ma:g}"),
                 id="calibration-about",
             )
-            yield Setting("Method", self.method, cycles=True, id="calibration-method")
+            yield Setting(_("Method"), self.method, cycles=True, id="calibration-method")
             yield Setting(
-                "Electrode", _electrode_text(None), cycles=True, id="calibration-electrode"
+                _("Electrode"), _electrode_text(None), cycles=True, id="calibration-electrode"
             )
-            yield ActionButton("Start calibration", id="start-calibration")
+            yield ActionButton(_("Start calibration"), id="start-calibration")
             yield PromptLine(NOT_STARTED)
             yield Static("", id="calibration-trial")
-            yield ActionButton("Yes", id="answer-yes", hint="key Y")
-            yield ActionButton("No", id="answer-no", hint="key N")
-            yield ActionButton("Cancel", id="cancel-calibration", hint="key Escape")
-            yield ActionButton("Emergency stop", id="emergency", hint="keys Control X or F12")
+            yield ActionButton(_("Yes"), id="answer-yes", hint=_("key Y"))
+            yield ActionButton(_("No"), id="answer-no", hint=_("key N"))
+            yield ActionButton(_("Cancel"), id="cancel-calibration", hint=_("key Escape"))
+            yield ActionButton(_("Emergency stop"), id="emergency", hint=_("keys Control X or F12"))
             yield Static("", id="calibration-result")
         yield KeyHint()
 
@@ -86,10 +89,16 @@ class CalibrationScreen(FingerEyeScreen):
 
     def show_prompt(self, text: str, trial: int, level_ma: float) -> bool:
         """Show the question; True when focus moved to it (its arrival then says it)."""
-        phase = "comfort" if "comfortable" in text.lower() else "threshold"
-        where = "the whole cell" if self.electrode is None else f"dot {self.electrode}"
+        phase = _("comfort") if "comfortable" in text.lower() else _("threshold")
+        where = (
+            _("the whole cell")
+            if self.electrode is None
+            else _("dot {dot}").format(dot=self.electrode)
+        )
         self.query_one("#calibration-trial", Static).update(
-            f"Trial {trial} ({phase}): {level_ma:.2f} mA on {where}."
+            _("Trial {number} ({phase}): {level} mA on {where}.").format(
+                number=trial, phase=phase, level=f"{level_ma:.2f}", where=where
+            )
         )
         line = self.query_one(PromptLine)
         line.show(text)
@@ -123,20 +132,20 @@ class CalibrationScreen(FingerEyeScreen):
         if message.setting_id not in ("calibration-method", "calibration-electrode"):
             return
         if self.fe_app.calibration_running:
-            self.fe_app.announce("not during a run: cancel it first")
+            self.fe_app.announce(_("not during a run: cancel it first"))
             return
         step = message.step or 1
         if message.setting_id == "calibration-method":
             i = METHODS.index(self.method)
             self.method = METHODS[(i + step) % len(METHODS)]
             self.query_one("#calibration-method", Setting).value = self.method
-            self.fe_app.announce(f"method {self.method}")
+            self.fe_app.announce(_("method {method}").format(method=self.method))
             return
         i = ELECTRODES.index(self.electrode)
         self.electrode = ELECTRODES[(i + step) % len(ELECTRODES)]
         text = _electrode_text(self.electrode)
         self.query_one("#calibration-electrode", Setting).value = text
-        self.fe_app.announce(f"electrode {text}")
+        self.fe_app.announce(_("electrode {electrode}").format(electrode=text))
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
         button = event.button.id
@@ -152,7 +161,7 @@ class CalibrationScreen(FingerEyeScreen):
             if app.calibration_running:
                 app.cancel_calibration()
             else:
-                app.announce("no calibration is running")
+                app.announce(_("no calibration is running"))
 
     def on_unmount(self) -> None:
         # Leaving the screen (F2, F4 ...) ends the run: nobody would hear its questions.
@@ -162,5 +171,5 @@ class CalibrationScreen(FingerEyeScreen):
 
 def _electrode_text(electrode: int | None) -> str:
     if electrode is None:
-        return "whole cell, stored in the profile"
-    return f"dot {electrode} alone, kept in the session log"
+        return _("whole cell, stored in the profile")
+    return _("dot {dot} alone, kept in the session log").format(dot=electrode)

@@ -7,6 +7,7 @@ from textual.app import ComposeResult
 from textual.widgets import Button, Header, Input, Static
 
 from app.errors import BadInput
+from app.i18n import N_, _
 from app.reading.backend import HARDWARE_MAX_MA, INTENSITY_STEP_MA
 from app.reading.session_charts import Chart, charts_for
 from app.tui.messages import SettingChanged
@@ -17,15 +18,15 @@ from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 
 class ClinicianPinScreen(FingerEyeScreen):
     SCREEN_ID = "clinician"
-    TITLE_TEXT = "Clinician PIN"
-    HINT = "type the PIN and press Enter"
+    TITLE_TEXT = N_("Clinician PIN")
+    HINT = N_("type the PIN and press Enter")
 
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
         with Column(id="pin-body"):
-            yield Static("Clinician access. Type the PIN, then Enter.")
-            yield Input(placeholder="PIN", password=True, id="pin", max_length=12)
-            yield ActionButton("Unlock", id="unlock")
+            yield Static(_("Clinician access. Type the PIN, then Enter."))
+            yield Input(placeholder=_("PIN"), password=True, id="pin", max_length=12)
+            yield ActionButton(_("Unlock"), id="unlock")
             yield Static("", id="pin-result")
         yield KeyHint()
 
@@ -70,8 +71,8 @@ class ClinicianPinScreen(FingerEyeScreen):
 
 class ClinicianScreen(FingerEyeScreen):
     SCREEN_ID = "clinician"
-    TITLE_TEXT = "Clinician"
-    HINT = "ceilings for the profile in use; Save keeps them"
+    TITLE_TEXT = N_("Clinician")
+    HINT = N_("ceilings for the profile in use; Save keeps them")
 
     def _charts(self, user: str) -> list[Chart]:
         """The user's session charts, where the PIN check can read the session log."""
@@ -85,8 +86,11 @@ class ClinicianScreen(FingerEyeScreen):
             return title
         n = charts[0].total_sessions
         if n == 0:
-            return f"{title}. {self.user}: no sessions logged yet"
-        return f"{title}. {self.user}: {n} {'session' if n == 1 else 'sessions'} charted below"
+            return _("{title}. {name}: no sessions logged yet").format(title=title, name=self.user)
+        charted = (
+            _("{count} session charted below") if n == 1 else _("{count} sessions charted below")
+        )
+        return f"{title}. {self.user}: {charted.format(count=n)}"
 
     def compose(self) -> ComposeResult:
         profile = self.fe_app.current_profile()
@@ -96,15 +100,18 @@ class ClinicianScreen(FingerEyeScreen):
         self.max_session_minutes = profile.max_session_minutes
         yield Header(show_clock=False, icon="")
         with Column(id="clinician-body"):
-            yield Static(f"Profile: {profile.name}", id="clinician-profile")
-            yield Setting("Maximum intensity", self._intensity_text(), id="ceiling-ma")
-            yield Setting("Maximum session", self._minutes_text(), id="ceiling-minutes")
-            yield ActionButton("Save ceilings", id="save-ceilings")
-            yield ActionButton("Lock", id="lock", hint="leave clinician access")
+            yield Static(_("Profile: {name}").format(name=profile.name), id="clinician-profile")
+            yield Setting(_("Maximum intensity"), self._intensity_text(), id="ceiling-ma")
+            yield Setting(_("Maximum session"), self._minutes_text(), id="ceiling-minutes")
+            yield ActionButton(_("Save ceilings"), id="save-ceilings")
+            yield ActionButton(_("Lock"), id="lock", hint=_("leave clinician access"))
             yield Static("", id="clinician-result")
             if self.charts:
                 n = self.charts[0].total_sessions
-                yield Static(f"Sessions of {profile.name}: {n}", id="clinician-sessions")
+                yield Static(
+                    _("Sessions of {name}: {count}").format(name=profile.name, count=n),
+                    id="clinician-sessions",
+                )
                 if n:
                     for chart in self.charts:
                         yield SessionChart(chart)
@@ -114,7 +121,7 @@ class ClinicianScreen(FingerEyeScreen):
         return f"{self.max_intensity_ma:g} mA"
 
     def _minutes_text(self) -> str:
-        return f"{self.max_session_minutes} minutes"
+        return _("{count} minutes").format(count=self.max_session_minutes)
 
     def on_setting_changed(self, message: SettingChanged) -> None:
         message.stop()
@@ -122,12 +129,16 @@ class ClinicianScreen(FingerEyeScreen):
             value = self.max_intensity_ma + message.step * INTENSITY_STEP_MA
             self.max_intensity_ma = max(INTENSITY_STEP_MA, min(HARDWARE_MAX_MA, value))
             self.query_one("#ceiling-ma", Setting).value = self._intensity_text()
-            self.fe_app.announce(f"maximum intensity {self.max_intensity_ma:g} milliamps")
+            self.fe_app.announce(
+                _("maximum intensity {value} milliamps").format(value=f"{self.max_intensity_ma:g}")
+            )
         elif message.setting_id == "ceiling-minutes":
             value = self.max_session_minutes + message.step * 5
             self.max_session_minutes = max(5, min(240, value))
             self.query_one("#ceiling-minutes", Setting).value = self._minutes_text()
-            self.fe_app.announce(f"maximum session {self.max_session_minutes} minutes")
+            self.fe_app.announce(
+                _("maximum session {count} minutes").format(count=self.max_session_minutes)
+            )
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
         event.stop()
@@ -135,10 +146,10 @@ class ClinicianScreen(FingerEyeScreen):
             try:
                 text = self.fe_app.save_ceilings(self.max_intensity_ma, self.max_session_minutes)
             except BadInput as exc:
-                text = f"not saved: {exc}"
+                text = _("not saved: {reason}").format(reason=exc)
             self.query_one("#clinician-result", Static).update(text)
             self.fe_app.announce(text)
         elif event.button.id == "lock":
             self.fe_app.clinician_unlocked = False
-            self.fe_app.announce("clinician access locked")
+            self.fe_app.announce(_("clinician access locked"))
             self.app.pop_screen()

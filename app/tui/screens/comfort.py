@@ -13,6 +13,7 @@ from textual.app import ComposeResult
 from textual.binding import BindingType
 from textual.widgets import Button, Header, Static
 
+from app.i18n import N_, _
 from app.reading.backend import ReadingState
 from app.tui import keymap
 from app.tui.screens.base import FingerEyeScreen
@@ -21,13 +22,13 @@ from app.tui.widgets.controls import ActionButton, Column, KeyHint, Setting
 
 
 def _ma(value: float | None) -> str:
-    return "not measured" if value is None else f"{value:g} mA"
+    return _("not measured") if value is None else f"{value:g} mA"
 
 
 class ComfortScreen(FingerEyeScreen):
     SCREEN_ID = "comfort"
-    TITLE_TEXT = "Comfort"
-    HINT = (
+    TITLE_TEXT = N_("Comfort")
+    HINT = N_(
         "Left and Right on Intensity change it; the clinician ceiling always holds; "
         "G: guided calibration, with the clinician PIN"
     )
@@ -41,15 +42,15 @@ class ComfortScreen(FingerEyeScreen):
         yield Header(show_clock=False, icon="")
         with Column(id="comfort-body"):
             yield Static("", id="comfort-profile")
-            yield Setting("Intensity", "", id="intensity")
+            yield Setting(_("Intensity"), "", id="intensity")
             yield Static("", id="comfort-values")
-            yield ActionButton("Mark as perception threshold", id="mark-threshold")
-            yield ActionButton("Mark as comfort maximum", id="mark-comfort")
-            yield ActionButton("Save to profile", id="save-comfort")
+            yield ActionButton(_("Mark as perception threshold"), id="mark-threshold")
+            yield ActionButton(_("Mark as comfort maximum"), id="mark-comfort")
+            yield ActionButton(_("Save to profile"), id="save-comfort")
             yield ActionButton(
-                "Guided calibration", id="guided-calibration", hint="key G, clinician PIN"
+                _("Guided calibration"), id="guided-calibration", hint=_("key G, clinician PIN")
             )
-            yield ActionButton("Emergency stop", id="emergency", hint="keys Control X or F12")
+            yield ActionButton(_("Emergency stop"), id="emergency", hint=_("keys Control X or F12"))
         yield KeyHint()
 
     def on_mount(self) -> None:
@@ -60,14 +61,17 @@ class ComfortScreen(FingerEyeScreen):
         app = self.fe_app
         profile = app.current_profile()
         self.query_one("#comfort-profile", Static).update(
-            f"Profile: {profile.name}. Clinician ceiling {profile.max_intensity_ma:g} mA."
+            _("Profile: {name}. Clinician ceiling {limit} mA.").format(
+                name=profile.name, limit=f"{profile.max_intensity_ma:g}"
+            )
         )
-        self.query_one(
-            "#intensity", Setting
-        ).value = f"{st.intensity_ma:g} mA of at most {st.limit_ma:g} mA"
+        self.query_one("#intensity", Setting).value = _("{value} mA of at most {limit} mA").format(
+            value=f"{st.intensity_ma:g}", limit=f"{st.limit_ma:g}"
+        )
         self.query_one("#comfort-values", Static).update(
-            f"Perception threshold: {_ma(app.draft_threshold_ma)}. "
-            f"Comfort maximum: {_ma(app.draft_comfort_max_ma)}."
+            _("Perception threshold: {threshold}. Comfort maximum: {comfort}.").format(
+                threshold=_ma(app.draft_threshold_ma), comfort=_ma(app.draft_comfort_max_ma)
+            )
         )
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
@@ -76,11 +80,19 @@ class ComfortScreen(FingerEyeScreen):
         if event.button.id == "mark-threshold":
             event.stop()
             app.draft_threshold_ma = st.intensity_ma
-            app.announce(f"perception threshold {st.intensity_ma:g} milliamps, not yet saved")
+            app.announce(
+                _("perception threshold {value} milliamps, not yet saved").format(
+                    value=f"{st.intensity_ma:g}"
+                )
+            )
         elif event.button.id == "mark-comfort":
             event.stop()
             app.draft_comfort_max_ma = st.intensity_ma
-            app.announce(f"comfort maximum {st.intensity_ma:g} milliamps, not yet saved")
+            app.announce(
+                _("comfort maximum {value} milliamps, not yet saved").format(
+                    value=f"{st.intensity_ma:g}"
+                )
+            )
         elif event.button.id == "save-comfort":
             event.stop()
             app.save_comfort()

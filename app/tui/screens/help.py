@@ -12,6 +12,7 @@ from textual import events
 from textual.app import ComposeResult
 from textual.widgets import Header
 
+from app.i18n import N_, _
 from app.tui import keymap
 from app.tui.screens.base import FingerEyeScreen
 from app.tui.widgets.controls import Column, HelpLine, KeyHint
@@ -28,7 +29,7 @@ def matches(text: str, typed: str) -> bool:
 
 class HelpScreen(FingerEyeScreen):
     SCREEN_ID = "help"
-    TITLE_TEXT = "Help"
+    TITLE_TEXT = N_("Help")
 
     def __init__(self) -> None:
         super().__init__()
@@ -37,10 +38,10 @@ class HelpScreen(FingerEyeScreen):
 
     def spoken_title(self) -> str:
         n = len(keymap.help_lines())
-        return (
-            f"Help screen. {n} lines, one per key. Down and Up read them one by one; type a "
+        return _(
+            "Help screen. {count} lines, one per key. Down and Up read them one by one; type a "
             "letter to jump to a key, Q for quit; Escape goes back"
-        )
+        ).format(count=n)
 
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
@@ -80,4 +81,6 @@ class HelpScreen(FingerEyeScreen):
                     # At once, not later: the next key of a quick burst searches from here.
                     self.set_focus(line)
                 return
-        self.fe_app.announce(f"no key line with a word starting {typed.upper()}")
+        self.fe_app.announce(
+            _("no key line with a word starting {letters}").format(letters=typed.upper())
+        )

@@ -8,15 +8,16 @@ from textual.containers import Horizontal, Vertical
 from textual.widgets import Button, Header, Input, Static
 
 from app.errors import BadInput
+from app.i18n import N_, _
 from app.reading import commands
-from app.reading.phrases import plural
+from app.reading.phrases import profiles_count
 from app.tui.screens.base import FingerEyeScreen
 from app.tui.widgets.controls import ActionButton, Column, KeyHint
 
 
 class ProfilesScreen(FingerEyeScreen):
     SCREEN_ID = "profiles"
-    TITLE_TEXT = "Profiles"
+    TITLE_TEXT = N_("Profiles")
 
     def __init__(self) -> None:
         super().__init__()
@@ -24,11 +25,10 @@ class ProfilesScreen(FingerEyeScreen):
 
     def spoken_title(self) -> str:
         n = len(self.fe_app.profiles.names())
-        return (
-            f"Profiles screen. {plural(n, 'profile')} on this device, "
-            f"{self.fe_app.profile_name} in use. Activate one to use it; below them a name "
-            "field with Create, Duplicate, Rename and Delete"
-        )
+        return _(
+            "Profiles screen. {profiles} on this device, {name} in use. Activate one to use it;"
+            " below them a name field with Create, Duplicate, Rename and Delete"
+        ).format(profiles=profiles_count(n), name=self.fe_app.profile_name)
 
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
@@ -36,15 +36,21 @@ class ProfilesScreen(FingerEyeScreen):
             yield Static("", id="profiles-count")
             with Vertical(id="profiles-list"):
                 yield from self._buttons()
-            yield Input(placeholder="New profile name", id="profile-name", max_length=40)
+            yield Input(placeholder=_("New profile name"), id="profile-name", max_length=40)
             with Horizontal(id="profile-actions"):
-                yield ActionButton("Create", id="profile-create", hint="a new profile, this name")
                 yield ActionButton(
-                    "Duplicate", id="profile-duplicate", hint="the profile in use, as this name"
+                    _("Create"), id="profile-create", hint=_("a new profile, this name")
                 )
-                yield ActionButton("Rename", id="profile-rename", hint="the profile in use")
                 yield ActionButton(
-                    "Delete", id="profile-delete", hint="the profile of this name, press twice"
+                    _("Duplicate"),
+                    id="profile-duplicate",
+                    hint=_("the profile in use, as this name"),
+                )
+                yield ActionButton(_("Rename"), id="profile-rename", hint=_("the profile in use"))
+                yield ActionButton(
+                    _("Delete"),
+                    id="profile-delete",
+                    hint=_("the profile of this name, press twice"),
                 )
             yield Static("", id="profiles-result")
         yield KeyHint()
@@ -56,7 +62,9 @@ class ProfilesScreen(FingerEyeScreen):
     def _show_count(self) -> None:
         n = len(self.fe_app.profiles.names())
         self.query_one("#profiles-count", Static).update(
-            f"{plural(n, 'profile')} on this device. Activate one to use it."
+            _("{profiles} on this device. Activate one to use it.").format(
+                profiles=profiles_count(n)
+            )
         )
 
     def refresh_list(self) -> None:
@@ -71,11 +79,13 @@ class ProfilesScreen(FingerEyeScreen):
         buttons = []
         for i, name in enumerate(names):
             profile = app.profiles.get(name)
-            current = ", in use" if name == app.profile_name else ""
+            current = _(", in use") if name == app.profile_name else ""
             buttons.append(
                 ActionButton(
                     f"{name}{current}",
-                    hint=f"{profile.summary()}, {i + 1} of {len(names)}",
+                    hint=_("{summary}, {number} of {count}").format(
+                        summary=profile.summary(), number=i + 1, count=len(names)
+                    ),
                     name=name,
                     classes="profile",
                 )
@@ -88,7 +98,7 @@ class ProfilesScreen(FingerEyeScreen):
 
     def on_input_submitted(self, event: Input.Submitted) -> None:
         event.stop()
-        self._say("name typed: Tab to Create, Duplicate, Rename or Delete")
+        self._say(_("name typed: Tab to Create, Duplicate, Rename or Delete"))
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
         button_id = event.button.id or ""
@@ -101,7 +111,7 @@ class ProfilesScreen(FingerEyeScreen):
             self.fe_app.use_profile(event.button.name)
             for button in self.query(".profile").results(ActionButton):
                 in_use = button.name == self.fe_app.profile_name
-                button.label = f"{button.name}{', in use' if in_use else ''}"
+                button.label = f"{button.name}{_(', in use') if in_use else ''}"
 
     def _action(self, action: str) -> None:
         app = self.fe_app
@@ -111,25 +121,29 @@ class ProfilesScreen(FingerEyeScreen):
         try:
             if action == "create":
                 new = commands.create_profile(app.profiles, name, app.current_profile(), clinician)
-                text = f"created profile {new.name}: {new.summary()}. Activate it to use it"
+                text = _("created profile {name}: {summary}. Activate it to use it").format(
+                    name=new.name, summary=new.summary()
+                )
             elif action == "duplicate":
                 new = commands.duplicate_profile(
                     app.profiles, name, app.current_profile(), clinician
                 )
-                text = f"duplicated {app.profile_name} as {new.name}"
+                text = _("duplicated {old} as {new}").format(old=app.profile_name, new=new.name)
             elif action == "rename":
                 old = app.profile_name
                 new = commands.rename_profile(app.profiles, app.current_profile(), name, clinician)
                 app.use_profile(new.name)
-                text = f"renamed {old} to {new.name}, in use"
+                text = _("renamed {old} to {new}, in use").format(old=old, new=new.name)
             else:
                 if self._confirm_delete != name.lower() or not name:
                     commands.delete_profile_check(app.profiles, name, app.profile_name)
                     self._confirm_delete = name.lower()
-                    self._say(f"delete {name}? Press Delete again to delete it")
+                    self._say(_("delete {name}? Press Delete again to delete it").format(name=name))
                     return
                 gone = commands.delete_profile(app.profiles, name, app.profile_name, clinician)
-                text = f"deleted profile {gone}; {commands.profiles_phrase(app.profiles)}"
+                text = _("deleted profile {name}; {profiles}").format(
+                    name=gone, profiles=commands.profiles_phrase(app.profiles)
+                )
         except BadInput as exc:
             self._confirm_delete = ""
             self._say(f"{action}: {exc}")

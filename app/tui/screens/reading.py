@@ -6,7 +6,9 @@ from textual.app import ComposeResult
 from textual.containers import Horizontal
 from textual.widgets import Header, Static
 
+from app.i18n import N_, _
 from app.reading.backend import ReadingState
+from app.reading.phrases import said
 from app.tui.screens.base import FingerEyeScreen
 from app.tui.widgets.controls import ActionButton, BrailleSetting, Column, KeyHint, Setting
 from app.tui.widgets.dot_diagram import DotDiagram
@@ -21,32 +23,46 @@ def intensity_bar(state: ReadingState, width: int = 20) -> str:
     return "[" + "#" * filled + "." * (width - filled) + "]"
 
 
+def said_mode_default() -> str:
+    from app.reading.backend import ReadingMode
+
+    return said(ReadingMode.BRAILLE)
+
+
 class ReadingScreen(FingerEyeScreen):
     SCREEN_ID = "reading"
-    TITLE_TEXT = "Reading"
-    HINT = "P starts and pauses, F1 lists every key"
+    TITLE_TEXT = N_("Reading")
+    HINT = N_("P starts and pauses, F1 lists every key")
 
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
         with Column(id="reading-body"):
-            yield Static("Word: (loading the page)", id="word")
-            yield Static("Braille:", id="braille")
-            yield DotDiagram("(no cell)", id="diagram")
+            yield Static(_("Word: {word}").format(word=_("(loading the page)")), id="word")
+            yield Static(_("Braille: {cells}").format(cells=""), id="braille")
+            yield DotDiagram(_("(no cell)"), id="diagram")
             yield Static("", id="position")
             yield Static("", id="status")
             yield Static("", id="tracking")
             with Horizontal(id="transport"):
-                yield ActionButton("Play", id="play", hint="key P")
-                yield ActionButton("Repeat", id="repeat", hint="key R")
-                yield ActionButton("Spell", id="spell", hint="key S")
-                yield ActionButton("Previous", id="previous", hint="key B")
-                yield ActionButton("Next", id="next", hint="key N")
-                yield ActionButton("Next line", id="next_line", hint="key L")
-            yield Setting("Mode", "braille", cycles=True, id="mode")
-            yield Setting("Speed", "60 words per minute", id="speed")
-            yield Setting("Intensity", "0 mA", id="intensity")
-            yield BrailleSetting("Braille", "grade 2 UEB", id="braille-code")
-            yield ActionButton("Emergency stop", id="emergency", hint="keys Control X or F12")
+                yield ActionButton(_("Play"), id="play", hint=_("key {key}").format(key="P"))
+                yield ActionButton(_("Repeat"), id="repeat", hint=_("key {key}").format(key="R"))
+                yield ActionButton(_("Spell"), id="spell", hint=_("key {key}").format(key="S"))
+                yield ActionButton(
+                    _("Previous"), id="previous", hint=_("key {key}").format(key="B")
+                )
+                yield ActionButton(_("Next"), id="next", hint=_("key {key}").format(key="N"))
+                yield ActionButton(
+                    _("Next line"), id="next_line", hint=_("key {key}").format(key="L")
+                )
+            yield Setting(_("Mode"), said_mode_default(), cycles=True, id="mode")
+            yield Setting(_("Speed"), _("{wpm} words per minute").format(wpm=60), id="speed")
+            yield Setting(_("Intensity"), "0 mA", id="intensity")
+            yield BrailleSetting(
+                _("Braille"),
+                _("grade {grade} {code}").format(grade=2, code="UEB"),
+                id="braille-code",
+            )
+            yield ActionButton(_("Emergency stop"), id="emergency", hint=_("keys Control X or F12"))
         yield KeyHint()
 
     def on_mount(self) -> None:
@@ -55,30 +71,41 @@ class ReadingScreen(FingerEyeScreen):
 
     def show_state(self, st: ReadingState) -> None:
         """Redraw every field from one snapshot."""
-        word = st.word or ("(loading the page)" if not st.loaded else "(no word)")
-        self.query_one("#word", Static).update(f"Word: {word}")
-        self.query_one("#braille", Static).update(f"Braille: {to_unicode(st.cells)}")
+        word = st.word or (_("(loading the page)") if not st.loaded else _("(no word)"))
+        self.query_one("#word", Static).update(_("Word: {word}").format(word=word))
+        self.query_one("#braille", Static).update(
+            _("Braille: {cells}").format(cells=to_unicode(st.cells))
+        )
         self.query_one("#diagram", DotDiagram).show_cells(st.cells)
-        self.query_one("#position", Static).update(f"Position: {st.position_label}")
+        self.query_one("#position", Static).update(
+            _("Position: {position}").format(position=st.position_label)
+        )
         if not st.stimulation_on:
-            status = "STOPPED: stimulation off (P reads again)"
+            status = _("STOPPED: stimulation off (P reads again)")
         elif st.playing:
-            status = "Reading"
+            status = _("Reading")
         else:
-            status = "Paused" if st.loaded else "Loading"
+            status = _("Paused") if st.loaded else _("Loading")
         if st.flowing_ma is not None and st.stimulation_on:
-            status += f", {st.flowing_ma:g} mA measured on the glove"
+            status += _(", {value} mA measured on the glove").format(value=f"{st.flowing_ma:g}")
         if st.question == "comfort":
-            status += ". Comfort question: press 1 to 5 (5 is very comfortable)"
-        self.query_one("#status", Static).update(f"Status: {status}")
-        tracking = st.tracking.value + (f" ({st.message})" if st.message else "")
-        self.query_one("#tracking", Static).update(f"Tracking: {tracking}")
-        self.query_one("#play", ActionButton).label = "Pause" if st.playing else "Play"
-        self.query_one("#mode", Setting).value = st.mode.value
-        self.query_one(
-            "#braille-code", Setting
-        ).value = f"grade {st.braille_grade} {st.braille_code.upper()}"
-        self.query_one("#speed", Setting).value = f"{st.speed_wpm} words per minute"
-        self.query_one(
-            "#intensity", Setting
-        ).value = f"{st.intensity_ma:g} mA of at most {st.limit_ma:g} mA {intensity_bar(st)}"
+            status += _(". Comfort question: press 1 to 5 (5 is very comfortable)")
+        self.query_one("#status", Static).update(_("Status: {status}").format(status=status))
+        tracking = said(st.tracking) + (f" ({st.message})" if st.message else "")
+        self.query_one("#tracking", Static).update(
+            _("Tracking: {tracking}").format(tracking=tracking)
+        )
+        self.query_one("#play", ActionButton).label = _("Pause") if st.playing else _("Play")
+        self.query_one("#mode", Setting).value = said(st.mode)
+        self.query_one("#braille-code", Setting).value = _("grade {grade} {code}").format(
+            grade=st.braille_grade, code=st.braille_code.upper()
+        )
+        self.query_one("#speed", Setting).value = _("{wpm} words per minute").format(
+            wpm=st.speed_wpm
+        )
+        self.query_one("#intensity", Setting).value = (
+            _("{value} mA of at most {limit} mA").format(
+                value=f"{st.intensity_ma:g}", limit=f"{st.limit_ma:g}"
+            )
+            + f" {intensity_bar(st)}"
+        )

@@ -14,6 +14,7 @@ from textual.reactive import reactive
 from textual.widget import Widget
 from textual.widgets import Button, Input, Static
 
+from app.i18n import _
 from app.reading.phrases import speakable
 from app.tui import keymap
 from app.tui.messages import SettingChanged
@@ -33,7 +34,7 @@ class ActionButton(Button):
 
     def spoken(self) -> str:
         hint = f", {self.hint}" if self.hint else ""  # e.g. "key P" or "2 of 3"
-        return f"{self.label}, button{hint}"
+        return _("{label}, button{hint}").format(label=self.label, hint=hint)
 
 
 class Setting(Widget, can_focus=True):
@@ -67,8 +68,12 @@ class Setting(Widget, can_focus=True):
         self.refresh()
 
     def spoken(self) -> str:
-        how = "Space or Left and Right change it" if self.cycles else "Left and Right change it"
-        return f"{self.label}, {speakable(self.value)}, setting, {how}"
+        how = (
+            _("Space or Left and Right change it") if self.cycles else _("Left and Right change it")
+        )
+        return _("{label}, {value}, setting, {how}").format(
+            label=self.label, value=speakable(self.value), how=how
+        )
 
     def action_step(self, step: int) -> None:
         self.post_message(SettingChanged(self.id or self.label, step))
@@ -81,9 +86,9 @@ class BrailleSetting(Setting):
     """Braille grade and code: Left and Right switch the grade, Space or Enter the code."""
 
     def spoken(self) -> str:
-        return (
-            f"{self.label}, {self.value}, setting, Left and Right switch the grade, Space the code"
-        )
+        return _(
+            "{label}, {value}, setting, Left and Right switch the grade, Space the code"
+        ).format(label=self.label, value=self.value)
 
 
 class HelpLine(Static, can_focus=True):
@@ -103,9 +108,13 @@ def spoken_for(widget: Widget) -> str:
     if callable(speak):
         return str(speak())
     if isinstance(widget, Input):
-        kind = "password edit" if widget.password else "edit"
-        label = widget.placeholder or widget.id or "text"
-        typed = f", {len(widget.value)} characters typed" if widget.value else ", empty"
+        kind = _("password edit") if widget.password else _("edit")
+        label = widget.placeholder or widget.id or _("text")
+        typed = (
+            _(", {count} characters typed").format(count=len(widget.value))
+            if widget.value
+            else _(", empty")
+        )
         return f"{label}, {kind}{typed}"
     return widget.id or type(widget).__name__
 

@@ -18,40 +18,10 @@ from app.hyphenation import (
     legal_breaks,
     rejoin_lines,
 )
+from benchmarks.hyphenation import HARD, SOFT
 from tests.conftest import DATA
 
 PAGES = DATA / "ocr" / "languages"
-
-# (language, end of a line, start of the next, the word a reader should get)
-SOFT = [
-    ("en", "con-", "science", "conscience"),
-    ("de", "Brüder-", "lichkeit", "Brüderlichkeit"),
-    ("fr", "fra-", "ternité.", "fraternité."),
-    ("es", "fraternal-", "mente", "fraternalmente"),
-    ("pt", "fraterni-", "dade.", "fraternidade."),
-    ("nl", "broeder-", "schap", "broederschap"),
-    ("pl", "bezpie-", "czeństwa", "bezpieczeństwa"),
-    ("cs", "bezpeč-", "nost.", "bezpečnost."),
-    ("da", "broder-", "skabets", "broderskabets"),
-    ("no", "menneske-", "rettigheter.", "menneskerettigheter."),
-    ("ru", "досто-", "инстве", "достоинстве"),
-    ("hi", "स्वतन्-", "त्रता", "स्वतन्त्रता"),
-]
-HARD = [
-    ("en", "mother-in-", "law", "mother-in-law"),
-    ("en", "well-", "known", "well-known"),
-    ("de", "Baden-", "Württemberg", "Baden-Württemberg"),
-    ("de", "E-", "Mail", "E-Mail"),
-    ("fr", "grand-", "mère", "grand-mère"),
-    ("fr", "peut-", "être", "peut-être"),
-    ("pt", "guarda-", "chuva", "guarda-chuva"),
-    ("nl", "zwart-", "wit", "zwart-wit"),
-    ("pl", "biało-", "czerwony", "biało-czerwony"),
-    ("cs", "česko-", "německý", "česko-německý"),
-    ("da", "sort-", "hvid", "sort-hvid"),
-    ("no", "Sør-", "Afrika", "Sør-Afrika"),
-    ("ru", "северо-", "западный", "северо-западный"),
-]
 
 
 @pytest.mark.parametrize(("lang", "first", "second", "word"), SOFT + HARD, ids=lambda v: str(v))
