@@ -7,6 +7,8 @@ hyphens are compounds written with one in that language.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from app.braille import BrailleTranslator
@@ -143,3 +145,18 @@ def test_words_that_fit_a_row_are_never_broken() -> None:
     assert len(rows) > 5 and all(len(r.cells) <= 20 for r in rows)
     assert " ".join(r.text for r in rows) == " ".join(text.split())
     assert all(not r.text.endswith("-") for r in rows)
+
+
+def test_a_tesseract_word_list_is_unpacked_once_and_none_without_its_tools(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from vision.ocr import wordlist
+
+    path = wordlist.wordlist_path("fra", tmp_path)
+    assert path is not None and path.parent == tmp_path
+    words = path.read_text(encoding="utf-8").split()
+    assert "fraternité" in words and "grand-mère" in words
+    assert wordlist.wordlist_path("fra", tmp_path) == path  # cached: not unpacked again
+    assert wordlist.wordlist_path("xyz", tmp_path / "x") is None  # no such traineddata
+    monkeypatch.setattr(wordlist.shutil, "which", lambda _name: None)
+    assert wordlist.wordlist_path("deu", tmp_path / "y") is None  # the programs are missing
