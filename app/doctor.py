@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.i18n import _
+
 OK, MISSING, OPTIONAL = "ok", "missing", "optional"
 
 
@@ -242,10 +244,12 @@ def check_languages() -> Check:
     complete = [code for code, parts in status.items() if all(parts.values())]
     lacking = {code: [k for k, ok in parts.items() if not ok] for code, parts in status.items()}
     lacking = {code: parts for code, parts in lacking.items() if parts}
-    detail = "complete: " + (" ".join(complete) or "none")
+    detail = _("complete: {codes}").format(codes=" ".join(complete) or _("none"))
     if lacking:
-        detail += "; missing: " + ", ".join(f"{c} ({'/'.join(p)})" for c, p in lacking.items())
-    detail += "; voice commands stay English"
+        detail += _("; missing: {what}").format(
+            what=", ".join(f"{c} ({'/'.join(p)})" for c, p in lacking.items())
+        )
+    detail += _("; voice commands stay English")
     if not lacking:
         return Check("reading languages", OK, detail, required=False)
     fix = "bash packaging/install-deps.sh --languages " + ",".join(lacking)

@@ -90,3 +90,22 @@ def test_msgfmt_counts_no_untranslated_or_fuzzy_french_message() -> None:
     stats = run.stderr.strip()
     assert "translated message" in stats
     assert "untranslated" not in stats and "fuzzy" not in stats, stats
+
+
+def test_doctor_says_its_lines_in_french_and_its_json_stays_english() -> None:
+    from tests.cli_helpers import fingereye
+
+    run = fingereye("doctor", "--lang", "fr")
+    lines = run.out.splitlines()
+    assert any(
+        line.startswith("ok       langues de lecture: complètes : en de fr")
+        and line.endswith("; les commandes vocales restent en anglais")
+        for line in lines
+    ), lines
+    assert lines[-1] in (
+        "Prêt pour la démonstration.",
+        "Pas prêt : installez ce qui manque ci-dessus.",
+    )
+    assert run.code == (0 if lines[-1].startswith("Prêt") else 3)
+    english = fingereye("doctor", "--json").json()
+    assert {c["name"] for c in english["checks"]} >= {"reading languages", "tesseract eng data"}
