@@ -14,6 +14,7 @@ pyphen; the row in ``profiles/languages.py`` names it):
 
 from __future__ import annotations
 
+import logging
 import re
 import unicodedata
 from collections.abc import Iterable, Sequence
@@ -26,6 +27,8 @@ from app.errors import MissingDependency
 from drivers.cells import Cell
 from profiles import languages
 from vision.errors import MissingOcrEngine
+
+log = logging.getLogger(__name__)
 
 SOFT_HYPHEN = "\u00ad"
 LINE_END_HYPHENS = ("-", SOFT_HYPHEN, "\u2010")  # hyphen-minus, soft hyphen, Unicode hyphen
@@ -79,6 +82,9 @@ def language_words(language: str) -> frozenset[str] | None:
     try:
         return tesseract_words(row.tesseract, paths.data_dir() / "wordlists")
     except MissingOcrEngine:
+        return None
+    except OSError as exc:  # a read-only data folder: the patterns alone decide
+        log.warning("no word list for %s (%s): hyphens decided by the patterns", row.name, exc)
         return None
 
 

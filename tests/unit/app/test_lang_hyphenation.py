@@ -160,3 +160,17 @@ def test_a_tesseract_word_list_is_unpacked_once_and_none_without_its_tools(
     assert wordlist.wordlist_path("xyz", tmp_path / "x") is None  # no such traineddata
     monkeypatch.setattr(wordlist.shutil, "which", lambda _name: None)
     assert wordlist.wordlist_path("deu", tmp_path / "y") is None  # the programs are missing
+
+
+def test_an_unwritable_data_folder_leaves_the_patterns_to_decide(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from app import paths
+    from vision.ocr import wordlist
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    monkeypatch.setattr(paths, "data_dir", lambda: blocker / "data")
+    monkeypatch.setattr(wordlist, "_read", {})
+    assert language_words("de") is None
+    assert rejoin_lines(["Die Men-", "schen"], "de") == ["Die Menschen"]
