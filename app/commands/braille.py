@@ -27,6 +27,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="TEXT is braille (Unicode or braille ASCII, as typed): translate it back to text",
     )
     p.add_argument("--ascii", action="store_true", help="also show braille ASCII")
+    p.add_argument(
+        "--cells", type=int, metavar="N",
+        help="lay each line out on rows of N cells (a display's length): words wider than a row "
+        "are broken at the language's legal hyphenation points",
+    )  # fmt: skip
     add_lang_argument(p)
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(handler=run)
@@ -56,6 +61,8 @@ def run(args: argparse.Namespace) -> ExitCode:
     translator = BrailleTranslator(args.grade, args.code, checked(args.lang))
     if args.back:
         return _back(translator, text, args)
+    if args.cells is not None:
+        return _rows(translator, text, args)
     lines = text.splitlines()
     braille_lines: list[str] = []
     ascii_lines: list[str] = []
@@ -124,4 +131,29 @@ def _back(translator: BrailleTranslator, text: str, args: argparse.Namespace) ->
     else:
         for line in out_lines:
             say(line)
+    return ExitCode.OK
+
+
+def _rows(translator: BrailleTranslator, text: str, args: argparse.Namespace) -> ExitCode:
+    from app.hyphenation import layout_cells
+
+    if not 4 <= args.cells <= 200:
+        raise BadInput(f"--cells {args.cells} is outside 4-200")
+    rows = [
+        row
+        for line in text.splitlines()
+        for row in layout_cells(translator.translate(line), args.cells, translator.language)
+    ]
+    if args.json:
+        emit_json(
+            {
+                "cells_per_row": args.cells,
+                "rows": [{"braille": to_unicode(r.cells), "text": r.text} for r in rows],
+                "language": translator.language,
+                "table": translator.table,
+            }
+        )
+        return ExitCode.OK
+    for r in rows:
+        say(to_unicode(r.cells))
     return ExitCode.OK

@@ -43,3 +43,18 @@ def test_a_german_page_split_by_the_typesetter_is_read_whole(
         cells = translator.translate(word).unicode
         assert any(cells in line for line in doc["braille"].splitlines()), word
     assert len(doc["braille"].splitlines()) == len(doc["reading_text"].splitlines())
+
+
+def test_braille_cells_breaks_a_long_word_for_a_small_display() -> None:
+    run = fingereye(
+        "braille", "Jeder hat das Recht auf menneskerettigheter", "--lang", "no", "--cells", "12",
+        "--json",
+    )  # fmt: skip
+    assert run.code == 0, run.err
+    rows = run.json()["rows"]
+    assert all(len(r["braille"]) <= 12 for r in rows)
+    broken = [r["text"] for r in rows if r["text"].endswith("-")]
+    assert broken and all(b.startswith(("men", "neske", "ret", "tig")) for b in broken), rows
+    assert "".join(r["text"].rstrip("-") for r in rows[-len(broken) - 1 :]).endswith("heter")
+    bad = fingereye("braille", "word", "--cells", "2")
+    assert bad.code == 5 and bad.err.strip() == "fingereye: --cells 2 is outside 4-200"
