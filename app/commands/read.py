@@ -7,6 +7,7 @@ import time
 
 from app.braille import BrailleTranslator
 from app.errors import BadInput, ExitCode
+from app.hyphenation import rejoin_lines
 from app.languages import add_lang_argument, checked, detect_page_language, ocr_languages
 from app.output import emit_json, say, warn, writable_target
 from drivers.speech.synth import Pyttsx3Synth, write_wav
@@ -40,7 +41,7 @@ def run(args: argparse.Namespace) -> ExitCode:
         raise BadInput(f"speech rate {args.rate} wpm is outside 80-450")
     if args.max_pixels is not None and not 1 <= args.max_pixels <= 2_000_000_000:
         raise BadInput(f"--max-pixels {args.max_pixels} is outside 1-2000000000")
-    setting = checked(args.lang)
+    setting = checked(args.lang or profile_language(args))
     loaded = load_image_noted(args.image, args.max_pixels)
     if loaded.decoder_notes:
         warn(f"fingereye: warning: the image is damaged, read as far as it decodes: "
@@ -59,8 +60,10 @@ def run(args: argparse.Namespace) -> ExitCode:
         reading, engine_used = read_page_with_fallback(image, engine)
     finally:
         engine.close()
-    text = reading.text
     reader = ocr.reader
+    # Words the page splits across lines with a hyphen are brailled and spoken whole; "text"
+    # stays the page's lines as printed (what OCR is scored against).
+    text = "\n".join(rejoin_lines(reading.text.splitlines(), reader.code))
     translator = BrailleTranslator(args.grade, args.code, reader.code)
     braille_lines = [translator.translate(line).unicode for line in text.splitlines()]
     braille = "\n".join(braille_lines)
@@ -69,7 +72,8 @@ def run(args: argparse.Namespace) -> ExitCode:
         spoken = _speak(text, args.rate, args.wav, reader.voice)
     if args.json:
         doc: dict[str, object] = {
-            "text": text,
+            "text": reading.text,
+            "reading_text": text,
             "words": [w.as_json() for w in reading.words],
             "braille": braille,
             "grade": args.grade,
@@ -110,7 +114,9 @@ def add_engine_options(p: argparse.ArgumentParser) -> None:
         "tesseract, rapidocr (tesserocr, pytesseract: one way of running Tesseract)",
     )
     if not any(a.dest == "profile" for a in p._actions):
-        p.add_argument("--profile", metavar="NAME", help="read with this profile's OCR engine")
+        p.add_argument(
+            "--profile", metavar="NAME", help="read with this profile's OCR engine and language"
+        )
 
 
 def engine_name(args: argparse.Namespace) -> str:
@@ -129,6 +135,22 @@ def engine_name(args: argparse.Namespace) -> str:
         except ProfileError as exc:
             raise BadInput(f"profile {name}: {exc}") from None
     return "auto"
+
+
+def profile_language(args: argparse.Namespace) -> str | None:
+    """The --profile's language setting (read when --lang is not given), else None."""
+    name = getattr(args, "profile", None)
+    if not name:
+        return None
+    from app import paths
+    from profiles.errors import ProfileError
+    from profiles.store import ProfileStore
+
+    try:
+        with ProfileStore.open(paths.database_path()) as store:
+            return str(store.get(name).language)
+    except ProfileError as exc:
+        raise BadInput(f"profile {name}: {exc}") from None
 
 
 def _speak(text: str, rate: int, wav: str | None, voice: str | None = None) -> dict[str, object]:
