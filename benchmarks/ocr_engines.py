@@ -49,6 +49,11 @@ def truth_for(image: Path) -> str | None:
     return None
 
 
+def lang_for(label: str) -> str:
+    """The language a reader of this input sets in their profile (Tesseract's name)."""
+    return "fra" if "French" in label else "eng"
+
+
 def inputs() -> list[tuple[str, Path, int | None]]:
     """(label, image, width to scale to or None) for every page with a truth."""
     out: list[tuple[str, Path, int | None]] = []
@@ -79,7 +84,9 @@ def precision(truth: str, got: str, ws) -> float:  # type: ignore[no-untyped-def
     return sum((collections.Counter(ws.words(truth, True)) & emitted).values()) / n
 
 
-def _read_one(engine_name: str, path: str, width: int | None) -> dict[str, object]:
+def _read_one(
+    engine_name: str, path: str, width: int | None, lang: str = "eng"
+) -> dict[str, object]:
     """In a fresh child: load the engine, read one input; figures and the child's peak RSS."""
     import cv2
 
@@ -89,7 +96,7 @@ def _read_one(engine_name: str, path: str, width: int | None) -> dict[str, objec
     from vision.read_page import read_page
 
     t0 = time.perf_counter()
-    engine = best_engine(engine_name)
+    engine = best_engine(engine_name, lang)
     load_s = time.perf_counter() - t0
     image = load_image(path)
     if width is not None:
@@ -112,6 +119,7 @@ def _read_one(engine_name: str, path: str, width: int | None) -> dict[str, objec
         "load_seconds": round(load_s, 2),
         "child_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "size": [image.shape[1], image.shape[0]],
+        "lang": lang,
     }
 
 
@@ -157,6 +165,9 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     p.add_argument(
         "--only", nargs="+", metavar="LABEL", help="inputs whose label holds one of these"
     )
+    p.add_argument(
+        "--lang", help="read every input in this language (default: French pages in fra)"
+    )
     p.add_argument("--no-cli", action="store_true", help="skip the timed `fingereye read` runs")
     args = p.parse_args(argv or [])
     items = [
@@ -170,7 +181,9 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         pages: dict[str, dict[str, object]] = {}
         for label, path, width in items:
             with ctx.Pool(1) as pool:  # one child per page: its peak RSS is that page's
-                pages[label] = pool.apply(_read_one, (name, path, width))
+                pages[label] = pool.apply(
+                    _read_one, (name, path, width, args.lang or lang_for(label))
+                )
         results[name] = {
             "summary": _summary(pages),  # type: ignore[arg-type]
             "max_child_peak_rss_mb": max(float(p["child_peak_rss_mb"]) for p in pages.values()),  # type: ignore[arg-type]

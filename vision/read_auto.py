@@ -19,6 +19,7 @@ import numpy as np
 from vision.boxes import Box, Word
 from vision.ocr.base import OcrEngine, PageSegMode
 from vision.ocr.gate import gate_lines
+from vision.ocr.vote import vote_line
 
 log = logging.getLogger(__name__)
 
@@ -142,14 +143,12 @@ def reread_unsure_lines(
             failed = True
             out.extend(members)
             continue
-        if result.words and result.mean_conf >= conf + RAPID_OVER_TESS_MARGIN:
-            # the crop's box is the padded line; put the words back on the line itself
-            for w in result.words:
-                b = w.box
-                x = x0 + b.x
-                out.append(Word(w.text, Box(max(box.x, x), box.y, b.w, box.h), w.conf, line_no))
-        else:
-            out.extend(members)
+        # the crop's box is the padded line; put the words back on the line itself
+        second = [
+            Word(w.text, Box(max(box.x, x0 + w.box.x), box.y, w.box.w, box.h), w.conf, line_no)
+            for w in result.words
+        ]
+        out.extend(vote_line(members, second))  # word by word (vision/ocr/vote.py)
     return out
 
 

@@ -13,6 +13,7 @@ from vision.boxes import Box, Word, text_of
 from vision.errors import BadImage, MissingOcrEngine
 from vision.image_io import to_gray
 from vision.ocr.base import OcrEngine, PageSegMode
+from vision.ocr.vote import vote_line
 from vision.preprocess import (
     PreprocessSettings,
     binarize,
@@ -244,14 +245,10 @@ def read_straightened_lines(
             other_found = [w for w in other.words if any(ch.isalnum() for ch in w.text)]
             short = sum(ch.isalnum() for w in other_found for ch in w.text) < MIN_LINE_CHARS
             agree = [w.text for w in found] == [w.text for w in other_found]
-            if other_found and (
-                not found or _mean_conf(other_found) > _mean_conf(found) + SECOND_MARGIN
-            ):
-                # RapidOCR reads a picture's edge in a strip as a sure "1" or "4": a line of
-                # one or two characters counts only when both engines read it alike
-                if short and not agree:
-                    continue
-                found = other_found
+            # RapidOCR reads a picture's edge in a strip as a sure "1" or "4": a line of one
+            # or two characters counts only when both engines read it alike
+            if not (short and not agree):
+                found = vote_line(found, other_found)  # word by word (vision/ocr/vote.py)
         # A "line" chained through a picture reads as a string of unsure fragments: a whole
         # line that Tesseract is unsure of is left out rather than read to the user as noise.
         if not found or float(np.mean([w.conf for w in found])) < MIN_LINE_CONF:
@@ -269,13 +266,6 @@ def read_straightened_lines(
             words.append(Word(w.text, strip_box_to_page(w.box, line, factor), w.conf, line_no))
         line_no += 1
     return words
-
-
-SECOND_MARGIN = 0.0
-
-
-def _mean_conf(words: list[Word]) -> float:
-    return float(np.mean([w.conf for w in words]))
 
 
 def strip_box_to_page(box: Box, line: TextLine, factor: float) -> Box:

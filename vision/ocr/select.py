@@ -27,13 +27,14 @@ def available_engines() -> list[type[OcrEngine]]:
 def open_engine(classes: tuple[type[OcrEngine], ...], lang: str = DEFAULT_LANG) -> OcrEngine | None:
     """The first of ``classes`` that is there and loads; a load failure is logged once.
 
-    Tesseract's engines read ``lang``; RapidOCR's bundled model reads Latin-script English (and
-    Chinese), so it is offered only for English.
+    Tesseract's engines read ``lang``; RapidOCR's bundled model reads Latin script (its
+    character list holds every letter of the languages in RAPIDOCR_LANGS) and Chinese, so it is
+    offered only for those.
     """
     for cls in classes:
         if not cls.check():
             continue
-        if cls is RapidOcrEngine and not _rapidocr_reads(lang):
+        if cls is RapidOcrEngine and not rapidocr_reads(lang):
             continue
         try:
             return cls() if cls is RapidOcrEngine else cls(lang=lang)  # type: ignore[call-arg]
@@ -42,8 +43,17 @@ def open_engine(classes: tuple[type[OcrEngine], ...], lang: str = DEFAULT_LANG) 
     return None
 
 
-def _rapidocr_reads(lang: str) -> bool:
-    return all(part == "eng" for part in lang.split("+"))
+# Tesseract's names of the languages whose every letter is in the character list of RapidOCR's
+# bundled recogniser (PP-OCRv6 small; checked against the model by test_select.py). Measured on
+# the French worksheet photos (docs/ocr.md): RapidOCR reads their accents.
+RAPIDOCR_LANGS = frozenset(
+    {"eng", "fra", "deu", "spa", "por", "ita", "nld", "dan", "nor", "swe", "pol", "ces"}
+)
+
+
+def rapidocr_reads(lang: str) -> bool:
+    """Whether RapidOCR's bundled model can read every language of ``lang`` (``fra+eng``)."""
+    return all(part in RAPIDOCR_LANGS for part in lang.split("+"))
 
 
 def best_engine(name: str | None = None, lang: str = DEFAULT_LANG) -> OcrEngine:
@@ -65,7 +75,7 @@ def best_engine(name: str | None = None, lang: str = DEFAULT_LANG) -> OcrEngine:
         tess = open_engine(TESSERACT_PRIORITY, lang)
         # RapidOCR is loaded when a page first needs it
         rapid = (
-            LazyEngine(RapidOcrEngine) if RapidOcrEngine.check() and _rapidocr_reads(lang) else None
+            LazyEngine(RapidOcrEngine) if RapidOcrEngine.check() and rapidocr_reads(lang) else None
         )
         if tess is None and rapid is None:
             raise MissingOcrEngine(
