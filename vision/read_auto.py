@@ -19,7 +19,7 @@ import numpy as np
 from vision.boxes import Box, Word
 from vision.ocr.base import OcrEngine, PageSegMode
 from vision.ocr.gate import gate_lines
-from vision.ocr.vote import vote_line
+from vision.ocr.vote import line_is_unsure, vote_line
 
 log = logging.getLogger(__name__)
 
@@ -115,15 +115,15 @@ def column_order(lines: list[list[Word]]) -> list[list[Word]]:
 def reread_unsure_lines(
     gray: np.ndarray, words: list[Word], rapid: OcrEngine, below_conf: float = UNSURE_LINE_CONF
 ) -> list[Word]:
-    """Tesseract's lines it was unsure of, read again by RapidOCR; the surer reading is kept."""
+    """Tesseract's lines it was unsure of, read again by RapidOCR; the two readings merged
+    word by word (vision/ocr/vote.py)."""
     lines: dict[int, list[Word]] = {}
     for w in words:
         lines.setdefault(w.line, []).append(w)
     out: list[Word] = []
     failed = False
     for line_no, members in lines.items():
-        conf = float(np.mean([w.conf for w in members]))
-        if conf >= below_conf:
+        if not line_is_unsure(members, below_conf):
             out.extend(members)
             continue
         box = _line_box(members)

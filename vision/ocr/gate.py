@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import re
+import unicodedata
 
 import numpy as np
 
@@ -20,17 +21,25 @@ MIN_LINE_CONF = 65.0
 MIN_PLAUSIBLE_SHARE = 0.6  # of a line's words
 SHORT_LINE_CONF = 80.0  # a line of one or two short words must be read this surely
 
+# Latin letters (RapidOCR is offered for Latin-script languages only, vision/ocr/select.py); a
+# Chinese character its model reads off texture is not a word here.
+_LATIN = "A-Za-zÀ-ÖØ-öø-ɏḀ-ỿ"
 # Print: words, numbers, prices, dates, codes; with the punctuation around and inside them.
 _CORE = re.compile(
     r"^(?:[$£€]?[0-9]+(?:[.,:/%-][0-9]+)*"  # numbers, prices, dates, times
-    r"|[A-Za-zÀ-ÿ]+(?:['’.&—–\u2010\u2011\u00ad-][A-Za-zÀ-ÿ]+)*"  # words, hyphenated, abbreviations
+    # words (Latin letters with any accent: "może", "čtvrt"), hyphenated, abbreviations
+    rf"|[{_LATIN}]+(?:['’.&—–\u2010\u2011\u00ad-][{_LATIN}]+)*"
     r"|[A-Za-z0-9]+(?:[-/.][A-Za-z0-9]+)*"  # codes: C02F4216EBD61653, A-4, 1/2
     r")$"
 )
 _LEAD = "\"'([“‘«¿¡"
 _TRAIL = "\"')].,;:!?*#%”’»-"
 _SIGNS = set("#&=+%$/-@*§©®™")  # a sign standing alone that print uses
-_VOWELS = set("aeiouyAEIOUYàâäéèêëîïôöùûüÀÂÄÉÈÊËÎÏÔÖÙÛÜ")
+_VOWELS = set("aeiouyæøœ")  # with their accents: é, ą, ů, ý ...
+
+
+def _is_vowel(ch: str) -> bool:
+    return unicodedata.normalize("NFD", ch.lower())[0] in _VOWELS
 
 
 def looks_like_print(text: str) -> bool:
@@ -43,7 +52,7 @@ def looks_like_print(text: str) -> bool:
     if not core or not _CORE.match(core):
         return False
     letters = [ch for ch in core if ch.isalpha()]
-    if len(letters) >= 5 and not any(ch in _VOWELS for ch in letters) and not core.isupper():
+    if len(letters) >= 5 and not any(_is_vowel(ch) for ch in letters) and not core.isupper():
         return False  # "rnnstk": a long run of consonants is texture read as letters
     # "aBcDe" (each part of "Greco-Roman" on its own)
     return all(

@@ -18,6 +18,8 @@ from vision.boxes import Word
 DISPUTED_MIN_CONF = 90.0
 # A word only one engine read (the other read nothing there) is kept when this sure.
 UNMATCHED_MIN_CONF = 80.0
+# Where they differ, the second engine's reading replaces the first's only when surer by this.
+SECOND_MARGIN = 0.0
 AGREED_CONF = 99.0  # both engines read it alike
 
 _FOLD = str.maketrans(
@@ -33,6 +35,17 @@ def same_word(a: str, b: str) -> bool:
 
 def _key(text: str) -> str:
     return text.translate(_FOLD).strip(_EDGE).lower()
+
+
+UNSURE_WORD_CONF = 80.0  # a line with one word this unsure is voted on too
+
+
+def line_is_unsure(words: list[Word], below_conf: float) -> bool:
+    """Whether a line is worth a second engine's reading: unsure on average, or of a word."""
+    if not words:
+        return False
+    mean = sum(w.conf for w in words) / len(words)
+    return mean < below_conf or min(w.conf for w in words) < UNSURE_WORD_CONF
 
 
 def vote_line(first: list[Word], second: list[Word]) -> list[Word]:
@@ -56,7 +69,7 @@ def vote_line(first: list[Word], second: list[Word]) -> list[Word]:
                 for w, o in zip(ours, theirs, strict=True)
             )
         elif op == "replace":
-            pick = max((ours, theirs), key=_mean_conf)
+            pick = theirs if _mean_conf(theirs) > _mean_conf(ours) + SECOND_MARGIN else ours
             out.extend(w for w in pick if w.conf >= DISPUTED_MIN_CONF)
         else:  # one engine read words where the other read none
             out.extend(w for w in ours or theirs if w.conf >= UNMATCHED_MIN_CONF)

@@ -19,7 +19,7 @@ from vision.ptz import geometry as g
 from vision.ptz.calibrate import Calibration
 from vision.ptz.order import mend_capital_i, restore_column_order
 from vision.ptz.pictures import mask_pictures, picture_map
-from vision.read_auto import reread_words_with
+from vision.read_auto import reread_unsure_lines
 from vision.read_page import engines_of
 
 BOX_PAD_PX = 2  # zoom-0 pixels around each box: the wide view's blur hides the letters' edges
@@ -301,6 +301,9 @@ def layout_words(cuts: list[WordCut]) -> tuple[np.ndarray, tuple[int, int]]:
     return canvas, (int(x0), int(y0))
 
 
+VOTE_BELOW_CONF = 80.0  # Tesseract's mean word confidence on a line below which both engines vote
+
+
 def read_ptz(
     zoom0: np.ndarray, views: list[np.ndarray], calib: Calibration, engine: OcrEngine
 ) -> PtzReading:
@@ -339,14 +342,15 @@ def read_ptz(
     layout = drop_non_text(layout, calib.frame_px_per_mm)
     lap("layout")
     dpi = round(calib.frame_px_per_mm * 25.4)
-    # auto: Tesseract lays the words out and reads them; RapidOCR re-reads the unsure ones
-    # (the word cuts need only its recognition, not its detection)
+    # auto: Tesseract lays the words out and reads them; RapidOCR's recogniser alone (the cuts
+    # need no detection) reads each line Tesseract was unsure of, and the two readings are
+    # merged word by word (vision/ocr/vote.py; measured in docs/ptz.md)
     tess, rapid = engines_of(engine)
     first = tess or rapid
     assert first is not None
     result = first.recognize(layout, PageSegMode.AUTO, dpi=dpi)
     if tess is not None and rapid is not None:
-        result = OcrResult(reread_words_with(layout, result.words, rapid))
+        result = OcrResult(reread_unsure_lines(layout, result.words, rapid, VOTE_BELOW_CONF))
     lap("ocr")
     # Not in the paper: a column Tesseract read out of turn is put back (vision/ptz/order.py).
     ocr_words, ocr_boxes = restore_column_order(result.words, [w.box for w in result.words])

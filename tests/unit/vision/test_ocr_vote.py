@@ -13,9 +13,11 @@ from vision.boxes import Box, Word
 from vision.image_io import load_image
 from vision.ocr import best_engine
 from vision.ocr.auto import AutoEngine
+from vision.ocr.base import OcrEngine, OcrResult, PageSegMode
 from vision.ocr.rapidocr_engine import REC_MODEL, RapidOcrEngine, _models_dir
 from vision.ocr.select import RAPIDOCR_LANGS, rapidocr_reads
 from vision.ocr.vote import DISPUTED_MIN_CONF, vote_line, vote_word
+from vision.read_auto import reread_unsure_lines
 from vision.read_page import read_page
 
 OWN = Path(__file__).resolve().parents[2] / "data" / "ocr"
@@ -120,3 +122,48 @@ def test_auto_reads_a_french_photo_with_its_accents() -> None:
     assert wordscore.recall(truth, reading.text) >= 0.9  # 81.6 as taken, before (docs/ocr.md)
     assert "théâtre" in reading.text.lower() or "scène" in reading.text.lower()
     assert np.isfinite([w.conf for w in reading.words]).all()
+
+
+class _SecondEngine(OcrEngine):
+    """RapidOCR's part in a line re-read: one fixed reading per crop, each crop recorded."""
+
+    name = "rapidocr"
+
+    def __init__(self, reading: list[tuple[str, float]]) -> None:
+        self.reading = reading
+        self.crops: list[np.ndarray] = []
+
+    @classmethod
+    def check(cls) -> bool:
+        return True
+
+    def recognize(
+        self, image: np.ndarray, psm: PageSegMode = PageSegMode.AUTO, dpi: int = 300
+    ) -> OcrResult:
+        assert psm is PageSegMode.SINGLE_LINE  # recognition only, no detection
+        self.crops.append(image)
+        width = image.shape[1] // max(len(self.reading), 1)
+        return OcrResult(
+            [
+                Word(t, Box(i * width, 0, width, image.shape[0]), c, 0)
+                for i, (t, c) in enumerate(self.reading)
+            ]
+        )
+
+
+def test_only_unsure_lines_are_read_again_and_merged_word_by_word() -> None:
+    gray = np.full((200, 400), 255, np.uint8)
+    sure = [Word("Chapter", Box(10, 10, 80, 20), 96, 0), Word("one", Box(100, 10, 40, 20), 95, 0)]
+    unsure = [
+        Word("The", Box(10, 60, 40, 20), 91, 1),
+        Word("foor", Box(60, 60, 50, 20), 58, 1),  # misread, and Tesseract knows it is unsure
+        Word("is", Box(120, 60, 20, 20), 93, 1),
+    ]
+    second = _SecondEngine([("The", 97), ("fool", 75), ("is", 96)])
+    out = reread_unsure_lines(gray, sure + unsure, second)
+    assert len(second.crops) == 1  # the sure line was not read again
+    assert [w.text for w in out] == ["Chapter", "one", "The", "is"]  # no guess spoken
+    second = _SecondEngine([("The", 97), ("foot", 96), ("is", 96)])
+    out = reread_unsure_lines(gray, sure + unsure, second)
+    assert [w.text for w in out] == ["Chapter", "one", "The", "foot", "is"]
+    assert [w.line for w in out] == [0, 0, 1, 1, 1]
