@@ -8,6 +8,7 @@ on the panorama. Calibration is done once and excluded from the times.
 from __future__ import annotations
 
 import argparse
+import collections
 import os
 import platform
 import statistics
@@ -80,7 +81,17 @@ def _score(ws: ModuleType, truth: str, text: str) -> dict[str, float]:
     return {
         "accuracy": round(float(ws.accuracy(truth, text)), 4),
         "recall": round(float(ws.recall(truth, text)), 4),
+        "precision": round(precision(ws, truth, text), 4),
     }
+
+
+def precision(ws: ModuleType, truth: str, text: str) -> float:
+    """Share of the words read that are on the page (a misreading counts against it)."""
+    emitted = collections.Counter(ws.words(text))
+    n = sum(emitted.values())
+    if not n:
+        return 1.0
+    return sum((collections.Counter(ws.words(truth, True)) & emitted).values()) / n
 
 
 def measure_one(
@@ -148,19 +159,23 @@ def _mean(values: list[float]) -> float:
     return round(statistics.fmean(values), 4) if values else 0.0
 
 
+def _means(runs: list[dict[str, Any]], method: str) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "accuracy": _mean([r[method]["accuracy"] for r in runs]),
+        "recall": _mean([r[method]["recall"] for r in runs]),
+        "time_ms": round(_mean([r[method]["time_ms"] for r in runs]), 1),
+    }
+    if all("precision" in r[method] for r in runs):
+        out["precision"] = _mean([r[method]["precision"] for r in runs])
+    return out
+
+
 def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
     methods = [m for m in ("ours", "zoom0_tesseract", "stitching") if runs and m in runs[0]]
     per_page: dict[str, Any] = {}
     for page in dict.fromkeys(r["page"] for r in runs):
         rs = [r for r in runs if r["page"] == page]
-        entry: dict[str, Any] = {
-            m: {
-                "accuracy": _mean([r[m]["accuracy"] for r in rs]),
-                "recall": _mean([r[m]["recall"] for r in rs]),
-                "time_ms": round(_mean([r[m]["time_ms"] for r in rs]), 1),
-            }
-            for m in methods
-        }
+        entry: dict[str, Any] = {m: _means(rs, m) for m in methods}
         if "stitching" in entry and entry["ours"]["time_ms"]:
             entry["stitch_time_over_ours"] = round(
                 entry["stitching"]["time_ms"] / entry["ours"]["time_ms"], 2
@@ -169,14 +184,7 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
                 entry["ours"]["accuracy"] >= entry["stitching"]["accuracy"]
             )
         per_page[page] = entry
-    overall: dict[str, Any] = {
-        m: {
-            "accuracy": _mean([r[m]["accuracy"] for r in runs]),
-            "recall": _mean([r[m]["recall"] for r in runs]),
-            "time_ms": round(_mean([r[m]["time_ms"] for r in runs]), 1),
-        }
-        for m in methods
-    }
+    overall: dict[str, Any] = {m: _means(runs, m) for m in methods}
     if "stitching" in overall and overall["ours"]["time_ms"]:
         overall["stitch_time_over_ours"] = round(
             overall["stitching"]["time_ms"] / overall["ours"]["time_ms"], 2

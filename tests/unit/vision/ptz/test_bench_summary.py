@@ -37,3 +37,12 @@ def test_the_time_ratio_over_the_runs_the_stitcher_completed() -> None:
     assert s["stitch_time_over_ours"] == round(525.0 / 250.0, 2)
     assert s["stitched_runs"] == 1
     assert s["stitch_time_over_ours_when_stitched"] == 10.0
+
+
+def test_precision_counts_every_word_read_that_is_not_on_the_page() -> None:
+    from benchmarks import wordscore
+    from benchmarks.ptz import precision
+
+    assert precision(wordscore, "the cat sat", "The cat sat.") == 1.0
+    assert precision(wordscore, "the cat sat", "the cat sat on foor") == 0.6
+    assert precision(wordscore, "the cat", "") == 1.0  # nothing read: nothing wrong said
