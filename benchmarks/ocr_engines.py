@@ -1,8 +1,10 @@
 """Tesseract, RapidOCR and `auto` on every page with a truth: recall, in-order accuracy,
 precision (share of emitted words that are on the page), time, and the OCR child's peak RSS.
 
-usage: python -m benchmarks.ocr_engines [--engines auto tesseract rapidocr] [--no-cli]
-(prints one JSON document). Each engine reads every input in its own child process, as the page
+usage: python -m benchmarks.ocr_engines [--engines auto tesseract rapidocr] [--only LABEL ...]
+[--lang LANG] [--no-cli] (prints one JSON document). Each input is read in the language its
+reader would set (the French worksheets in `fra`, the rest in `eng`) unless --lang says one.
+Each engine reads every input in its own child process, as the page
 model does, so the child's peak RSS is the engine's. The scans are read at full resolution and
 scaled to 640 px wide (what the fingertip camera sees of a whole page); the photos as taken,
 and the receipt also at 640 px wide. About 6-10 minutes on 2 cores.

@@ -14,11 +14,14 @@ from dataclasses import replace
 
 from vision.boxes import Word
 
+# A line holding one word this unsure is worth a second reading, even when sure on average.
+UNSURE_WORD_CONF = 80.0
 # A word the engines disagree on is kept only when the engine that read it is this sure.
 DISPUTED_MIN_CONF = 90.0
 # A word only one engine read (the other read nothing there) is kept when this sure.
 UNMATCHED_MIN_CONF = 80.0
-# Where they differ, the second engine's reading replaces the first's only when surer by this.
+# Where they differ, the second engine's reading replaces the first's only when surer by this
+# (5 changed nothing on the PTZ layouts, 10 cost an order flip: docs/ocr.md).
 SECOND_MARGIN = 0.0
 AGREED_CONF = 99.0  # both engines read it alike
 
@@ -35,9 +38,6 @@ def same_word(a: str, b: str) -> bool:
 
 def _key(text: str) -> str:
     return text.translate(_FOLD).strip(_EDGE).lower()
-
-
-UNSURE_WORD_CONF = 80.0  # a line with one word this unsure is voted on too
 
 
 def line_is_unsure(words: list[Word], below_conf: float) -> bool:

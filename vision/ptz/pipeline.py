@@ -301,7 +301,9 @@ def layout_words(cuts: list[WordCut]) -> tuple[np.ndarray, tuple[int, int]]:
     return canvas, (int(x0), int(y0))
 
 
-VOTE_BELOW_CONF = 80.0  # Tesseract's mean word confidence on a line below which both engines vote
+# Tesseract's mean word confidence on a line below which both engines vote (also a line with one
+# word below vote.UNSURE_WORD_CONF); measured against 70 and 90 in docs/ptz.md
+VOTE_BELOW_CONF = 80.0
 
 
 def read_ptz(
