@@ -22,7 +22,7 @@ MIN_PLAUSIBLE_SHARE = 0.6  # of a line's words
 SHORT_LINE_CONF = 80.0  # a line of one or two short words must be read this surely
 
 # Latin letters (RapidOCR is offered for Latin-script languages only, vision/ocr/select.py); a
-# Chinese character its model reads off texture is not a word here.
+# Chinese character (its model's other script) is not a word here.
 _LATIN = "A-Za-zÀ-ÖØ-öø-ɏḀ-ỿ"
 # Print: words, numbers, prices, dates, codes; with the punctuation around and inside them.
 _CORE = re.compile(

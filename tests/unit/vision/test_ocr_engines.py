@@ -112,8 +112,8 @@ def test_a_page_with_no_print_gives_no_words(auto: AutoEngine) -> None:
         ("EMPIRE", True), ("$21.56", True), ("09/23/2017", True), ("C02F4216EBD61653", True),
         ("#:", True), ("=", True), ("“There", True), ("igno-", True), ("l'Antiquité.", True),
         ("_", False), ("—", False), ("aBcDe", False), ("x,y", False), (",.'", False),
-        # every Latin alphabet RapidOCR is offered for (Polish, Czech, French œ); not Chinese,
-        # which its model can read off texture
+        # every Latin alphabet RapidOCR is offered for (Polish, Czech, French œ); not Chinese
+        # (the other script of its model)
         ("rodzą", True), ("człowiek", True), ("čtvrtek", True), ("cœur", True), ("Größe", True),
         ("中文", False), ("一", False), ("rnnstk", False),
     ],
