@@ -404,17 +404,26 @@ def build_page_model_isolated(
             raise PageModelError(f"reading the page failed: {other} {again}") from again
 
 
-def _ocr_word_in_child(
-    crop: np.ndarray, engine_name: str | None, lang: str = "eng"
-) -> tuple[str, float]:
+def _child_engine(engine_name: str | None, lang: str) -> OcrEngine:
     global _CHILD_ENGINE
     from vision.ocr import best_engine
-    from vision.ocr.base import PageSegMode
 
     if _CHILD_ENGINE is None:
         os.environ.setdefault("OMP_THREAD_LIMIT", "1")
         _CHILD_ENGINE = best_engine(engine_name, lang=lang)
-    return _CHILD_ENGINE.recognize_text(crop, PageSegMode.SINGLE_WORD)
+    return _CHILD_ENGINE
+
+
+def _ocr_word_in_child(
+    crop: np.ndarray, engine_name: str | None, lang: str = "eng"
+) -> tuple[str, float]:
+    from vision.ocr.base import PageSegMode
+
+    return _child_engine(engine_name, lang).recognize_text(crop, PageSegMode.SINGLE_WORD)
+
+
+def _warm_child(engine_name: str | None, lang: str) -> str:
+    return _child_engine(engine_name, lang).name
 
 
 _CHILD_ENGINE: OcrEngine | None = None
@@ -425,6 +434,9 @@ class WordOcrWorker:
 
     Keeps Tesseract's memory out of the follower's process; each call has a timeout, and a word
     that cannot be read in time keeps the page's reading (an empty text with confidence 0).
+    The child starts and loads its engine at once, while the page is read; until it is ready
+    (seconds on a Pi) a call returns at once with the page's reading, so the finger never
+    waits for the start-up.
     """
 
     def __init__(
@@ -434,8 +446,16 @@ class WordOcrWorker:
         self._engine_name = engine_name
         self._lang = lang
         self.timeout_s = timeout_s
+        self._started = self._pool.apply_async(_warm_child, (engine_name, lang))
+
+    def ready(self, wait_s: float = 0.0) -> bool:
+        """Whether the child has loaded its engine (waiting up to ``wait_s`` for it)."""
+        self._started.wait(wait_s)
+        return self._started.ready()
 
     def __call__(self, crop: np.ndarray) -> tuple[str, float]:
+        if not self._started.ready():
+            return "", 0.0  # still starting: the page's reading stands
         result = self._pool.apply_async(_ocr_word_in_child, (crop, self._engine_name, self._lang))
         try:
             return result.get(self.timeout_s)

@@ -223,6 +223,8 @@ def bench_follow(
     )
     render = RenderSettings(frame_size=frame_size, seed=seed + 1)
     reader = WordOcrWorker() if close_ocr else None
+    if reader is not None:
+        reader.ready(120.0)  # measured with the close view's reader loaded, as while reading
     try:
         run = run_simulated(page, model, trajectory, render, reader)
     finally:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -95,6 +97,11 @@ def test_the_word_ocr_worker_reads_a_crop_in_its_own_process(phototest_page: np.
     worker = WordOcrWorker()
     try:
         crop = phototest_page[85:125, 290:375]  # "point" on the first line
+        started = time.monotonic()
+        early = worker(crop)  # the child is still starting: the page's reading stands, no wait
+        assert time.monotonic() - started < 2.0
+        assert early == ("", 0.0)
+        assert worker.ready(120.0), "the word OCR child never loaded its engine"
         text, conf = worker(crop)
         blank_text, blank_conf = worker(np.full((40, 90, 3), 255, np.uint8))
     finally:
