@@ -16,7 +16,8 @@ import threading
 import time
 import wave
 from abc import ABC, abstractmethod
-from typing import BinaryIO
+from collections import deque
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -182,28 +183,123 @@ def _input_device_rate() -> int | None:
     return int(info["default_samplerate"]) if info else None
 
 
+class SampleRateChanged(DriverError):
+    """The input device delivers frames at another rate than its stream was opened with.
+
+    The audio since the change is garbage (a 48 kHz device read as 16 kHz is speech three times
+    slower and lower); ``start()`` after ``close()`` reopens the stream at the new rate.
+    """
+
+    def __init__(self, opened_hz: int, measured_hz: float) -> None:
+        super().__init__(
+            f"the microphone's rate changed: opened at {opened_hz} Hz, "
+            f"frames arrive at {measured_hz:.0f} Hz"
+        )
+        self.opened_hz = opened_hz
+        self.measured_hz = measured_hz
+
+
+STANDARD_RATES = (8000, 11025, 16000, 22050, 32000, 44100, 48000, 88200, 96000)
+
+
+class RateWatch:
+    """Whether frames arrive at the rate a stream was opened with, per second of wall clock.
+
+    A device whose rate changes under an open stream does not always fail: its frames just come
+    faster or slower. Blocks are timed as they arrive (the capture callback); over ``window_s``
+    the frames per second must stay within ``tolerance`` of the opened rate (44.1 against
+    48 kHz is 8%), and a mismatch counts only once it has lasted ``persist_s``: a callback held
+    up by a busy machine arrives late and its successors early, which evens out at once, while
+    a new rate stays. The first ``settle_s`` after opening are not judged (streams start in
+    bursts).
+    """
+
+    def __init__(
+        self,
+        opened_hz: int,
+        window_s: float = 1.0,
+        tolerance: float = 0.05,
+        persist_s: float = 0.2,
+        settle_s: float = 0.2,
+    ) -> None:
+        self.opened_hz = opened_hz
+        self.window_s = window_s
+        self.tolerance = tolerance
+        self.persist_s = persist_s
+        self.settle_s = settle_s
+        self._blocks: deque[tuple[float, int]] = deque()
+        self._opened_at: float | None = None
+        self._wrong_since: float | None = None
+
+    def push(self, frames: int, now: float) -> float | None:
+        """One block of ``frames`` arrived at ``now`` (monotonic s); the measured rate if wrong."""
+        if self._opened_at is None:
+            self._opened_at = now
+        if now - self._opened_at < self.settle_s:
+            return None
+        self._blocks.append((now, frames))
+        while len(self._blocks) > 2 and now - self._blocks[1][0] >= self.window_s:
+            self._blocks.popleft()
+        span = now - self._blocks[0][0]
+        if span < self.window_s:
+            return None
+        # frames after the first block arrived during the span
+        measured = sum(n for _t, n in list(self._blocks)[1:]) / span
+        if abs(measured - self.opened_hz) <= self.tolerance * self.opened_hz:
+            self._wrong_since = None
+            return None
+        if self._wrong_since is None:
+            self._wrong_since = now
+        return measured if now - self._wrong_since >= self.persist_s else None
+
+
+def nearest_standard_rate(hz: float) -> int:
+    return min(STANDARD_RATES, key=lambda r: abs(r - hz))
+
+
 class SounddeviceSource(AudioSource):
-    """The default input device at its own rate, resampled to 16 kHz in the capture callback."""
+    """The default input device at its own rate, resampled to 16 kHz in the capture callback.
+
+    ``backend`` is the sounddevice module (None: the real one); tests pass a simulated device.
+    A device that changes its rate under the open stream is noticed (:class:`RateWatch`):
+    :meth:`read` raises :class:`SampleRateChanged` once, and the next :meth:`start` opens the
+    stream at the rate the frames came at (or the device's new default rate).
+    """
 
     name = "sounddevice"
 
-    def __init__(self, block_s: float = 0.02, device: int | str | None = None) -> None:
+    def __init__(
+        self, block_s: float = 0.02, device: int | str | None = None, backend: Any = None
+    ) -> None:
         try:
-            import sounddevice as sd
+            if backend is None:
+                import sounddevice
+
+                backend = sounddevice
             import soxr
         except (ImportError, OSError) as exc:
             raise MissingDriverDependency(
                 "sounddevice and soxr are needed for a microphone"
             ) from exc
-        self._sd = sd
-        info = sd.query_devices(device, kind="input")
-        self.device_rate = int(info["default_samplerate"])
-        self._resampler = soxr.ResampleStream(self.device_rate, SAMPLE_RATE, 1, dtype="float32")
-        self._queue: queue.Queue[np.ndarray] = queue.Queue(maxsize=500)
-        self._block = max(1, int(self.device_rate * block_s))
+        self._sd = backend
+        self._soxr = soxr
+        self._block_s = block_s
         self._device = device
+        self._queue: queue.Queue[np.ndarray] = queue.Queue(maxsize=500)
         self._stream: object | None = None
         self.overflows = 0
+        self._measured_hz: float | None = None  # set by the callback when the rate is wrong
+        self._open_at(self._default_rate())
+
+    def _default_rate(self) -> int:
+        info = self._sd.query_devices(self._device, kind="input")
+        return int(info["default_samplerate"])
+
+    def _open_at(self, rate: int) -> None:
+        self.device_rate = rate
+        self._resampler = self._soxr.ResampleStream(rate, SAMPLE_RATE, 1, dtype="float32")
+        self._block = max(1, int(rate * self._block_s))
+        self._watch = RateWatch(rate)
 
     @classmethod
     def check(cls) -> bool:
@@ -212,10 +308,26 @@ class SounddeviceSource(AudioSource):
     def start(self) -> None:
         if self._stream is not None:
             return
+        if self._measured_hz is not None:
+            # the device changed its rate: open at the one its frames came at, unless the
+            # device now says another one itself
+            measured, self._measured_hz = self._measured_hz, None
+            default = self._default_rate()
+            rate = default if default != self.device_rate else nearest_standard_rate(measured)
+            self._open_at(rate)
+            while not self._queue.empty():  # audio from before the reopen is garbage
+                self._queue.get_nowait()
+        watch = self._watch
 
-        def callback(indata: np.ndarray, _frames: int, _time: object, status: object) -> None:
+        def callback(indata: np.ndarray, frames: int, _time: object, status: object) -> None:
             if status:
                 self.overflows += 1
+            if self._measured_hz is not None:
+                return  # garbage until the stream is reopened
+            measured = watch.push(frames, time.monotonic())
+            if measured is not None:
+                self._measured_hz = measured
+                return
             mono = indata[:, 0].astype(np.float32)
             out = self._resampler.resample_chunk(mono)
             try:
@@ -236,6 +348,8 @@ class SounddeviceSource(AudioSource):
         self._stream = stream
 
     def read(self, timeout_s: float = 0.1) -> np.ndarray | None:
+        if self._measured_hz is not None and self._stream is not None:
+            raise SampleRateChanged(self.device_rate, self._measured_hz)
         try:
             return self._queue.get(timeout=timeout_s)
         except queue.Empty:

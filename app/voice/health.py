@@ -17,13 +17,14 @@ FULL_SCALE = 32700  # an int16 sample at least this loud is taken as clipped
 
 @dataclass(frozen=True)
 class Notice:
-    state: str  # "muted", "clipping", "lost" or "ok"
+    state: str  # "muted", "clipping", "lost", "rate" or "ok"
     spoken: str
 
 
 MUTED = Notice("muted", "Microphone silent.")
 CLIPPING = Notice("clipping", "Microphone overloaded.")
 LOST = Notice("lost", "Microphone lost.")
+RATE_CHANGED = Notice("rate", "Microphone rate changed.")
 RESTORED = Notice("ok", "Microphone restored.")
 
 
@@ -96,6 +97,13 @@ class InputHealth:
             return None
         self._good = 0
         return self._change(LOST)
+
+    def rate_changed(self) -> Notice | None:
+        """The device's sample rate changed under the stream (it is reopened): said once."""
+        if self.state == "rate":
+            return None
+        self._good = 0
+        return self._change(RATE_CHANGED)
 
     def _change(self, notice: Notice) -> Notice:
         self.state = notice.state

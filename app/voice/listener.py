@@ -29,7 +29,7 @@ from app.voice.commands import Answer, IntensityLevel, VoiceAction, is_complete
 from app.voice.endpoint import Endpointer, Event, SpeechContinues, SpeechPaused, SpeechStarted
 from app.voice.health import InputHealth, Notice
 from app.voice.recognizer import CommandRecognizer, Decision, Heard, utterance_audio
-from drivers.audio_in import AudioSource
+from drivers.audio_in import AudioSource, SampleRateChanged
 from drivers.speech.base import SpeechOutput
 
 log = logging.getLogger(__name__)
@@ -164,21 +164,42 @@ class VoiceListener:
         """The next block, or None; a failing device is reopened every ``retry_s`` until back."""
         try:
             block = self.source.read(0.1)
-        except Exception:  # PortAudio raises its own errors when a device goes away
-            log.warning("microphone failed", exc_info=True)
-            self._notify(self.health.lost())
-            self._events(self.endpointer.cut())  # nothing half-heard is decoded later
-            while not self._stop.wait(self.retry_s):
-                try:
-                    self.source.close()
-                    self.source.start()
-                    block = self.source.read(0.1)
-                except Exception:
-                    log.debug("microphone still missing", exc_info=True)
-                    continue
-                break
-            else:
+        except SampleRateChanged as exc:
+            # the audio since the change is garbage: said once, nothing half-heard decoded,
+            # the stream reopened at the new rate (a failing reopen is a lost device, below)
+            log.warning("%s", exc)
+            self._notify(self.health.rate_changed())
+            self._events(self.endpointer.cut())
+            try:
+                self.source.close()
+                self.source.start()
                 return None
+            except Exception:
+                return self._reopen_lost()
+        except Exception:  # PortAudio raises its own errors when a device goes away
+            return self._reopen_lost()
+        return self._checked(block)
+
+    def _reopen_lost(self) -> np.ndarray | None:
+        """The device failed: said once, then reopened every ``retry_s`` until it is back."""
+        log.warning("microphone failed", exc_info=True)
+        self._notify(self.health.lost())
+        self._events(self.endpointer.cut())  # nothing half-heard is decoded later
+        while not self._stop.wait(self.retry_s):
+            try:
+                self.source.close()
+                self.source.start()
+                block = self.source.read(0.1)
+            except Exception:
+                log.debug("microphone still missing", exc_info=True)
+                continue
+            break
+        else:
+            return None
+        return self._checked(block)
+
+    def _checked(self, block: np.ndarray | None) -> np.ndarray | None:
+        """The block as the decoder may hear it: silence while the input is garbage."""
         if block is not None:
             self._notify(self.health.push(block))
             if self.health.garbage(block):

@@ -40,7 +40,7 @@ import re
 import tempfile
 import threading
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -57,6 +57,7 @@ from app.voice.endpoint import (
     Event,
     SpeechEnded,
 )
+from app.voice.vad import SpeechPeak
 
 log = logging.getLogger(__name__)
 
@@ -87,6 +88,12 @@ STOP_BEHIND = 0.10
 RUNNER_UP = 0.0
 RAISE_RUNNER_UP = 0.05
 NBEST = 40
+# An accepted command (but "stop") must also sound like speech: Silero's highest window
+# probability over the utterance at least this (app/voice/vad.py, SpeechPeak). Measured
+# (docs/voice.md): 60 s of real music gave 11 accepted "commands" ("two", "eight", "up"),
+# peaking at 0.59 at most; the one-speaker set's accepted commands clean and in five real
+# noises at 20/10/5 dB: no right one under 0.7, 18 wrong ones.
+SPEECH_GATE = 0.7
 PRIMING_GRAMMAR = "#JSGF V1.0;\ngrammar prime;\npublic <word> = stop;\n"
 MAX_HMMS_PER_FRAME = 600
 # the two searches: the reading one, and the one while a yes/no question waits
@@ -130,6 +137,11 @@ class Decision:
     # how far the best *other* action (and the best stop phrase) scored behind the heard command
     runner_up_gap: float = math.inf
     stop_gap: float = math.inf
+    # the best phrase of each action in the n-best with its score, best first (for the
+    # reader's templates, app/voice/templates.py, to choose among)
+    candidates: tuple[tuple[str, float], ...] = ()
+    # Silero's peak speech probability, when the speech gate judged it (None: not asked)
+    speech_peak: float | None = None
 
 
 class CommandRecognizer:
@@ -145,6 +157,7 @@ class CommandRecognizer:
         stop_behind: float = STOP_BEHIND,
         runner_up: float = RUNNER_UP,
         raise_runner_up: float = RAISE_RUNNER_UP,
+        speech_gate: float | None = SPEECH_GATE,
     ) -> None:
         try:
             from pocketsphinx import Config, Decoder
@@ -158,6 +171,10 @@ class CommandRecognizer:
         self.stop_behind = stop_behind
         self.runner_up = runner_up
         self.raise_runner_up = raise_runner_up
+        self.speech_gate = speech_gate
+        self._peak: SpeechPeak | None = None
+        if speech_gate is not None and SpeechPeak.check():
+            self._peak = SpeechPeak()
         self._lock = threading.Lock()
         fd, dict_path = tempfile.mkstemp(prefix="fingereye-", suffix=".dict")
         try:
@@ -212,7 +229,24 @@ class CommandRecognizer:
             self._decoder.start_utt()
             self._decoder.process_raw(raw, False, True)
             self._decoder.end_utt()
-            return self._decide()
+            decision = self._decide()
+        return self._gated(decision, samples)
+
+    def _gated(self, decision: Decision, samples: np.ndarray) -> Decision:
+        """An accepted command that does not sound like speech (music, a TV's jingle) is not
+        one; "stop" is exempt (a false stop is harmless)."""
+        gate = self.speech_gate
+        if (
+            gate is None
+            or self._peak is None
+            or decision.action is None
+            or isinstance(decision.action, EmergencyStop)
+        ):
+            return decision
+        peak = self._peak.peak(samples, enough=gate)
+        if peak >= gate:
+            return replace(decision, speech_peak=peak)
+        return replace(decision, action=None, speech_peak=peak)
 
     @staticmethod
     def _dithered(samples: np.ndarray) -> np.ndarray:
@@ -236,6 +270,7 @@ class CommandRecognizer:
         best_stop: tuple[float, str] | None = None
         best_garbage: tuple[float, str] | None = None
         per_action: dict[VoiceAction, float] = {}
+        phrase_of: dict[VoiceAction, str] = {}
         if not self._scored_a_real_path():
             return Decision(None, None, math.inf, None)
         for i, hyp in enumerate(self._decoder.nbest()):
@@ -247,7 +282,9 @@ class CommandRecognizer:
             score = math.log(hyp.best_score)
             action = action_for(text)
             if action is not None:
-                per_action[action] = max(score, per_action.get(action, -math.inf))
+                if score > per_action.get(action, -math.inf):
+                    per_action[action] = score
+                    phrase_of[action] = text
                 if best_command is None or score > best_command[0]:
                     best_command = (score, text)
                 if isinstance(action, EmergencyStop) and (
@@ -268,6 +305,7 @@ class CommandRecognizer:
         stop_gap = best_command[0] - best_stop[0] if best_stop else math.inf
         action = heard if self._accepts(heard, margin, runner_up_gap, stop_gap) else None
         log.debug("heard %r margin %.3f vs %r", best_command[1], margin, best_garbage)
+        ranked = sorted(per_action.items(), key=lambda kv: -kv[1])
         return Decision(
             best_command[1],
             action,
@@ -275,6 +313,7 @@ class CommandRecognizer:
             best_garbage[1] if best_garbage else None,
             runner_up_gap,
             stop_gap,
+            tuple((phrase_of[a], round(score, 4)) for a, score in ranked),
         )
 
     def _accepts(
