@@ -7,8 +7,8 @@ tested on others (docs/voice.md says so). For each test clip the templates are e
 clip of the speaker (so three takes of its own word, four of each other word), enrolled clean
 as a reader would in a quiet room; the test clip is decoded clean and mixed with each real
 noise at 20, 10 and 5 dB SNR (``benchmarks.voice_rooms``' levelling and mixing), one decoder
-per condition as in the app. Each utterance is decoded once; the decoder's decision and the
-templates' opinion are then combined with each ratio in ``RATIOS``.
+per condition as in the app. Each utterance is decoded once; the decoder's decision is then
+checked by the templates exactly as the app does (``EnrolledRecognizer.decide``).
 
 Also: the same templates listening to things that are not this reader's commands — noise alone
 (4 s pieces), ``long/jfk.wav`` (out-of-vocabulary speech), "on"/"off" and other speakers'
@@ -24,7 +24,7 @@ import json
 import resource
 import time
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -42,8 +42,6 @@ from benchmarks.voice_rooms import (
     quiet,
     to_int16,
 )
-
-RATIOS = (1.0, 0.95, 0.9, 0.85)
 
 
 def utterances(
@@ -84,7 +82,8 @@ def judge(expected: str | None, keys: list[str]) -> str:
 
 def main(argv: list[str] | None = None) -> dict[str, object]:
     from app.voice.recognizer import CommandRecognizer
-    from app.voice.templates import Template, TemplateSet, combine
+    from app.voice.templates import EnrolledRecognizer, Template, TemplateSet
+    from app.voice.vad import SpeechPeak
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.voice_enroll")
     parser.add_argument("--quick", action="store_true", help="clean and 10 dB only")
@@ -109,6 +108,7 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     conditions += [(n, s) for s in snrs for n in noises]
     rows: list[dict[str, object]] = []
     opinion_cpu: list[float] = []
+    peak = SpeechPeak() if SpeechPeak.check() else None
     for noise_name, snr in conditions:
         rec = CommandRecognizer()
         for i, clip in enumerate(takes):
@@ -119,20 +119,17 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
             own = TemplateSet(
                 templates[c.name] for c in takes if c.speaker == clip.speaker and c != clip
             )
-            heard: dict[str, list[str]] = {"decoder": []}
-            heard.update({f"enrolled_{r}": [] for r in RATIOS})
+            enrolled = EnrolledRecognizer(rec, own, peak)
+            heard: dict[str, list[str]] = {"decoder": [], "enrolled": []}
             for decision, cut in utterances(audio, rec.decode, answers):
                 if decision.action is not None:  # type: ignore[attr-defined]
                     heard["decoder"].append(key(decision.action))  # type: ignore[attr-defined]
-                if decision.text is None:  # type: ignore[attr-defined]
-                    continue
                 cpu = time.process_time()
-                opinion = own.opinion(cut)
-                opinion_cpu.append(time.process_time() - cpu)
-                for r in RATIOS:
-                    d = combine(decision, opinion, r)  # type: ignore[arg-type]
-                    if d.action is not None:
-                        heard[f"enrolled_{r}"].append(key(d.action))
+                checked = enrolled.decide(decision, cut)  # type: ignore[arg-type]
+                if decision.text is not None:  # type: ignore[attr-defined]
+                    opinion_cpu.append(time.process_time() - cpu)
+                if checked.action is not None:
+                    heard["enrolled"].append(key(checked.action))
             for way, keys in heard.items():
                 rows.append(
                     {
@@ -145,13 +142,12 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
                         "heard": keys,
                         "result": judge(clip.expected, keys),
                         "unsafe_wrong": any(k in RAISES for k in keys if k != clip.expected),
-                        "stop_as_resume": clip.word == "stop"
-                        and any(k in RAISES for k in keys),
+                        "stop_as_resume": clip.word == "stop" and any(k in RAISES for k in keys),
                     }
                 )
 
     # not this reader's commands: noise alone, jfk, other speakers and "on"/"off"
-    false_actions = not_commands(templates, takes, clips, noises)
+    false_actions = not_commands(templates, takes, clips, noises, peak)
 
     result: dict[str, object] = {
         "benchmark": "voice_enroll",
@@ -162,9 +158,7 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         "not_commands": false_actions,
         "template_cpu_ms_per_utterance": {
             "median": round(1000 * float(np.median(opinion_cpu)), 2) if opinion_cpu else None,
-            "p95": round(1000 * float(np.percentile(opinion_cpu, 95)), 2)
-            if opinion_cpu
-            else None,
+            "p95": round(1000 * float(np.percentile(opinion_cpu, 95)), 2) if opinion_cpu else None,
             "templates": len(templates) - 1,
         },
         "max_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
@@ -178,13 +172,15 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
 
 
 def not_commands(
-    templates: dict[str, object], takes: list[Clip], clips: list[Clip], noises: dict
+    templates: Mapping[str, object],
+    takes: list[Clip],
+    clips: list[Clip],
+    noises: dict[str, np.ndarray],
+    peak: object,
 ) -> dict[str, dict[str, int]]:
-    """Actions on audio that is no command of the enrolled reader (fewer is better)."""
+    """Pieces with any action, of audio that is no command of the enrolled reader."""
     from app.voice.recognizer import CommandRecognizer
-    from app.voice.templates import TemplateSet, combine
-
-    enrolled = TemplateSet(templates.values())  # type: ignore[arg-type]
+    from app.voice.templates import EnrolledRecognizer, TemplateSet
     from drivers.audio_in import read_recording
 
     pieces: list[tuple[str, np.ndarray]] = []
@@ -198,23 +194,18 @@ def not_commands(
     for c in clips:
         if c.name not in names:
             pieces.append(("other speakers" if c.expected else "on/off", c.audio))
-    out: dict[str, dict[str, int]] = defaultdict(lambda: {"pieces": 0, "decoder": 0})
+    out: dict[str, dict[str, int]] = defaultdict(lambda: {"pieces": 0, "decoder": 0, "enrolled": 0})
     rec = CommandRecognizer()
+    enrolled = EnrolledRecognizer(rec, TemplateSet(templates.values()), peak)  # type: ignore[arg-type]
     for kind, audio in pieces:
         row = out[kind]
         row["pieces"] += 1
-        got = {"decoder": 0, **{f"enrolled_{r}": 0 for r in RATIOS}}
+        got = {"decoder": 0, "enrolled": 0}
         for decision, cut in utterances(audio, rec.decode):
-            if decision.action is not None:  # type: ignore[attr-defined]
-                got["decoder"] += 1
-            if decision.text is None:  # type: ignore[attr-defined]
-                continue
-            opinion = enrolled.opinion(cut)
-            for r in RATIOS:
-                if combine(decision, opinion, r).action is not None:  # type: ignore[arg-type]
-                    got[f"enrolled_{r}"] += 1
+            got["decoder"] += decision.action is not None  # type: ignore[attr-defined]
+            got["enrolled"] += enrolled.decide(decision, cut).action is not None  # type: ignore[arg-type]
         for way, n in got.items():
-            row[way] = row.get(way, 0) + (1 if n else 0)  # pieces with any action
+            row[way] += 1 if n else 0
     return dict(out)
 
 
@@ -240,11 +231,9 @@ def summary(rows: list[dict[str, object]]) -> dict[str, dict[str, object]]:
 
 
 def per_word(rows: list[dict[str, object]]) -> dict[str, dict[str, str]]:
-    """"right/wrong/rejected" per word and SNR, decoder alone and enrolled (default ratio)."""
-    from app.voice.templates import RATIO
-
+    """ "right/wrong/rejected" per word and SNR, decoder alone and enrolled (default ratio)."""
     out: dict[str, dict[str, str]] = defaultdict(dict)
-    for way in ("decoder", f"enrolled_{RATIO}"):
+    for way in ("decoder", "enrolled"):
         for r in rows:
             if r["way"] != way:
                 continue

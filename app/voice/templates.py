@@ -23,7 +23,8 @@ from typing import Protocol
 import numpy as np
 
 from app.voice.commands import EmergencyStop, VoiceAction, action_for
-from app.voice.recognizer import Decision, raises_or_resumes
+from app.voice.recognizer import SPEECH_GATE, Decision, raises_or_resumes
+from app.voice.vad import SpeechPeak
 
 SAMPLE_RATE = 16000
 WINDOW = 400  # 25 ms
@@ -33,9 +34,17 @@ MEL_BANDS = 26
 CEPSTRA = 12  # c1..c12; c0 (loudness) is left out: the reader is not always as loud
 # frames kept: from the first to the last within this much of the loudest (and above the floor)
 TRIM_DB = 30.0
-# the templates' choice counts only when its distance is below this fraction of the nearest
-# *other* action's (1.0: always); chosen on the one-speaker leave-one-out set (docs/voice.md)
-RATIO = 0.95
+# Chosen on the one-speaker leave-one-out set (benchmarks.voice_enroll; docs/voice.md), the
+# only real speaker with several takes of a word:
+# the templates may move the decoder's accepted command to another action of its n-best when
+# their distance to it is at most this fraction of the nearest other action's (1.0: always)
+RATIO = 1.0
+# a command the decoder rejected is taken when it is among the decoder's best RESCUE_CANDIDATES
+# actions, no more than RESCUE_MARGIN behind the best garbage word, and the templates choose it
+# clearly (distance at most RESCUE_RATIO of the next action's); never a raise or resume
+RESCUE_CANDIDATES = 3
+RESCUE_MARGIN = 0.3
+RESCUE_RATIO = 0.9
 
 
 class _Decodes(Protocol):
@@ -214,12 +223,13 @@ class TemplateSet:
 def combine(decision: Decision, opinion: Opinion, ratio: float = RATIO) -> Decision:
     """The decoder's decision checked by the reader's templates (docs/voice.md, "Enrollment").
 
-    - "stop": the decoder's stop stands; a stop the templates clearly hear is a stop too, when
-      the decoder also had a stop phrase in its n-best (a false stop is harmless).
+    - "stop": the decoder's stop stands; a stop the templates hear is a stop too, when the
+      decoder also had a stop phrase in its n-best (a false stop is harmless).
     - resuming and raising: only when the decoder accepted it *and* the templates' nearest is
       the same action (an action the reader never enrolled can never agree).
-    - anything else the decoder accepted: kept when the templates agree; when they clearly
-      prefer another action in the decoder's n-best (not a raise), that one; otherwise dropped.
+    - anything else the decoder accepted: kept when the templates agree; when they prefer
+      another action in the decoder's n-best (not a raise), that one; otherwise dropped.
+    - a command the decoder rejected, but nearly took: see ``RESCUE_*``.
     """
     clear = opinion.action is not None and opinion.ratio <= ratio
     candidates = {action_for(text): text for text, _score in decision.candidates}
@@ -229,7 +239,7 @@ def combine(decision: Decision, opinion: Opinion, ratio: float = RATIO) -> Decis
     if clear and isinstance(opinion.action, EmergencyStop) and opinion.action in candidates:
         return replace(decision, text=candidates[opinion.action], action=opinion.action)
     if heard is None:
-        return decision
+        return _rescued(decision, opinion)
     if opinion.action == heard:
         return decision
     if raises_or_resumes(heard):
@@ -239,19 +249,53 @@ def combine(decision: Decision, opinion: Opinion, ratio: float = RATIO) -> Decis
     return replace(decision, action=None)
 
 
-class EnrolledRecognizer:
-    """A recogniser (anything with ``decode``) whose decisions the reader's templates check."""
+def _rescued(decision: Decision, opinion: Opinion) -> Decision:
+    top = {action_for(text): text for text, _score in decision.candidates[:RESCUE_CANDIDATES]}
+    if (
+        opinion.action is None
+        or opinion.action not in top
+        or raises_or_resumes(opinion.action)
+        or opinion.ratio > RESCUE_RATIO
+        or decision.margin > RESCUE_MARGIN
+        or (decision.speech_peak is not None and decision.speech_peak < SPEECH_GATE)
+    ):
+        return decision
+    return replace(decision, text=top[opinion.action], action=opinion.action)
 
-    def __init__(self, recognizer: _Decodes, templates: TemplateSet, ratio: float = RATIO):
+
+class EnrolledRecognizer:
+    """A recogniser (anything with ``decode``) whose decisions the reader's templates check.
+
+    A command the templates rescue (the decoder had rejected it) must pass the speech gate too
+    (:class:`app.voice.vad.SpeechPeak`): the decoder only judged the commands it accepted.
+    """
+
+    def __init__(
+        self, recognizer: _Decodes, templates: TemplateSet, peak: SpeechPeak | None = None
+    ) -> None:
         self.recognizer = recognizer
         self.templates = templates
-        self.ratio = ratio
+        self._peak = peak if peak is not None or not SpeechPeak.check() else SpeechPeak()
 
     def decode(self, samples: np.ndarray, answers: bool = False) -> Decision:
-        decision = self.recognizer.decode(samples, answers)
+        return self.decide(self.recognizer.decode(samples, answers), samples)
+
+    def decide(self, decision: Decision, samples: np.ndarray) -> Decision:
+        """The decoder's ``decision`` on ``samples`` checked by the templates."""
         if not len(self.templates) or decision.text is None:
             return decision
-        return combine(decision, self.templates.opinion(samples), self.ratio)
+        checked = combine(decision, self.templates.opinion(samples))
+        if (
+            checked.action is not None
+            and decision.action is None
+            and not isinstance(checked.action, EmergencyStop)
+            and self._peak is not None
+        ):
+            peak = self._peak.peak(samples, enough=SPEECH_GATE)
+            if peak < SPEECH_GATE:
+                return replace(decision, speech_peak=peak)
+            checked = replace(checked, speech_peak=peak)
+        return checked
 
     def close(self) -> None:
         close = getattr(self.recognizer, "close", None)
