@@ -72,13 +72,14 @@ def run(args: argparse.Namespace) -> ExitCode:
         raise MissingDependency(str(exc)) from exc
     decoder: CommandRecognizer = recognizer
     if args.user:
-        from app.voice.templates import EnrolledRecognizer
+        from app import paths
+        from app.voice.enroll import with_enrolled_voice
 
-        templates = load_templates(args.user)
-        if not len(templates):
-            raise BadInput(f"profile {args.user} has no enrolled voice (fingereye voice enroll)")
+        name = _profile_name(args.user)
         # the decoder's one use of the recogniser is decode(): the checked one stands in
-        decoder = EnrolledRecognizer(recognizer, templates)  # type: ignore[assignment]
+        decoder = with_enrolled_voice(recognizer, paths.database_path(), name)
+        if decoder is recognizer:
+            raise BadInput(f"profile {name} has no enrolled voice (fingereye voice enroll)")
     heard = decode_audio(samples, decoder, answers=args.answers)
     if args.json:
         emit_json({"commands": [h.as_json() for h in heard]})
@@ -90,20 +91,16 @@ def run(args: argparse.Namespace) -> ExitCode:
     return ExitCode.OK
 
 
-def load_templates(user: str):  # type: ignore[no-untyped-def]
-    """The profile's enrolled voice as templates (raises ProfileNotFound for no such profile)."""
+def _profile_name(user: str) -> str:
+    """The stored spelling of a profile's name (raises ProfileNotFound for no such profile)."""
     from app import paths
-    from app.voice.templates import Template, TemplateSet
     from profiles.errors import ProfileNotFound
     from profiles.store import ProfileStore
-    from profiles.voice_templates import VoiceTemplateStore
 
     with ProfileStore.open(paths.database_path()) as profiles:
         if not profiles.exists(user):
             raise ProfileNotFound(f"no profile named {user!r}")
-        name = profiles.get(user).name
-    with VoiceTemplateStore.open(paths.database_path()) as store:
-        return TemplateSet(Template(t.phrase, t.mel) for t in store.load(name))
+        return profiles.get(user).name
 
 
 def run_enroll(args: argparse.Namespace) -> ExitCode:
@@ -111,8 +108,6 @@ def run_enroll(args: argparse.Namespace) -> ExitCode:
 
     from app import paths
     from app.voice import enroll
-    from profiles.errors import ProfileNotFound
-    from profiles.store import ProfileStore
     from profiles.voice_templates import VoiceTemplateStore
 
     if not 1 <= args.takes <= 10:
@@ -126,10 +121,7 @@ def run_enroll(args: argparse.Namespace) -> ExitCode:
         enroll.check_phrases(phrases)
     except enroll.EnrollError as exc:
         raise UsageError(f"voice enroll: {exc}") from exc
-    with ProfileStore.open(paths.database_path()) as profiles:
-        if not profiles.exists(args.user):
-            raise ProfileNotFound(f"no profile named {args.user!r}")
-        name = profiles.get(args.user).name
+    name = _profile_name(args.user)
     speech = _prompt_speech(args)
     lines: list[str] = []
 

@@ -124,6 +124,17 @@ def default_seams(
         profiles.close()
         raise
     voice_parts = _voice_parts(microphone_wav) if voice else None
+    if voice_parts is not None:
+        from app.voice.enroll import with_enrolled_voice
+
+        # the reader's own voice, when enrolled, checks what the decoder heard
+        source_in, recognizer_in = voice_parts
+        try:
+            voice_parts = (source_in, with_enrolled_voice(recognizer_in, db_path, profile.name))
+        except BaseException:
+            profiles.close()
+            _close_voice_parts(voice_parts)
+            raise
     comfort_s = DEFAULT_COMFORT_INTERVAL_S if comfort_minutes is None else comfort_minutes * 60
     session = SessionConfig(
         db_path,

@@ -10,8 +10,10 @@ takes the templates recognise, so a bad take can be redone at once. Stored with
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +21,7 @@ from app.i18n import _
 from app.voice.commands import action_for
 from app.voice.endpoint import Endpointer, SpeechEnded
 from app.voice.recognizer import utterance_audio
-from app.voice.templates import Template, TemplateSet, mel_power
+from app.voice.templates import EnrolledRecognizer, Template, TemplateSet, mel_power
 
 # single words, one per action the reader uses most; every one of them can be said alone
 ENROLL_PHRASES = (
@@ -99,3 +101,23 @@ def self_check(takes: Sequence[Take]) -> tuple[int, int]:
         others = TemplateSet(Template(t.phrase, t.mel) for t in takes if t is not take)
         right += others.opinion(take.audio).action == action_for(take.phrase)
     return right, len(takes)
+
+
+def load_templates(db_path: str | os.PathLike[str], profile_name: str) -> TemplateSet:
+    """A profile's enrolled voice as templates (empty if it never enrolled)."""
+    from profiles.voice_templates import VoiceTemplateStore
+
+    with VoiceTemplateStore.open(db_path) as store:
+        return TemplateSet(Template(t.phrase, t.mel) for t in store.load(profile_name))
+
+
+def with_enrolled_voice(recognizer: Any, db_path: str | os.PathLike[str], profile_name: str) -> Any:
+    """``recognizer`` checked by the profile's enrolled voice, or as it is without one.
+
+    The one place the app decides whether a reader's templates are used (the TUI, plain mode
+    and ``fingereye voice --user`` all come here).
+    """
+    if recognizer is None:
+        return None
+    templates = load_templates(db_path, profile_name)
+    return EnrolledRecognizer(recognizer, templates) if len(templates) else recognizer

@@ -154,3 +154,20 @@ def test_takes_are_stored_in_the_profile_private_and_replaced_whole(tmp_path) ->
         assert VoiceTemplateStore(conn).load("Ada") == []  # deleted with the profile
     finally:
         conn.close()
+
+
+def test_the_app_uses_a_readers_voice_only_once_enrolled(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from app.voice.enroll import with_enrolled_voice
+    from app.voice.templates import EnrolledRecognizer
+
+    db = tmp_path / "fingereye.sqlite3"
+    with ProfileStore.open(db) as profiles:
+        profiles.create(profiles.new_profile("Ada"))
+    decoder = object()
+    assert with_enrolled_voice(decoder, db, "Ada") is decoder  # not enrolled: as it is
+    assert with_enrolled_voice(None, db, "Ada") is None  # no microphone, no recogniser
+    with VoiceTemplateStore.open(db) as store:
+        store.replace("Ada", [("left", mel_power(_takes("left")[0]))])
+    checked = with_enrolled_voice(decoder, db, "Ada")
+    assert isinstance(checked, EnrolledRecognizer) and checked.recognizer is decoder
+    assert len(checked.templates) == 1
