@@ -142,9 +142,7 @@ def dtw_distance(template: np.ndarray, utterance: np.ndarray) -> float:
         return math.inf
     t = template.astype(np.float64)
     u = utterance.astype(np.float64)
-    cost = np.sqrt(
-        np.maximum((t**2).sum(1)[:, None] + (u**2).sum(1)[None, :] - 2.0 * t @ u.T, 0.0)
-    )
+    cost = np.sqrt(np.maximum((t**2).sum(1)[:, None] + (u**2).sum(1)[None, :] - 2.0 * t @ u.T, 0.0))
     row = cost[0].copy()
     for i in range(1, n):
         prev = row
