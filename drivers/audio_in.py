@@ -206,7 +206,8 @@ class RateWatch:
     """Whether frames arrive at the rate a stream was opened with, per second of wall clock.
 
     A device whose rate changes under an open stream does not always fail: its frames just come
-    faster or slower. Blocks are timed as they arrive (the capture callback); over ``window_s``
+    faster or slower. Blocks are timed by their capture time (PortAudio's ADC time, else their
+    arrival in the callback); over ``window_s``
     the frames per second must stay within ``tolerance`` of the opened rate (44.1 against
     48 kHz is 8%), and a mismatch counts only once it has lasted ``persist_s``: a callback held
     up by a busy machine arrives late and its successors early, which evens out at once, while
@@ -319,12 +320,20 @@ class SounddeviceSource(AudioSource):
                 self._queue.get_nowait()
         watch = self._watch
 
-        def callback(indata: np.ndarray, frames: int, _time: object, status: object) -> None:
+        clock: list[bool] = []  # [True] once the stream gives capture times, [False] if not
+
+        def callback(indata: np.ndarray, frames: int, times: object, status: object) -> None:
             if status:
                 self.overflows += 1
             if self._measured_hz is not None:
                 return  # garbage until the stream is reopened
-            measured = watch.push(frames, time.monotonic())
+            # PortAudio's capture time of the block, where the host gives one: a callback
+            # held up (the machine busy, the interpreter lock taken) then does not look like
+            # a slower device; else the time the block arrived
+            captured = float(getattr(times, "inputBufferAdcTime", 0.0) or 0.0)
+            if not clock:
+                clock.append(captured > 0)
+            measured = watch.push(frames, captured if clock[0] else time.monotonic())
             if measured is not None:
                 self._measured_hz = measured
                 return

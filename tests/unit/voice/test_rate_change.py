@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import threading
 import time
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -63,7 +64,8 @@ class _Stream:
 
     def _run(self) -> None:
         # like a sound card, on the hardware's clock: block k is due when its frames are in,
-        # however late the callback ran before (a busy machine delays it, it never drifts)
+        # however late the callback ran before (a busy machine, or a decode holding the
+        # interpreter lock, delays it; the hardware never drifts)
         card = self.card
         position_s = card.now_s()
         while not self._stop.is_set():
@@ -79,7 +81,9 @@ class _Stream:
                 return
             chunk = audio[i : i + self.block]
             chunk = np.pad(chunk, (0, self.block - len(chunk)))
-            self.callback(chunk.reshape(-1, 1), self.block, None, None)
+            # the capture time as PortAudio gives it: the hardware's, not the callback's
+            times = SimpleNamespace(inputBufferAdcTime=1.0 + position_s)
+            self.callback(chunk.reshape(-1, 1), self.block, times, None)
 
     def stop(self) -> None:
         self._stop.set()
