@@ -86,10 +86,13 @@ class _Stream:
             self.callback(chunk.reshape(-1, 1), self.block, times, None)
 
     def stop(self) -> None:
+        # as PortAudio's: once stop() returns, no callback of this stream runs any more
         self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(5)
 
     def close(self) -> None:
-        self._stop.set()
+        self.stop()
 
 
 def test_rate_watch_accepts_the_opened_rate_and_measures_a_changed_one() -> None:
