@@ -171,3 +171,15 @@ def test_the_app_uses_a_readers_voice_only_once_enrolled(tmp_path) -> None:  # t
     checked = with_enrolled_voice(decoder, db, "Ada")
     assert isinstance(checked, EnrolledRecognizer) and checked.recognizer is decoder
     assert len(checked.templates) == 1
+
+
+def test_batched_dtw_gives_each_templates_own_distance() -> None:
+    from app.voice.templates import _log_cepstra, dtw_distances
+
+    templates = [_log_cepstra(mel_power(a)) for w in WORDS for a in _takes(w)[:2]]
+    templates.append(np.zeros((0, 12)))  # an empty one stays inf
+    heard = _log_cepstra(mel_power(_takes("right")[3], trim=False))
+    together = dtw_distances(templates, heard)
+    alone = [dtw_distance(t, heard) for t in templates]
+    assert np.allclose(together[:-1], alone[:-1], rtol=0, atol=1e-9)
+    assert together[-1] == math.inf
