@@ -368,6 +368,8 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
     assert isinstance(driver, GloveClient)
     try:
         driver.add_listener(events.append)
+        if args.trace and driver.simulated:
+            driver.keep_record(t_open)  # the whole run's trace, however long it reads
         settings = driver.settings  # what the service allows this user
         intensity_ma = driver.target_ma
         t_start = driver.clock.now()

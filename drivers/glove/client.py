@@ -406,6 +406,11 @@ class GloveClient:
         """Make the simulated board fail at ``at_s`` (monotonic clock; simulator only)."""
         self.request("inject", kind=kind, at_s=at_s, electrode=electrode, duration_s=duration_s)
 
+    def keep_record(self, from_s: float) -> None:
+        """Have the simulated board keep what flows from ``from_s`` (monotonic clock) on while
+        this client holds the glove, for a trace of all of it later (else it keeps a minute)."""
+        self.request("keep_record", from_s=from_s)
+
     def trace(
         self,
         t0_s: float,

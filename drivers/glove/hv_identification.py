@@ -14,8 +14,6 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import numpy as np
-
 from drivers.glove import registers as R
 from drivers.glove.clock import Clock, RealClock
 from drivers.glove.errors import CalibrationError
@@ -99,16 +97,24 @@ def fit_line(
     input_v: Sequence[float], output_v: Sequence[float]
 ) -> tuple[float, float, float, float]:
     """Least-squares line: (gain, offset, R squared, worst absolute residual)."""
-    x = np.asarray(input_v, dtype=float)
-    y = np.asarray(output_v, dtype=float)
-    if len(x) < 3 or np.ptp(x) == 0:
+    # In plain Python: the glove service fits this on every glove it opens, and NumPy alone
+    # would add over 100 MB to its locked memory (mlockall).
+    x = [float(v) for v in input_v]
+    y = [float(v) for v in output_v]
+    if len(x) != len(y):
+        raise CalibrationError("an HV identification needs one output per input")
+    if len(x) < 3 or max(x) == min(x):
         raise CalibrationError("an HV identification needs at least 3 distinct points")
-    a = np.vstack([x, np.ones_like(x)]).T
-    (gain, offset), *_ = np.linalg.lstsq(a, y, rcond=None)
-    residual = y - (gain * x + offset)
-    ss_tot = float(np.sum((y - y.mean()) ** 2))
-    r2 = 1.0 - float(np.sum(residual**2)) / ss_tot if ss_tot > 0 else 0.0
-    return float(gain), float(offset), r2, float(np.max(np.abs(residual)))
+    mean_x = math.fsum(x) / len(x)
+    mean_y = math.fsum(y) / len(y)
+    sxx = math.fsum((a - mean_x) ** 2 for a in x)
+    sxy = math.fsum((a - mean_x) * (b - mean_y) for a, b in zip(x, y, strict=True))
+    gain = sxy / sxx
+    offset = mean_y - gain * mean_x
+    residual = [b - (gain * a + offset) for a, b in zip(x, y, strict=True)]
+    ss_tot = math.fsum((b - mean_y) ** 2 for b in y)
+    r2 = 1.0 - math.fsum(r * r for r in residual) / ss_tot if ss_tot > 0 else 0.0
+    return gain, offset, r2, max(abs(r) for r in residual)
 
 
 ZERO_WINDOW_V = 12.0  # the points within this of 0 V locate the zero code

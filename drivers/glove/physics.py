@@ -2,21 +2,27 @@
 
 A pulse is computed once per distinct (command, load, clamp, phase width) at 0.5 us resolution
 and cached; the simulator places these waveforms on its pulse schedule, so a trace of any window
-is rendered on demand instead of storing every sample.
+is rendered on demand instead of storing every sample. What the board's firmware senses of a
+pulse (``PulseSense``) needs no samples and no NumPy: the glove service's simulator runs on it
+alone, and NumPy (over 100 MB of the service's locked memory) is loaded only for a trace.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import lru_cache
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from drivers.glove.registers import input_v_for_dac_code
 from drivers.glove.settings import INTERPHASE_GAP_US, OPAMP_LIMIT_MA, PULSE_TAIL_US, RAIL_V
 
+if TYPE_CHECKING:
+    import numpy as np
+
 STEP_US = 0.5
+MIN_RATE_HZ = 100_000  # the slowest a trace may sample (drivers.glove.trace)
 OPEN_RESISTANCE_OHM = 1e9
 OPEN_CAPACITANCE_F = 20e-12
 SHORT_RESISTANCE_OHM = 150.0
@@ -61,17 +67,27 @@ class PulseWave:
         return len(self.voltage_v) * STEP_US
 
 
-def pulse_wave(
+@dataclass(frozen=True)
+class PulseSense:
+    """What the board's firmware sees of one pulse: the sensed voltage and current at the end
+    of the first phase's plateau, and the peak current."""
+
+    sense_v: float
+    sense_a: float
+    peak_a: float
+
+
+def _key(
     v_pos: float,
     v_neg: float,
     load: ElectrodeLoad,
     limit_a: float,
     phase_width_us: int,
-    slew_v_per_us: float = 8.0,
-    rail_v: float = RAIL_V,
-) -> PulseWave:
-    """The waveform of one pulse (cached on rounded arguments)."""
-    return _pulse_wave(
+    slew_v_per_us: float,
+    rail_v: float,
+) -> tuple[float, float, float, float, float, int, float, float]:
+    """The rounded arguments a pulse is cached on."""
+    return (
         round(v_pos, 2),
         round(v_neg, 2),
         _round_sig(load.resistance_ohm, 3),
@@ -83,14 +99,39 @@ def pulse_wave(
     )
 
 
+def pulse_wave(
+    v_pos: float,
+    v_neg: float,
+    load: ElectrodeLoad,
+    limit_a: float,
+    phase_width_us: int,
+    slew_v_per_us: float = 8.0,
+    rail_v: float = RAIL_V,
+) -> PulseWave:
+    """The waveform of one pulse (cached on rounded arguments)."""
+    return _pulse_wave(*_key(v_pos, v_neg, load, limit_a, phase_width_us, slew_v_per_us, rail_v))
+
+
+def pulse_sense(
+    v_pos: float,
+    v_neg: float,
+    load: ElectrodeLoad,
+    limit_a: float,
+    phase_width_us: int,
+    slew_v_per_us: float = 8.0,
+    rail_v: float = RAIL_V,
+) -> PulseSense:
+    """What the firmware senses of one pulse: the same samples as ``pulse_wave``, not kept."""
+    return _pulse_sense(*_key(v_pos, v_neg, load, limit_a, phase_width_us, slew_v_per_us, rail_v))
+
+
 def _round_sig(x: float, digits: int) -> float:
     if x == 0:
         return 0.0
     return round(x, digits - 1 - math.floor(math.log10(abs(x))))
 
 
-@lru_cache(maxsize=4096)
-def _pulse_wave(
+def _samples(
     v_pos: float,
     v_neg: float,
     r_ohm: float,
@@ -99,7 +140,8 @@ def _pulse_wave(
     pw_us: int,
     slew_v_per_us: float,
     rail_v: float,
-) -> PulseWave:
+) -> Iterator[tuple[float, float]]:
+    """(voltage, current) every STEP_US from the pulse's start."""
     dt_s = STEP_US * 1e-6
     n1 = int(pw_us / STEP_US)
     n_gap = int(INTERPHASE_GAP_US / STEP_US)
@@ -108,8 +150,6 @@ def _pulse_wave(
     max_dv = slew_v_per_us * STEP_US
     g = 1.0 / r_ohm
     c_dt = c_f / dt_s
-    volts = np.empty(n)
-    amps = np.empty(n)
     v = 0.0
     for k in range(n):
         if k < n1:
@@ -133,15 +173,63 @@ def _pulse_wave(
             dv = v_new - v
             i = v_new * g + c_dt * dv
         v = v_new
-        volts[k] = v
-        amps[k] = i
-    sense_k = max(0, n1 - 1)
+        yield v, i
+
+
+def _sense_index(pw_us: int) -> int:
+    return max(0, int(pw_us / STEP_US) - 1)
+
+
+# The loads drift with sweat and the intensity ramps, so new pulse shapes keep coming (133 in
+# the demo's first minute): a cached sense is three floats, where a cached waveform is about
+# 9 KB at a 100 us phase (4096 of them grew the glove service by about 1 MB a minute). The
+# waveforms are only computed for a trace.
+@lru_cache(maxsize=4096)
+def _pulse_sense(
+    v_pos: float,
+    v_neg: float,
+    r_ohm: float,
+    c_f: float,
+    limit_a: float,
+    pw_us: int,
+    slew_v_per_us: float,
+    rail_v: float,
+) -> PulseSense:
+    sense_k = _sense_index(pw_us)
+    sense_v = sense_a = peak_a = 0.0
+    for k, (v, i) in enumerate(
+        _samples(v_pos, v_neg, r_ohm, c_f, limit_a, pw_us, slew_v_per_us, rail_v)
+    ):
+        if k == sense_k:
+            sense_v, sense_a = v, i
+        peak_a = max(peak_a, abs(i))
+    return PulseSense(sense_v, sense_a, peak_a)
+
+
+@lru_cache(maxsize=4096)
+def _pulse_wave(
+    v_pos: float,
+    v_neg: float,
+    r_ohm: float,
+    c_f: float,
+    limit_a: float,
+    pw_us: int,
+    slew_v_per_us: float,
+    rail_v: float,
+) -> PulseWave:
+    import numpy as np
+
+    args = (v_pos, v_neg, r_ohm, c_f, limit_a, pw_us, slew_v_per_us, rail_v)
+    pairs = list(_samples(*args))
+    volts = np.array([v for v, _i in pairs], dtype=float)
+    amps = np.array([i for _v, i in pairs], dtype=float)
     volts.flags.writeable = False
     amps.flags.writeable = False
+    sense = _pulse_sense(*args)
     return PulseWave(
         voltage_v=volts,
         current_a=amps,
-        sense_v=float(volts[sense_k]),
-        sense_a=float(amps[sense_k]),
-        peak_a=float(np.max(np.abs(amps))) if n else 0.0,
+        sense_v=sense.sense_v,
+        sense_a=sense.sense_a,
+        peak_a=sense.peak_a,
     )

@@ -37,16 +37,19 @@ from drivers.glove.driver import GloveDriver
 from drivers.glove.errors import GloveError, GloveNotFound, StimulationStopped
 from drivers.glove.events import UsageLimitReached, UsageWarning
 from drivers.glove.hv_identification import HvCalibration
+from drivers.glove.physics import MIN_RATE_HZ
 from drivers.glove.settings import SettingsError, StimulationSettings
 from drivers.glove.sim_board import RemoteBus, board_summary, pulse_starts, trace_summary
 from drivers.glove.simulator import GloveSimulator
-from drivers.glove.trace import MIN_RATE_HZ
 from drivers.glove.usage import UsageWatch
 from drivers.glove.user_limits import LimitStore, UnknownUser, UserLimits, clamp_settings
 
 log = logging.getLogger(__name__)
 
 DEFAULT_IDLE_EXIT_S = 10.0
+# The in-service board simulator keeps the last minute of what flowed, and all of it from when
+# a client asked (``keep_record``): reading for hours must not grow the service's memory.
+SIM_RECORD_S = 60.0
 # The watchdog written every 5 ms (20 per board watchdog window); the full service every 20 ms.
 SERVICE_HEARTBEAT_S = 0.005
 
@@ -67,6 +70,7 @@ class _Client:
         self.user: str | None = None
         self.calibration = False
         self.requested = StimulationSettings()
+        self.record_hold: int | None = None  # the simulator keeps its record from then on
 
     def send(self, message: dict[str, Any]) -> None:
         data = P.encode(message)
@@ -293,6 +297,9 @@ class GloveService:
             self._idle_since = time.monotonic()
             self.released_at_s.append(self._idle_since)
             usage, self._usage = self._usage, None
+            hold, client.record_hold = client.record_hold, None
+        if hold is not None and self.simulator is not None:
+            self.simulator.release_record(hold)
         if usage is not None:
             usage.halt()
         driver = self._driver
@@ -488,6 +495,13 @@ class GloveService:
     def _measure(self, _c: _Client, _a: dict[str, Any]) -> list[float | None]:
         return self.driver.measure_impedances()
 
+    def _keep_record(self, client: _Client, args: dict[str, Any]) -> None:
+        """Keep what flows from ``from_s`` on until this client lets the glove go (the
+        in-service simulator only: the sim_board process keeps all of it)."""
+        if self.simulator is None or client.record_hold is not None:
+            return
+        client.record_hold = self.simulator.hold_record(float(args["from_s"]))
+
     def _inject(self, _c: _Client, args: dict[str, Any]) -> None:
         duration = args.get("duration_s")
         call = (
@@ -571,6 +585,7 @@ _OPS: dict[str, Callable[[GloveService, _Client, dict[str, Any]], Any]] = {
     "rearm": GloveService._rearm,
     "measure_impedances": GloveService._measure,
     "inject": GloveService._inject,
+    "keep_record": GloveService._keep_record,
     "trace": GloveService._trace,
     "board": GloveService._board,
     "pulses": GloveService._pulses,
@@ -607,7 +622,9 @@ def open_service(
     """Open the bus (N, else the simulator, in here or the ``sim_board`` process) and check the
     glove answers; the driver is opened for each client that takes the glove."""
     info = {"memory_locked": realtime.lock_memory() if use_realtime else False}
-    sim = (simulator or GloveSimulator()) if bus_number is None and not sim_board else None
+    if simulator is None and bus_number is None and not sim_board:
+        simulator = GloveSimulator(record_s=SIM_RECORD_S)
+    sim = simulator if bus_number is None and not sim_board else None
     bus: I2CBus
     if sim_board:
         bus = RemoteBus(sim_board)

@@ -24,8 +24,8 @@ from typing import Any
 
 from drivers.glove import protocol as P
 from drivers.glove.errors import GloveError
+from drivers.glove.physics import MIN_RATE_HZ
 from drivers.glove.simulator import GloveSimulator
-from drivers.glove.trace import MIN_RATE_HZ, render_trace, write_trace_csv
 
 BUS_METHODS = frozenset(
     {
@@ -47,6 +47,9 @@ def trace_summary(
     origin_s: float | None = None,
 ) -> dict[str, Any]:
     """The simulator's own record of a window: peaks per electrode (and the CSV at ``path``)."""
+    # Rendering a trace needs NumPy: imported only when a client asks for one.
+    from drivers.glove.trace import render_trace, write_trace_csv
+
     by_electrode = [0.0] * sim.electrodes
     max_v = 0.0
     t = t0_s

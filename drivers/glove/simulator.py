@@ -25,9 +25,12 @@ from drivers.glove.physics import (
     SHORT_RESISTANCE_OHM,
     ElectrodeLoad,
     HvConverterModel,
+    PulseSense,
     PulseWave,
+    pulse_sense,
     pulse_wave,
 )
+from drivers.glove.ring import IntRing
 from drivers.glove.schedule import Segment, ceil_tick, stretched_periods
 from drivers.glove.settings import INTERPHASE_GAP_US, OPAMP_LIMIT_MA, PULSE_TAIL_US
 
@@ -77,6 +80,7 @@ class GloveSimulator:
         seed: int = 1,
         firmware_latency_us: int = 20,
         firmware_minor: int = 3,
+        record_s: float | None = None,
     ) -> None:
         if electrodes not in (6, 8):
             raise ValueError("a glove has 6 or 8 electrodes")
@@ -110,8 +114,9 @@ class GloveSimulator:
         # the longest time between heartbeats while armed: the margin left to the 100 ms
         # watchdog, as the board sees it (benchmarks report it)
         self.max_heartbeat_gap_us = 0
-        # every such gap (the latest million: 5.5 hours of heartbeats), and the watchdog's trips
-        self.heartbeat_gaps_us: collections.deque[int] = collections.deque(maxlen=1_000_000)
+        # every such gap (the latest million: 1.4 hours of 5 ms heartbeats), and the watchdog's
+        # trips
+        self.heartbeat_gaps_us = IntRing(1_000_000)
         self.watchdog_trips = 0
         self.long_gaps: collections.deque[tuple[float, int]] = collections.deque(maxlen=1000)
         self.phase_width_us = 100
@@ -130,6 +135,15 @@ class GloveSimulator:
         self._count = [0] * R.MAX_ELECTRODES
         self.segments: list[Segment] = []
         self._live = 0  # index of the first segment that may still have unprocessed pulses
+        # How much of the schedule (what flowed) is kept. None: all of it (tests and the
+        # sim_board process, whose clients ask for any window). Else the last ``record_s``
+        # seconds and whatever a client holds (``hold_record``): the glove service reads for
+        # hours, and its record must not grow with the time it runs.
+        self.record_s = record_s
+        self.record_from_us = -math.inf  # the record is complete from here on (nothing forgotten)
+        self._holds: dict[int, tuple[int, float]] = {}  # token -> (from_us, until_us)
+        self._next_hold = 0
+        self._appended = 0
         self._injections: list[_Injection] = []
         self._crc_pending: list[_Injection] = []
 
@@ -473,6 +487,43 @@ class GloveSimulator:
         self.faults |= flag
         self._disarm(t_us)
 
+    # ----------------------------------------------------------------- the record's extent
+    def hold_record(self, from_s: float) -> int:
+        """Keep everything that flowed from ``from_s`` on until ``release_record``."""
+        with self._lock:
+            self._next_hold += 1
+            self._holds[self._next_hold] = (math.floor(from_s * 1e6), math.inf)
+            return self._next_hold
+
+    def release_record(self, token: int) -> None:
+        """Let a hold go; what it kept stays askable for ``record_s`` more seconds."""
+        with self._lock:
+            held = self._holds.get(token)
+            if held is not None and self.record_s is not None:
+                self._holds[token] = (held[0], self._now_us() + self.record_s * 1e6)
+
+    def _forget(self, now_us: int) -> None:
+        """Drop the segments wholly before the kept window (only ones already sensed)."""
+        if self.record_s is None:
+            return
+        horizon = now_us - round(self.record_s * 1e6)
+        for token, (from_us, until_us) in list(self._holds.items()):
+            if until_us <= now_us:
+                del self._holds[token]
+            else:
+                horizon = min(horizon, from_us)
+        n, complete_from = 0, self.record_from_us
+        while n < self._live:
+            seg = self.segments[n]
+            if seg.end_us + seg.pulse_us > horizon:
+                break
+            complete_from = max(complete_from, seg.end_us + seg.pulse_us)
+            n += 1
+        if n:
+            del self.segments[:n]
+            self._live -= n
+            self.record_from_us = complete_from
+
     def _close_segment(self, t_us: int) -> None:
         if self.segments and self.segments[-1].end_us == math.inf:
             self.segments[-1].end_us = t_us
@@ -500,6 +551,9 @@ class GloveSimulator:
                     busy_until = max(busy_until, seg.in_progress_end_us(now))
             anchor = ceil_tick(max(now + self.latency_us, busy_until))
         out = self.converter.output_v
+        self._appended += 1
+        if self._appended % 64 == 0:
+            self._forget(now)
         self.segments.append(
             Segment(
                 start_us=now,
@@ -533,6 +587,18 @@ class GloveSimulator:
             self.converter.rail_v,
         )
 
+    def sense_of(self, segment: Segment, start_us: int, electrode: int) -> PulseSense:
+        """What the firmware senses of a pulse (no waveform: nothing of NumPy)."""
+        return pulse_sense(
+            segment.v_pos[electrode],
+            segment.v_neg[electrode],
+            self.load_at(electrode, start_us),
+            segment.clamp_a(electrode),
+            segment.phase_width_us,
+            self.converter.slew_v_per_us,
+            self.converter.rail_v,
+        )
+
     def _advance(self, now: int) -> None:
         """Run the firmware up to ``now``: sense pulses, detect faults, expire the watchdog."""
         if self.armed:
@@ -554,7 +620,7 @@ class GloveSimulator:
             pw = seg.phase_width_us
             # Pulses whose sense instant (end of phase 1) falls in (lo, until].
             for start, e in seg.pulses(lo - pw + 1, until_us - pw + 1):
-                wave = self.wave_of(seg, start, e)
+                wave = self.sense_of(seg, start, e)
                 self._sense_v[e] = wave.sense_v
                 self._sense_a[e] = wave.sense_a
                 self._peak_a[e] = max(self._peak_a[e], wave.peak_a)
@@ -579,7 +645,7 @@ class GloveSimulator:
         self._processed_us = until_us
 
     @staticmethod
-    def _pulse_fault(seg: Segment, electrode: int, wave: PulseWave) -> R.FaultFlag:
+    def _pulse_fault(seg: Segment, electrode: int, wave: PulseSense) -> R.FaultFlag:
         v_cmd = seg.v_pos[electrode]
         if abs(v_cmd) >= 299.0 or abs(seg.v_neg[electrode]) >= 299.0:
             return R.FaultFlag.OVERVOLTAGE
@@ -606,6 +672,12 @@ class GloveSimulator:
             self._advance(now)
             lo = math.floor(t0_s * 1e6 + 1e-3)  # within a nanosecond of a tick is on it
             hi = min(math.ceil(t1_s * 1e6 - 1e-3), now)
+            if lo < self.record_from_us and hi > lo:
+                # never a trace with a hole in it: a safety check on it would pass wrongly
+                raise ValueError(
+                    f"the simulated board keeps what flowed from {self.record_from_us / 1e6:.3f} s"
+                    f" on; the window asked begins at {t0_s:.3f} s (hold the record first)"
+                )
             out: list[PulseRecord] = []
             for seg in self.segments:
                 if seg.start_us >= hi or seg.end_us + seg.pulse_us <= lo:

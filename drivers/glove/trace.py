@@ -15,10 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from drivers.glove.physics import STEP_US
+from drivers.glove.physics import MIN_RATE_HZ, STEP_US
 from drivers.glove.simulator import GloveSimulator
 
-MIN_RATE_HZ = 100_000
 CSV_COLUMNS = ("t_s", "electrode", "voltage_v", "current_ma")
 
 
