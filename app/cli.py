@@ -23,7 +23,8 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(ExitCode.USAGE)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line; with ``command``, only that subcommand (a faster start)."""
     parser = _Parser(
         prog="fingereye",
         description="Finger-Eye: printed words under your fingertip as braille and speech.",
@@ -34,8 +35,21 @@ def build_parser() -> argparse.ArgumentParser:
     sub: argparse._SubParsersAction[argparse.ArgumentParser] = parser.add_subparsers(
         dest="command", metavar="COMMAND", parser_class=_Parser
     )
-    register_all(sub)
+    register_all(sub, command)
     return parser
+
+
+def command_in(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` (None for top-level help or version, or none)."""
+    args = iter(argv)
+    for arg in args:
+        if arg in ("-h", "--help", "--version"):
+            return None
+        if arg == "--home":
+            next(args, None)
+        elif not arg.startswith("-"):
+            return arg
+    return None
 
 
 MESSAGE_CHARS = 300
@@ -72,7 +86,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     _tolerant_streams()
     # Tesseract spawns one thread per core by default, which is 3-4x slower on a 2-core board.
     os.environ.setdefault("OMP_THREAD_LIMIT", "1")
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(command_in(argv))
     args = parser.parse_args(argv)
     if args.home:
         paths.set_home(args.home)

@@ -2,7 +2,9 @@
 
 Starts `fingereye demo` as a user would, in a pseudo-terminal, presses Play, lets it read for a
 while, then quits; samples the resident memory of the demo's whole process tree (the voice
-decoder runs in a child process) every 50 ms. Target: <= 250 MB, to fit a 512 MB Raspberry Pi.
+decoder, the page's OCR and the glove service run in processes of their own) every 50 ms.
+Target (issue 12): the whole tree's peak PSS <= 200 MB, to fit a 512 MB Raspberry Pi beside the
+system.
 
 This machine has no microphone, so the voice layer would stay off; the demo is given a
 "microphone" that plays real spoken commands from the shared recordings (right, three, back,
@@ -22,10 +24,11 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from benchmarks._data import DATA
 
-TARGET_MB = 250.0
+TARGET_MB = 200.0
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,6 +54,38 @@ def _microphone_wav(path: Path, seconds: float) -> int:
     return n
 
 
+_KINDS: dict[int, str] = {}
+
+
+def _kind(p: Any, pid: int, cmd: str) -> str:
+    """A short name for one process of the demo's tree (a child's libraries say what it is)."""
+    if p.pid == pid:
+        return "app"
+    if "drivers.glove.service" in cmd:
+        return "glove service"
+    if "resource_tracker" in cmd:
+        return "multiprocessing tracker"
+    if "forkserver" in cmd:
+        return "multiprocessing forkserver"
+    if " -m app " in f" {cmd} ":
+        return "starting child"
+    known = _KINDS.get(p.pid)
+    if known is not None:
+        return known
+    try:
+        maps = Path(f"/proc/{p.pid}/maps").read_text()
+    except OSError:
+        maps = ""
+    if "pocketsphinx" in maps:
+        kind = "voice decoder"
+    elif "tesseract" in maps or "onnxruntime" in maps:
+        kind = "page OCR"
+    else:
+        return "child (starting)"  # not yet known: asked again at the next sample
+    _KINDS[p.pid] = kind
+    return kind
+
+
 def _sample(pid: int) -> dict[str, tuple[float, float]]:
     """(RSS, PSS) in MB of each process of the demo's tree, by a short name.
 
@@ -65,17 +100,7 @@ def _sample(pid: int) -> dict[str, tuple[float, float]]:
         root = psutil.Process(pid)
         for p in [root, *root.children(recursive=True)]:
             with contextlib.suppress(psutil.NoSuchProcess, psutil.AccessDenied):
-                cmd = " ".join(p.cmdline())
-                if p.pid == pid:
-                    name = "app"
-                elif "spawn_main" in cmd:
-                    name = "spawned child (voice decoder, page OCR)"
-                elif "resource_tracker" in cmd:
-                    name = "multiprocessing tracker"
-                elif " -m app " in f" {cmd} ":
-                    name = "starting child"
-                else:
-                    name = p.name()
+                name = _kind(p, pid, " ".join(p.cmdline()))
                 mem = p.memory_full_info()
                 rss, pss = out.get(name, (0.0, 0.0))
                 out[name] = (rss + mem.rss / 2**20, pss + getattr(mem, "pss", mem.rss) / 2**20)
@@ -123,6 +148,8 @@ def main(read_s: float = 20.0) -> dict[str, object]:
         peak_rss = peak_pss = 0.0
         samples, t0, pressed = 0, time.monotonic(), False
         peaks: dict[str, float] = {}
+        pss_peaks: dict[str, float] = {}
+        at_peak: dict[str, float] = {}
         try:
             while time.monotonic() - t0 < read_s + 5:
                 with contextlib.suppress(pexpect.TIMEOUT):
@@ -132,9 +159,14 @@ def main(read_s: float = 20.0) -> dict[str, object]:
                     pressed = True
                 tree = _sample(child.pid)
                 peak_rss = max(peak_rss, sum(rss for rss, _ in tree.values()))
-                peak_pss = max(peak_pss, sum(pss for _, pss in tree.values()))
-                for name, (rss, _) in tree.items():
+                total_pss = sum(pss for _, pss in tree.values())
+                if total_pss > peak_pss:
+                    peak_pss = total_pss
+                    at_peak = {name: round(pss, 1) for name, (_, pss) in tree.items()}
+                    at_peak["t_s"] = round(time.monotonic() - t0, 2)
+                for name, (rss, pss) in tree.items():
                     peaks[name] = max(peaks.get(name, 0.0), rss)
+                    pss_peaks[name] = max(pss_peaks.get(name, 0.0), pss)
                 samples += 1
         finally:
             quit_app(child)
@@ -144,6 +176,9 @@ def main(read_s: float = 20.0) -> dict[str, object]:
         "peak_pss_mb": round(peak_pss, 1),
         "peak_rss_sum_mb": round(peak_rss, 1),
         "peak_rss_mb_by_process": {k: round(v, 1) for k, v in sorted(peaks.items())},
+        "peak_pss_mb_by_process": {k: round(v, 1) for k, v in sorted(pss_peaks.items())},
+        # each process's PSS at the moment the whole tree's was highest
+        "pss_mb_at_the_peak": at_peak,
         # the same run's glove margin: the board's 100 ms watchdog against the longest time
         # between the driver's heartbeats while armed, with TUI, speech and voice all running
         "longest_heartbeat_gap_ms": gap_ms,
@@ -152,7 +187,7 @@ def main(read_s: float = 20.0) -> dict[str, object]:
         "speech_log_lines": len(said.splitlines()),
         "speech_log_tail": said.splitlines()[-12:],
         "target_mb": TARGET_MB,
-        "meets_target": peak_rss <= TARGET_MB,
+        "meets_target": peak_pss <= TARGET_MB,
         "read_s": read_s,
         "samples": samples,
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),

@@ -10,10 +10,12 @@ the per-frame path; only unsure words are re-read from a close view (see :mod:`v
 from __future__ import annotations
 
 import bisect
+import contextlib
 import logging
 import multiprocessing
 import os
 from dataclasses import dataclass, field
+from typing import Any
 
 import cv2
 import numpy as np
@@ -348,29 +350,65 @@ last_child_peak_rss_kb = 0
 def _build_once(
     path: str, engine_name: str | None, timeout_s: float, lang: str = "eng"
 ) -> PageModel:
+    """Read the page in a plain child process (no multiprocessing: no resource tracker process
+    beside the app, and nothing of the app's memory copied into the child)."""
     global last_child_peak_rss_kb
-    from concurrent.futures import ProcessPoolExecutor
-    from concurrent.futures import TimeoutError as FutureTimeout
-    from concurrent.futures.process import BrokenProcessPool
+    import pickle
+    import subprocess
+    import sys
+    from pathlib import Path
 
-    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+    root = Path(__file__).resolve().parents[1]  # the child imports vision as this one does
+    env = dict(os.environ)
+    env.setdefault("OMP_THREAD_LIMIT", "1")
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), env.get("PYTHONPATH")) if p)
+    child = subprocess.Popen(
+        [sys.executable, "-c", "from vision.page_model import _child_main; _child_main()"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        env=env,
+        close_fds=True,
+    )
     try:
-        future = pool.submit(_build_in_child, path, engine_name, lang)
-        try:
-            model, last_child_peak_rss_kb = future.result(timeout_s)
-            return model
-        except FutureTimeout as exc:
-            raise _ChildFailed(f"took longer than {timeout_s:.0f} s") from exc
-        except BrokenProcessPool as exc:
-            raise _ChildFailed("crashed") from exc
-        except (VisionError, OSError):
-            raise  # a bad page or file: the same for every engine
-        except Exception as exc:  # the engine's own failure
-            raise _ChildFailed(f"failed ({exc})") from exc
-    finally:
-        for proc in list(getattr(pool, "_processes", {}).values()):
-            proc.kill()  # a child past its time limit is stopped, not waited for
-        pool.shutdown(wait=True, cancel_futures=True)
+        out, _ = child.communicate(pickle.dumps((path, engine_name, lang)), timeout=timeout_s)
+    except subprocess.TimeoutExpired as exc:
+        child.kill()  # a child past its time limit is stopped, not waited for
+        child.wait()
+        raise _ChildFailed(f"took longer than {timeout_s:.0f} s") from exc
+    status: str = "crashed"
+    value: Any = None
+    if child.returncode == 0 and out:
+        with contextlib.suppress(pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+            status, value = pickle.loads(out)
+    if status == "ok":
+        model, last_child_peak_rss_kb = value
+        return model  # type: ignore[no-any-return]
+    if status != "error":
+        raise _ChildFailed("crashed")
+    if isinstance(value, (VisionError, OSError)):
+        raise value  # a bad page or file: the same for every engine
+    raise _ChildFailed(f"failed ({value})") from value  # the engine's own failure
+
+
+def _child_main() -> None:
+    """The page-reading child: (path, engine, lang) pickled on stdin; ("ok", (model, peak RSS
+    kB)) or ("error", exception) pickled on stdout."""
+    import pickle
+    import sys
+
+    result_fd = os.dup(1)
+    os.dup2(2, 1)  # whatever an OCR library prints goes to stderr, never into the result
+    path, engine_name, lang = pickle.load(sys.stdin.buffer)
+    try:
+        result: tuple[str, object] = ("ok", _build_in_child(path, engine_name, lang))
+    except Exception as exc:  # handed to the parent, which decides what it means
+        result = ("error", exc)
+    try:
+        data = pickle.dumps(result)
+    except Exception as exc:  # an exception that cannot be pickled: its message still can
+        data = pickle.dumps(("error", RuntimeError(f"{type(result[1]).__name__}: {exc}")))
+    with os.fdopen(result_fd, "wb") as out:
+        out.write(data)
 
 
 def fallback_engine(engine_name: str | None) -> str:

@@ -23,7 +23,24 @@ def register_modules_of(
             register(subparsers)
 
 
-def register_all(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register_all(
+    subparsers: argparse._SubParsersAction[argparse.ArgumentParser], only: str | None = None
+) -> None:
+    """Register every command; with ``only`` (the command a user typed), just its module.
+
+    Importing every command's module costs about 0.5 s of CPU at start (OCR, the follower,
+    the PTZ pipeline, the trials); ``fingereye demo`` needs none of them before its first
+    prompt. A command whose module has another name falls back to all of them.
+    """
     import sys
 
-    register_modules_of(sys.modules[__name__], subparsers)
+    package = sys.modules[__name__]
+    names = {info.name for info in pkgutil.iter_modules(package.__path__)}
+    if only is not None and only.isidentifier() and only in names:
+        module = importlib.import_module(f"{__name__}.{only}")
+        register = getattr(module, "register", None)
+        if register is not None:
+            register(subparsers)
+            if only in subparsers.choices:
+                return
+    register_modules_of(package, subparsers)

@@ -29,6 +29,7 @@ from drivers.glove.client import (
     ServiceUnavailable,
     UnknownUser,
     socket_path_for,
+    start_service,
 )
 from drivers.glove.errors import CalibrationError, GloveNotFound, StimulationStopped
 from drivers.glove.events import (
@@ -40,10 +41,10 @@ from drivers.glove.events import (
 )
 from drivers.glove.hv_identification import HvCalibration, identify_hv
 from drivers.glove.link import BoardLink
+from drivers.glove.physics import MIN_RATE_HZ
 from drivers.glove.selftest import selftest
 from drivers.glove.settings import OPAMP_LIMIT_MA, SettingsError, StimulationSettings
 from drivers.glove.simulator import GloveSimulator
-from drivers.glove.trace import MIN_RATE_HZ
 
 FAULTS = ("open", "short", "overcurrent", "i2c", "crc", "watchdog")
 DEFAULT_CEILING_MA = 6.0
@@ -252,6 +253,12 @@ def glove_service_address(bus_number: int | None) -> ServiceAddress:
         log_path=paths.log_dir() / "glove-service.log",
         idle_exit_s=float(idle) if idle else 10.0,
     )
+
+
+def start_glove_service(bus_number: int | None) -> None:
+    """Start this device's glove service in the background (a front end's first step: it
+    starts on the other core while the front end loads; ``open_glove`` then finds it)."""
+    start_service(glove_service_address(bus_number), bus_number)
 
 
 def open_glove(

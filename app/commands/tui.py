@@ -129,11 +129,16 @@ def language_option(args: argparse.Namespace) -> str | None:
 
 def run_interface(args: argparse.Namespace) -> ExitCode:
     """Start the TUI (or the plain mode) on the default seams; returns when the user quits."""
-    # Imported here so `fingereye --help` and the other commands do not pay for Textual.
-    from app.reading.assemble import default_seams
+    from app.commands.glove import start_glove_service
 
     if args.comfort_minutes is not None and args.comfort_minutes < 0:
         raise BadInput("--comfort-minutes must be 0 (never) or more")
+    # First: the glove service (its own process) starts on the other core while this one
+    # loads Textual and the engine, instead of after them (issue 12: start to first prompt).
+    start_glove_service(args.bus)
+    # Imported here so `fingereye --help` and the other commands do not pay for Textual.
+    from app.reading.assemble import default_seams
+
     seams = default_seams(
         sources=reading_sources(args, speech=not args.no_speech),
         grade=getattr(args, "grade", None),

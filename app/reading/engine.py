@@ -194,12 +194,10 @@ def _backend(
         backend = PresenterReadingBackend(loader, outputs.braille, outputs.speech, **common)
     else:
         frames = sources.frames
-        # The page is read in a child process (spawned in load(), a worker). multiprocessing's
-        # resource tracker starts with the first child and passes it our stderr, which a
-        # full-screen UI has replaced by then (its fileno() is -1): start it now, before that.
-        from multiprocessing import resource_tracker
-
-        resource_tracker.ensure_running()
+        # The page is read in a plain child process (spawned in load(), a worker): no
+        # multiprocessing, so no resource tracker beside the app (the close-view reader below
+        # is a multiprocessing pool: it starts the tracker here, before a full-screen UI has
+        # replaced our stderr).
 
         def open_followed_page() -> FollowPage:
             translator = BrailleTranslator(

@@ -141,6 +141,8 @@ class FingerEyeApp(App[int]):
         self._announced_widget: Widget | None = None
         self._quiet_profile_events = 0
         self._spoke_title = False
+        self._background_started = False
+        self._voice_started = False
         self._held_news: list[str] = []
         self._stop_reading = threading.Event()
         self.clinician_unlocked = False  # the PIN was given in this run (Lock ends it)
@@ -158,14 +160,29 @@ class FingerEyeApp(App[int]):
         self.theme = HIGH_CONTRAST.name
         self._reveal_cursor()
         self.push_screen(ReadingScreen())
+        # The page's reading (its OCR child) starts once the first prompt is said: on a 2-core
+        # board it would share the cores with this process's start and delay that prompt
+        # (issue 12). A second at most, if none is said.
+        self.set_timer(1.0, self._start_background)
+
+    def _start_background(self) -> None:
+        if self._background_started:
+            return
+        self._background_started = True
         self.load_page()
         self.present_words()
-        if self.voice is not None:
-            self.voice.start(self.notice)
 
     @work(thread=True, name="load-page", exit_on_error=False)
     def load_page(self) -> None:
-        self.backend.load()
+        try:
+            self.backend.load()
+        finally:
+            # The voice decoder's child (about 70 MB) starts once the page's OCR child (about
+            # 65 MB) is gone, so the two never take memory at once (issue 12: the whole demo
+            # in 200 MB); the keys work meanwhile.
+            if self.voice is not None and not self._voice_started:
+                self._voice_started = True
+                self.voice.start(self.notice)
 
     @work(thread=True, name="present-words", exit_on_error=False)
     def present_words(self) -> None:
@@ -258,6 +275,7 @@ class FingerEyeApp(App[int]):
 
     def _release_news(self) -> None:
         self._spoke_title = True
+        self._start_background()
         for phrase in self._held_news:
             self.announcer.say(phrase, kind=NOTICE)
         self._held_news.clear()

@@ -146,6 +146,9 @@ class VoiceControl:
 
     def _open(self) -> None:
         try:
+            start = getattr(self.recognizer, "start", None)
+            if start is not None and not self._closed:  # a decoder's child: it loads meanwhile
+                start()
             source = self.source or open_source()
             if isinstance(source, NullSource):
                 self.available = False

@@ -30,7 +30,7 @@ from typing import Any
 
 from drivers.bus import available_buses
 from drivers.cells import Cell, ElectrodeMap, check_cell, electrode_map_for
-from drivers.errors import DeviceNotFound
+from drivers.errors import DeviceNotFound, DriverError
 from drivers.glove import protocol as P
 from drivers.glove import registers as R
 from drivers.glove.clock import RealClock
@@ -466,6 +466,26 @@ def connect_glove(
         client.close()
         raise
     return client
+
+
+def start_service(address: ServiceAddress, bus_number: int | None = None) -> threading.Thread:
+    """Start the service in the background when none listens, and return at once.
+
+    A front end calls this first thing, so the service (a process of its own) starts on the
+    other core while the front end loads; ``connect_glove`` later waits for this one (the
+    starter's lock) rather than starting a second. What goes wrong here is only logged: the
+    same connect, made for real, raises it.
+    """
+
+    def start() -> None:
+        try:
+            _connect(address, bus_number).close()
+        except (DriverError, OSError) as exc:
+            log.info("the glove service was not started early: %s", exc)
+
+    thread = threading.Thread(target=start, name="glove-service-start", daemon=True)
+    thread.start()
+    return thread
 
 
 def observe_glove(address: ServiceAddress) -> GloveClient:
