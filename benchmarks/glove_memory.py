@@ -68,6 +68,7 @@ def main(read_s: float = 300.0, every_s: float = 5.0) -> dict[str, Any]:
     t0 = time.monotonic()
     samples: list[dict[str, float]] = []
     runs: list[dict[str, Any]] = []
+    run_ends: list[float] = []
     pid = None
     while (left := read_s - (time.monotonic() - t0)) > 5:
         demo = subprocess.Popen(
@@ -97,6 +98,7 @@ def main(read_s: float = 300.0, every_s: float = 5.0) -> dict[str, Any]:
         if demo.returncode:
             run["stderr_tail"] = err.strip().splitlines()[-2:]
         runs.append(run)
+        run_ends.append(round(time.monotonic() - t0, 1))
         # a run that stops early (a watchdog trip on an overloaded machine: exit 6) is noted
         # and the page read again; three failures in a row end the measurement
         if len(runs) >= 3 and all(r["exit_code"] for r in runs[-3:]):
@@ -113,6 +115,13 @@ def main(read_s: float = 300.0, every_s: float = 5.0) -> dict[str, Any]:
         "first": samples[0] if samples else None,
         "at_30s": next((s for s in samples if s["t_s"] >= 30), None),
         "last": samples[-1] if samples else None,
+        # (t_s, RSS MB, PSS MB) about every 30 s: where it grows (a new client, or reading)
+        "every_30s": [
+            (s["t_s"], s["rss"], s["pss"])
+            for i, s in enumerate(samples)
+            if i == 0 or int(s["t_s"] // 30) != int(samples[i - 1]["t_s"] // 30)
+        ],
+        "run_ends_s": run_ends,
         "peak_rss_mb": round(max((s["rss"] for s in samples), default=0.0), 1),
         "peak_pss_mb": round(max((s["pss"] for s in samples), default=0.0), 1),
         "rss_growth_mb_per_min_after_30s": None if slope is None else round(slope, 3),

@@ -363,7 +363,7 @@ def _build_once(
     env.setdefault("OMP_THREAD_LIMIT", "1")
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(root), env.get("PYTHONPATH")) if p)
     child = subprocess.Popen(
-        [sys.executable, "-c", "from vision.page_model import _child_main; _child_main()"],
+        [sys.executable, "-P", "-c", "from vision.page_model import _child_main; _child_main()"],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         env=env,

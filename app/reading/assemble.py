@@ -177,7 +177,7 @@ def _voice_parts(microphone_wav: Path | None) -> tuple[AudioSource, Recognizer |
         samples = read_recording(microphone_wav)
     except RecordingError as exc:
         raise BadInput(str(exc)) from None
-    return ArraySource(samples), ProcessRecognizer()
+    return ArraySource(samples), ProcessRecognizer(start_now=False)  # started with voice
 
 
 def _close_voice_parts(parts: tuple[AudioSource, Recognizer | None]) -> None:

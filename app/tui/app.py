@@ -176,6 +176,10 @@ class FingerEyeApp(App[int]):
     def load_page(self) -> None:
         try:
             self.backend.load()
+            # the page's words change the layout under the control the cursor is on (it was
+            # placed when the first prompt was said, before the page was read)
+            with contextlib.suppress(RuntimeError):  # the app already gone
+                self.call_from_thread(self.call_after_refresh, self.place_cursor)
         finally:
             # The voice decoder's child (about 70 MB) starts once the page's OCR child (about
             # 65 MB) is gone, so the two never take memory at once (issue 12: the whole demo

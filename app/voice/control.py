@@ -105,7 +105,7 @@ def prepare_voice(enabled: bool = True) -> tuple[AudioSource, Recognizer | None]
     source: AudioSource = open_source() if enabled else NullSource()
     if isinstance(source, NullSource):
         return source, None
-    return source, ProcessRecognizer()
+    return source, ProcessRecognizer(start_now=False)  # started when voice control is
 
 
 class VoiceControl:

@@ -64,13 +64,16 @@ def _child_main(fd: int) -> None:
 class ProcessRecognizer:
     """Satisfies the listener's use of :class:`CommandRecognizer` (``decode``) from a child."""
 
-    def __init__(self, start_timeout_s: float = START_TIMEOUT_S) -> None:
+    def __init__(self, start_timeout_s: float = START_TIMEOUT_S, start_now: bool = True) -> None:
+        """``start_now=False``: the child starts at ``start()`` (or the first decode)."""
         self._lock = threading.Lock()
         self._start_lock = threading.Lock()
         self._process: subprocess.Popen[bytes] | None = None
         self._conn: Connection | None = None
         self._ready = False
         self._start_timeout_s = start_timeout_s
+        if start_now:
+            self.start()
 
     def start(self) -> None:
         """Start the child (it loads its model meanwhile); the first decode starts it if this
@@ -88,7 +91,7 @@ class ProcessRecognizer:
             code = f"from app.voice.process import _child_main; _child_main({theirs.fileno()})"
             try:
                 self._process = subprocess.Popen(
-                    [sys.executable, "-c", code],
+                    [sys.executable, "-P", "-c", code],  # -P: not the cwd's packages
                     stdin=subprocess.DEVNULL,
                     pass_fds=(theirs.fileno(),),
                     env=env,
