@@ -32,6 +32,7 @@ from drivers.glove.client import (
     ServiceUnavailable,
     UnknownUser,
     socket_path_for,
+    start_service,
 )
 from drivers.glove.errors import CalibrationError, GloveNotFound, StimulationStopped
 from drivers.glove.events import (
@@ -43,10 +44,10 @@ from drivers.glove.events import (
 )
 from drivers.glove.hv_identification import HvCalibration, identify_hv
 from drivers.glove.link import BoardLink
+from drivers.glove.physics import MIN_RATE_HZ
 from drivers.glove.selftest import selftest
 from drivers.glove.settings import OPAMP_LIMIT_MA, SettingsError, StimulationSettings
 from drivers.glove.simulator import GloveSimulator
-from drivers.glove.trace import MIN_RATE_HZ
 
 FAULTS = ("open", "short", "overcurrent", "i2c", "crc", "watchdog")
 DEFAULT_CEILING_MA = 6.0
@@ -273,6 +274,12 @@ def glove_service_address(bus_number: int | None) -> ServiceAddress:
     )
 
 
+def start_glove_service(bus_number: int | None) -> None:
+    """Start this device's glove service in the background (a front end's first step: it
+    starts on the other core while the front end loads; ``open_glove`` then finds it)."""
+    start_service(glove_service_address(bus_number), bus_number)
+
+
 def open_glove(
     bus_number: int | None,
     profile: str | None = None,
@@ -387,6 +394,8 @@ def run_stimulate(args: argparse.Namespace) -> ExitCode:
     assert isinstance(driver, GloveClient)
     try:
         driver.add_listener(events.append)
+        if args.trace and driver.simulated:
+            driver.keep_record(t_open)  # the whole run's trace, however long it reads
         settings = driver.settings  # what the service allows this user
         intensity_ma = driver.target_ma
         t_start = driver.clock.now()

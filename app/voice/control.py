@@ -105,7 +105,7 @@ def prepare_voice(enabled: bool = True) -> tuple[AudioSource, Recognizer | None]
     source: AudioSource = open_source() if enabled else NullSource()
     if isinstance(source, NullSource):
         return source, None
-    return source, ProcessRecognizer()
+    return source, ProcessRecognizer(start_now=False)  # started when voice control is
 
 
 class VoiceControl:
@@ -146,6 +146,9 @@ class VoiceControl:
 
     def _open(self) -> None:
         try:
+            start = getattr(self.recognizer, "start", None)
+            if start is not None and not self._closed:  # a decoder's child: it loads meanwhile
+                start()
             source = self.source or open_source()
             if isinstance(source, NullSource):
                 self.available = False
