@@ -27,18 +27,34 @@ def smooth(gray: np.ndarray, ksize: int = 3) -> np.ndarray:
 
 
 def binarize(gray: np.ndarray, settings: PreprocessSettings | None = None) -> np.ndarray:
-    """Adaptive Gaussian threshold; ink is 255 on 0 (so connected components are the ink)."""
+    """Adaptive Gaussian threshold; ink is 255 on 0 (so connected components are the ink).
+
+    The same pixels as ``cv2.adaptiveThreshold(..., ADAPTIVE_THRESH_GAUSSIAN_C,
+    THRESH_BINARY_INV, ...)`` (a test compares them), built from its own steps in 8-bit images:
+    OpenCV's function holds about 8 bytes a pixel at once (94 MB on a 12 MP photo), these ops 3.
+    """
     s = settings or PreprocessSettings()
     block = int(min(gray.shape[:2]) * s.block_fraction) | 1
     block = max(block, 15)
-    return cv2.adaptiveThreshold(
-        smooth(gray, s.blur_ksize),
-        255,
-        cv2.ADAPTIVE_THRESH_GAUSSIAN_C,
-        cv2.THRESH_BINARY_INV,
-        block,
-        s.threshold_c,
+    src = smooth(gray, s.blur_ksize)
+    kernel = cv2.getGaussianKernel(block, 0)
+    # (GaussianBlur differs from adaptiveThreshold on ~0.03% of pixels; this filter matches it)
+    mean = cv2.sepFilter2D(
+        src, -1, kernel, kernel, borderType=cv2.BORDER_REPLICATE | cv2.BORDER_ISOLATED
     )
+    # ink where src - mean <= -delta, OpenCV rounding delta up for THRESH_BINARY_INV
+    delta = int(np.ceil(s.threshold_c))
+    if delta <= 0:
+        # a negative C (paper darker than its surroundings counts as ink): OpenCV's own path
+        return cv2.adaptiveThreshold(
+            src, 255, cv2.ADAPTIVE_THRESH_GAUSSIAN_C, cv2.THRESH_BINARY_INV, block, s.threshold_c
+        )
+    dark_enough = cv2.compare(mean, delta, cv2.CMP_GE)  # type: ignore[call-overload]
+    # below delta no pixel can be ink; the subtraction saturates at 0 there, masked out
+    cv2.subtract(mean, delta, dst=mean)  # type: ignore[call-overload]
+    ink = cv2.compare(src, mean, cv2.CMP_LE)
+    del src, mean
+    return cv2.bitwise_and(ink, dark_enough, dst=ink)
 
 
 def clean_binary(ink: np.ndarray, min_area: int = 4) -> np.ndarray:
@@ -55,7 +71,10 @@ def clean_binary(ink: np.ndarray, min_area: int = 4) -> np.ndarray:
     fill = areas / np.maximum(1, widths * heights)
     keep &= ~((fill > 0.9) & (heights > 40))
     keep[0] = False
-    return np.where(keep[labels], 255, 0).astype(np.uint8)
+    # one byte a pixel: indexing a uint8 table by the labels (np.where made an int64 copy,
+    # 8 bytes a pixel, 96 MB on a 12 MP photo)
+    table = np.where(keep, 255, 0).astype(np.uint8)
+    return table[labels]
 
 
 def estimate_text_height(ink: np.ndarray) -> float:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cv2
@@ -12,6 +13,7 @@ import numpy as np
 from vision.boxes import Box, Word, text_of
 from vision.errors import BadImage, MissingOcrEngine
 from vision.image_io import to_gray
+from vision.memory import trim_heap
 from vision.ocr.base import OcrEngine, PageSegMode
 from vision.preprocess import (
     PreprocessSettings,
@@ -27,6 +29,18 @@ log = logging.getLogger(__name__)
 # Tesseract reads best with letters about 20-40 px tall; smaller print is enlarged first.
 MIN_TEXT_HEIGHT_PX = 18.0
 MAX_UPSCALE = 3.0
+# ...but not past this size: enlarging a 12 MP photo of small print 3 times would make a
+# 108 MP page (each enlarged megapixel costs about 7 MB while it is thresholded and read).
+MAX_ENLARGED_PIXELS = 16_000_000
+
+
+def ocr_scale(text_height_px: float, pixels: int) -> float:
+    """How much to enlarge a page for Tesseract: small print up to 18 px, within the caps."""
+    if text_height_px >= MIN_TEXT_HEIGHT_PX:
+        return 1.0
+    scale = min(MAX_UPSCALE, MIN_TEXT_HEIGHT_PX / max(text_height_px, 1.0))
+    cap = (MAX_ENLARGED_PIXELS / max(pixels, 1)) ** 0.5
+    return max(1.0, min(scale, cap))
 
 
 @dataclass
@@ -56,26 +70,31 @@ def read_page(
     gray = to_gray(image)
     ink = clean_binary(binarize(gray, settings))
     text_h = estimate_text_height(ink)
-    scale = 1.0
-    if text_h < MIN_TEXT_HEIGHT_PX:
-        scale = min(MAX_UPSCALE, MIN_TEXT_HEIGHT_PX / max(text_h, 1.0))
-    if scale > 1.01:
-        big = cv2.resize(gray, None, fx=scale, fy=scale, interpolation=cv2.INTER_CUBIC)
-        ink_for_ocr = clean_binary(binarize(big, settings))
-    else:
-        ink_for_ocr = ink
     boxes = word_boxes(ink, text_h)
+    if not boxes:
+        # a blank page: nothing to enlarge or read (a 12 MP blank photo was enlarged to 39 MP)
+        timings["preprocess"] = (time.perf_counter() - t0) * 1000
+        return PageReading([], [], text_h, timings)
+    scale = ocr_scale(text_h, gray.shape[0] * gray.shape[1])
     lines = chain_lines(boxes, text_h)
     warped = page_is_warped(lines)
+    trim_heap()  # the threshold's and component maps' freed pages, before OCR's peak
     t1 = time.perf_counter()
     timings["preprocess"] = (t1 - t0) * 1000
-    if not boxes:
-        return PageReading([], [], text_h, timings)
+
+    def ink_for_ocr() -> np.ndarray:
+        # the page as Tesseract reads it, small print enlarged; only made where it is read
+        if scale <= 1.01:
+            return ink
+        big = cv2.resize(gray, None, fx=scale, fy=scale, interpolation=cv2.INTER_CUBIC)
+        return clean_binary(binarize(big, settings))
+
     tess, rapid = engines_of(engine)
     if rapid is not None:
         words, path = _read_with_rapid(
             image, gray, ink, ink_for_ocr, scale, lines, warped, text_h, tess, rapid
         )
+        trim_heap()
         timings["ocr"] = (time.perf_counter() - t1) * 1000
         return PageReading(words, boxes, text_h, timings, warped, path)
     assert tess is not None
@@ -84,7 +103,8 @@ def read_page(
         # A photographed page whose lines tilt or curl: straighten and read line by line.
         words = read_straightened_lines(gray, lines, engine, text_h)
     else:
-        result = engine.recognize(255 - ink_for_ocr, PageSegMode.AUTO)
+        result = engine.recognize(255 - ink_for_ocr(), PageSegMode.AUTO)
+        trim_heap()
         words = [w for w in result.words if _is_text(w)]
         if scale > 1.01:
             words = [Word(w.text, w.box.scaled(1 / scale), w.conf, w.line) for w in words]
@@ -155,7 +175,7 @@ def _read_with_rapid(
     image: np.ndarray,
     gray: np.ndarray,
     ink: np.ndarray,
-    ink_for_ocr: np.ndarray,
+    ink_for_ocr: Callable[[], np.ndarray],
     scale: float,
     lines: list[TextLine],
     warped: bool,
@@ -175,7 +195,7 @@ def _read_with_rapid(
     if scale > 1.01:
         # layout on the page as it is: measured better than on the enlarged page (docs/ocr.md)
         return read_with_rapid(image, rapid, tess, 255 - ink), "auto:rapidocr"
-    result = tess.recognize(255 - ink_for_ocr, PageSegMode.AUTO)
+    result = tess.recognize(255 - ink_for_ocr(), PageSegMode.AUTO)
     words = [w for w in result.words if _is_text(w)]
     words = reread_unsure_lines(gray, words, rapid)
     return gate_lines(reread_unsure_words(gray, words, tess)), "auto:tesseract"

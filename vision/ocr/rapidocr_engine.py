@@ -17,6 +17,7 @@ import numpy as np
 
 from vision.boxes import Box, Word
 from vision.errors import MissingOcrEngine
+from vision.memory import trim_heap
 from vision.ocr.base import OcrEngine, OcrResult, PageSegMode
 
 # The models shipped inside the rapidocr 3.10 wheel (its config.yaml defaults).
@@ -29,6 +30,11 @@ DET_LIMIT_SIDE_PX = 736
 MAX_SIDE_PX = 2000
 # A crop shorter than this is enlarged before recognition (the recogniser works at 48 px).
 REC_MIN_HEIGHT_PX = 32
+# Lines recognised one at a time, not rapidocr's 6: its recogniser scores every position of a
+# line against 18,710 characters, so a batch of 6 wide lines (all padded to the widest) makes a
+# 47 MB output and several such buffers at once. One line at a time measured 397 against 672 MB
+# peak on a 640-px page, less CPU (no padding), the same words (docs/ocr.md).
+REC_BATCH = 1
 
 
 def _models_dir() -> Path | None:
@@ -70,6 +76,7 @@ class RapidOcrEngine(OcrEngine):
             "Det.model_path": str(folder / DET_MODEL),
             "Det.limit_side_len": DET_LIMIT_SIDE_PX,
             "Rec.model_path": str(folder / REC_MODEL),
+            "Rec.rec_batch_num": REC_BATCH,
             "Cls.model_path": str(folder / CLS_MODEL),
             "EngineConfig.onnxruntime.intra_op_num_threads": threads,
             "EngineConfig.onnxruntime.inter_op_num_threads": 1,
@@ -104,14 +111,20 @@ class RapidOcrEngine(OcrEngine):
             out = self._ocr(
                 img, use_det=True, use_cls=self._use_cls, use_rec=True, return_word_box=True
             )
-        if out is None or not getattr(out, "txts", None):
+            txts = tuple(getattr(out, "txts", None) or ())
+            scores = tuple(getattr(out, "scores", None) or ())
+            found: Any = getattr(out, "boxes", None)
+            quads = list(found) if txts and found is not None else []
+            word_results = tuple(getattr(out, "word_results", None) or ())
+            # the output holds the page and every line's crop; the detector's and recogniser's
+            # freed buffers stay in the heap unless given back (100-250 MB, docs/ocr.md)
+            del out
+            trim_heap()
+        if not txts:
             return OcrResult([])
         words: list[Word] = []
-        word_results = getattr(out, "word_results", None) or ()
-        aligned = len(word_results) == len(out.txts)
-        for line_no, (text, score, quad) in enumerate(
-            zip(out.txts, out.scores, out.boxes, strict=True)
-        ):
+        aligned = len(word_results) == len(txts)
+        for line_no, (text, score, quad) in enumerate(zip(txts, scores, quads, strict=True)):
             line_box = _quad_box(quad)
             parts = word_results[line_no] if aligned else ()
             line_words = _words_from_parts(parts, line_no) if parts else []
