@@ -36,3 +36,34 @@ def test_uneven_light_still_binarizes_text_only() -> None:
 
 def test_blank_page_has_no_words() -> None:
     assert word_boxes(clean_binary(binarize(np.full((100, 100), 200, np.uint8)))) == []
+
+
+def test_binarize_marks_the_same_pixels_as_opencvs_adaptive_threshold() -> None:
+    # binarize builds the threshold from 8-bit steps (less memory); the ink must not change
+    from tests.conftest import SCANS
+    from vision.preprocess import PreprocessSettings, smooth
+
+    gray = cv2.imread(str(SCANS / "8087_054.3B.tif"), cv2.IMREAD_GRAYSCALE)[:1200, :1600]
+    for settings in (PreprocessSettings(), PreprocessSettings(block_fraction=0.1, threshold_c=3)):
+        block = max(int(min(gray.shape) * settings.block_fraction) | 1, 15)
+        expected = cv2.adaptiveThreshold(
+            smooth(gray, settings.blur_ksize),
+            255,
+            cv2.ADAPTIVE_THRESH_GAUSSIAN_C,
+            cv2.THRESH_BINARY_INV,
+            block,
+            settings.threshold_c,
+        )
+        got = binarize(gray, settings)
+        assert got.dtype == np.uint8
+        assert np.count_nonzero(expected) > 10_000  # the crop holds print
+        assert np.array_equal(got, expected)
+
+
+def test_clean_binary_keeps_letters_as_one_byte_ink() -> None:
+    ink = binarize(_page([("alpha", 20, 60)]))
+    ink[150:190, 10:590] = 255  # a wide bar: not a letter
+    cleaned = clean_binary(ink)
+    assert cleaned.dtype == np.uint8
+    assert set(np.unique(cleaned)) == {0, 255}
+    assert cleaned[150:190].sum() == 0 and cleaned[:100].sum() > 0
