@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import importlib.util
 import logging
+import math
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -106,32 +108,48 @@ class RapidOcrEngine(OcrEngine):
         img = _as_bgr(image)
         if psm in (PageSegMode.SINGLE_WORD, PageSegMode.SINGLE_LINE):
             return self._recognize_line(img)
+        lines: list[_Line] = []
         with self._lock:
-            # every option is passed each call: rapidocr keeps the last call's options
-            out = self._ocr(
-                img, use_det=True, use_cls=self._use_cls, use_rec=True, return_word_box=True
-            )
-            txts = tuple(getattr(out, "txts", None) or ())
-            scores = tuple(getattr(out, "scores", None) or ())
-            found: Any = getattr(out, "boxes", None)
-            quads = list(found) if txts and found is not None else []
-            word_results = tuple(getattr(out, "word_results", None) or ())
-            # the output holds the page and every line's crop; the detector's and recogniser's
-            # freed buffers stay in the heap unless given back (100-250 MB, docs/ocr.md)
-            del out
-            trim_heap()
-        if not txts:
-            return OcrResult([])
+            page, ratio = _within_bounds(img)
+            for y0, y1, core0, core1 in detection_strips(page.shape[0], page.shape[1]):
+                for line in self._read_region(page[y0:y1]):
+                    line = line.moved(y0, (1.0, 1.0))
+                    if core0 <= line.centre_y < core1:  # a line in two strips counts once
+                        lines.append(line.moved(0, ratio))
+                # the detector's and recogniser's freed buffers stay in the heap unless given
+                # back (100-250 MB after a page, docs/ocr.md)
+                trim_heap()
         words: list[Word] = []
-        aligned = len(word_results) == len(txts)
-        for line_no, (text, score, quad) in enumerate(zip(txts, scores, quads, strict=True)):
-            line_box = _quad_box(quad)
-            parts = word_results[line_no] if aligned else ()
-            line_words = _words_from_parts(parts, line_no) if parts else []
-            if not line_words or " ".join(w.text for w in line_words).split() != text.split():
-                line_words = split_line(text, line_box, float(score) * 100, line_no)
+        for line_no, line in enumerate(lines):
+            line_box = _quad_box(line.quad)
+            line_words = _words_from_parts(line.parts, line_no) if line.parts else []
+            if not line_words or " ".join(w.text for w in line_words).split() != line.text.split():
+                line_words = split_line(line.text, line_box, line.score * 100, line_no)
             words.extend(line_words)
         return OcrResult(words)
+
+    def _read_region(self, img: np.ndarray) -> list[_Line]:
+        """Detection and recognition of one image (a page or one strip of it)."""
+        # every option is passed each call: rapidocr keeps the last call's options
+        out = self._ocr(
+            img, use_det=True, use_cls=self._use_cls, use_rec=True, return_word_box=True
+        )
+        txts = tuple(getattr(out, "txts", None) or ())
+        scores = tuple(getattr(out, "scores", None) or ())
+        found: Any = getattr(out, "boxes", None)
+        quads = list(found) if txts and found is not None else []
+        word_results = tuple(getattr(out, "word_results", None) or ())
+        del out  # it holds the image and every line's crop
+        aligned = len(word_results) == len(txts)
+        return [
+            _Line(
+                text,
+                float(score),
+                np.asarray(quad, dtype=float).reshape(-1, 2),
+                tuple(word_results[i]) if aligned and word_results[i] else (),
+            )
+            for i, (text, score, quad) in enumerate(zip(txts, scores, quads, strict=True))
+        ]
 
     def _recognize_line(self, img: np.ndarray) -> OcrResult:
         """Recognition alone on a crop holding one line or word (no detection)."""
@@ -153,6 +171,73 @@ class RapidOcrEngine(OcrEngine):
     def close(self) -> None:
         with self._lock:
             self._ocr = None
+
+
+# The detector's peak memory grows with its input: about 235 MB a megapixel over the engine's
+# ~190 MB (a 796 x 1609 receipt 609 MB, the 640-px pages ~410 MB). A page larger than this is
+# detected in horizontal strips (each at least as tall as the page is wide, so the detector
+# scales each as it would the page) that overlap by more than a line.
+DET_STRIP_PIXELS = 800_000
+DET_MIN_SIDE_PX = DET_LIMIT_SIDE_PX  # the detector enlarges a page whose short side is shorter
+
+
+def detection_strips(height: int, width: int) -> list[tuple[int, int, int, int]]:
+    """(top, bottom, core top, core bottom) rows of the strips a page is detected in.
+
+    A line belongs to the strip whose core holds its centre; each strip reaches ``overlap``
+    rows beyond its core, so a line shorter than that is whole in the strip that keeps it."""
+    short = min(height, width)
+    det_scale = max(1.0, DET_MIN_SIDE_PX / max(short, 1))
+    det_pixels = height * width * det_scale**2
+    count = min(math.ceil(det_pixels / DET_STRIP_PIXELS), height // max(width, 1))
+    if count < 2:
+        return [(0, height, 0, height)]
+    core = math.ceil(height / count)
+    overlap = max(64, width // 8)
+    strips = []
+    for k in range(count):
+        core0, core1 = k * core, min(height, (k + 1) * core)
+        top, bottom = max(0, core0 - overlap), min(height, core1 + overlap)
+        # no strip shorter than the page is wide: its short side, and so its scale, stay
+        top = max(0, min(top, bottom - width))
+        bottom = min(height, max(bottom, top + width))
+        strips.append((top, bottom, core0, core1))
+    return strips
+
+
+@dataclass(frozen=True)
+class _Line:
+    text: str
+    score: float
+    quad: np.ndarray  # corner points (x, y)
+    parts: tuple[Any, ...]  # rapidocr's (text, score, quad) per word
+
+    @property
+    def centre_y(self) -> float:
+        return float(self.quad[:, 1].mean())
+
+    def moved(self, dy: float, ratio: tuple[float, float]) -> _Line:
+        """Shifted down by ``dy`` rows, then divided by ``ratio`` (x, y: back to the page)."""
+        shift = np.array([0.0, dy])
+        scale = np.array(ratio)
+
+        def place(quad: Any) -> np.ndarray:
+            return (np.asarray(quad, dtype=float).reshape(-1, 2) + shift) / scale
+
+        parts = tuple((p[0], p[1], None if p[2] is None else place(p[2])) for p in self.parts)
+        return _Line(self.text, self.score, place(self.quad), parts)
+
+
+def _within_bounds(img: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
+    """The page as rapidocr would first resize it (long side at most MAX_SIDE_PX), and the
+    ratios (x, y) of that size to the page's."""
+    from rapidocr.utils.process_img import resize_image_within_bounds
+
+    h, w = img.shape[:2]
+    if max(h, w) <= MAX_SIDE_PX:
+        return img, (1.0, 1.0)
+    page = resize_image_within_bounds(img, 30, MAX_SIDE_PX)[0]
+    return page, (page.shape[1] / w, page.shape[0] / h)
 
 
 def _as_bgr(image: np.ndarray) -> np.ndarray:
