@@ -88,6 +88,7 @@ class RapidOcrEngine(OcrEngine):
             # load the models now, once, rather than on the first page
             self._ocr._load_det_model()
             self._ocr._load_rec_model()
+            trim_heap()  # loading parses the models in buffers it then frees
         except Exception as exc:  # onnxruntime raises many kinds on a bad model
             raise MissingOcrEngine(f"RapidOCR could not load its models: {exc}") from exc
         self._use_cls = use_angle_cls
@@ -110,6 +111,7 @@ class RapidOcrEngine(OcrEngine):
             return self._recognize_line(img)
         lines: list[_Line] = []
         with self._lock:
+            trim_heap()  # what earlier work freed, before the detector's peak
             page, ratio = _within_bounds(img)
             for y0, y1, core0, core1 in detection_strips(page.shape[0], page.shape[1]):
                 for line in self._read_region(page[y0:y1]):
@@ -175,8 +177,8 @@ class RapidOcrEngine(OcrEngine):
 
 # The detector's peak memory grows with its input: about 235 MB a megapixel over the engine's
 # ~190 MB (a 796 x 1609 receipt 609 MB, the 640-px pages ~410 MB). A page larger than this is
-# detected in horizontal strips (each at least as tall as the page is wide, so the detector
-# scales each as it would the page) that overlap by more than a line.
+# detected in horizontal strips that overlap by more than a line, each tall enough that the
+# detector scales it as it would the page.
 DET_STRIP_PIXELS = 800_000
 DET_MIN_SIDE_PX = DET_LIMIT_SIDE_PX  # the detector enlarges a page whose short side is shorter
 
@@ -189,18 +191,22 @@ def detection_strips(height: int, width: int) -> list[tuple[int, int, int, int]]
     short = min(height, width)
     det_scale = max(1.0, DET_MIN_SIDE_PX / max(short, 1))
     det_pixels = height * width * det_scale**2
-    count = min(math.ceil(det_pixels / DET_STRIP_PIXELS), height // max(width, 1))
-    if count < 2:
+    # a strip as short as the page's short side (or the detector's 736 px, where the page's is
+    # longer) is scaled by the detector as the page would be
+    min_rows = min(width, DET_MIN_SIDE_PX)
+    count = min(math.ceil(det_pixels / DET_STRIP_PIXELS), round(height / max(min_rows, 1)))
+    if count < 2 or height <= min_rows:
         return [(0, height, 0, height)]
     core = math.ceil(height / count)
     overlap = max(64, width // 8)
     strips = []
     for k in range(count):
         core0, core1 = k * core, min(height, (k + 1) * core)
+        if core0 >= core1:
+            break
         top, bottom = max(0, core0 - overlap), min(height, core1 + overlap)
-        # no strip shorter than the page is wide: its short side, and so its scale, stay
-        top = max(0, min(top, bottom - width))
-        bottom = min(height, max(bottom, top + width))
+        top = max(0, min(top, bottom - min_rows))
+        bottom = min(height, max(bottom, top + min_rows))
         strips.append((top, bottom, core0, core1))
     return strips
 
