@@ -1,5 +1,5 @@
 """`fingereye read` of large pages stays within its memory bound (issue 14: <= 300 MB for any
-single input), measured as the peak RSS of the real process (wait4's ru_maxrss)."""
+single input), measured as the peak RSS of the real process (its own VmHWM)."""
 
 from __future__ import annotations
 
@@ -21,30 +21,40 @@ BLANK_12MP_BOUND_MB = 270
 PRINTED_12MP_BOUND_MB = 400
 
 
+# `python -m app` with one addition: at exit the process writes its own peak (VmHWM, which
+# starts afresh at exec; wait4's ru_maxrss would carry over the forking test process's peak)
+RUN_AND_REPORT_PEAK = """
+import atexit, runpy, sys
+from pathlib import Path
+
+peak_file = Path(sys.argv.pop(1))
+
+def report():
+    status = Path("/proc/self/status").read_text().splitlines()
+    peak_kb = next(line.split()[1] for line in status if line.startswith("VmHWM:"))
+    peak_file.write_text(peak_kb)
+
+atexit.register(report)
+sys.argv[0] = "fingereye"
+runpy.run_module("app", run_name="__main__", alter_sys=True)
+"""
+
+
 def read_peak(image: Path, tmp_path: Path, *args: str) -> tuple[int, str, str, float]:
     """Exit code, stdout, stderr and peak RSS (MB) of one real `fingereye read` process."""
-    out_file, err_file = tmp_path / "out", tmp_path / "err"
-    with out_file.open("wb") as out, err_file.open("wb") as err:
-        proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "app",
-                "--home",
-                str(tmp_path / "home"),
-                "read",
-                str(image),
-                *args,
-            ],
-            stdout=out,
-            stderr=err,
-            stdin=subprocess.DEVNULL,
-            env={**os.environ, "OMP_THREAD_LIMIT": "1"},
-            cwd=ROOT,
-        )
-        _pid, status, usage = os.wait4(proc.pid, 0)  # this process's own peak, not the suite's
-        proc.returncode = os.waitstatus_to_exitcode(status)
-    return proc.returncode, out_file.read_text(), err_file.read_text(), usage.ru_maxrss / 1024
+    peak_file = tmp_path / "peak_kb"
+    home = str(tmp_path / "home")
+    cli = ["--home", home, "read", str(image), *args]
+    proc = subprocess.run(
+        [sys.executable, "-c", RUN_AND_REPORT_PEAK, str(peak_file), *cli],
+        capture_output=True,
+        text=True,
+        stdin=subprocess.DEVNULL,
+        env={**os.environ, "OMP_THREAD_LIMIT": "1"},
+        cwd=ROOT,
+        timeout=600,
+    )
+    return proc.returncode, proc.stdout, proc.stderr, int(peak_file.read_text()) / 1024
 
 
 def test_a_blank_12_megapixel_photo_is_read_within_the_bound(tmp_path: Path) -> None:

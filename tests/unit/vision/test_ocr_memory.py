@@ -81,12 +81,15 @@ def test_the_receipt_read_in_strips_reads_each_line_once(
     assert abs(wordscore.recall(truth, whole) - wordscore.recall(truth, text)) <= 0.03
 
 
+# the child's own peak (VmHWM starts afresh at exec; ru_maxrss would carry the forking test
+# process's peak over)
 CHILD = """
-import resource, sys
+import sys
 from vision.image_io import load_image
+from vision.memory import peak_rss_mb
 from vision.ocr.rapidocr_engine import RapidOcrEngine
 words = RapidOcrEngine().recognize(load_image(sys.argv[1])).words
-print(len(words), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+print(len(words), peak_rss_mb())
 """
 
 
