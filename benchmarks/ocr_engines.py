@@ -85,6 +85,7 @@ def _read_one(engine_name: str, path: str, width: int | None) -> dict[str, objec
 
     from benchmarks import wordscore as ws
     from vision.image_io import load_image
+    from vision.memory import peak_rss_mb
     from vision.ocr import best_engine
     from vision.read_page import read_page
 
@@ -96,8 +97,10 @@ def _read_one(engine_name: str, path: str, width: int | None) -> dict[str, objec
         h = round(image.shape[0] * width / image.shape[1])
         image = cv2.resize(image, (width, h), interpolation=cv2.INTER_AREA)
     t1 = time.perf_counter()
+    c1 = time.process_time()
     reading = read_page(image, engine)
     seconds = time.perf_counter() - t1
+    cpu_seconds = time.process_time() - c1  # what load does not change
     engine.close()
     truth = truth_for(Path(path)) or ""
     return {
@@ -109,8 +112,12 @@ def _read_one(engine_name: str, path: str, width: int | None) -> dict[str, objec
         "path": reading.path,
         "engine": getattr(engine, "parts", engine.name),
         "seconds": round(seconds, 2),
+        "cpu_seconds": round(cpu_seconds, 2),
         "load_seconds": round(load_s, 2),
-        "child_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        # ru_maxrss would be the spawning parent's peak if that were larger (it carries over exec)
+        "child_peak_rss_mb": round(
+            peak_rss_mb() or resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1
+        ),
         "size": [image.shape[1], image.shape[0]],
     }
 
