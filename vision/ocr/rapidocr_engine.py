@@ -86,7 +86,8 @@ class RapidOcrEngine(OcrEngine):
         try:
             self._ocr: Any = RapidOCR(params=params)
             # load the models now, once, rather than on the first page
-            self._ocr._load_det_model()
+            detector: Any = self._ocr._load_det_model()
+            detector.session.session = _detector_session(folder / DET_MODEL, threads)
             self._ocr._load_rec_model()
             trim_heap()  # loading parses the models in buffers it then frees
         except Exception as exc:  # onnxruntime raises many kinds on a bad model
@@ -232,6 +233,23 @@ class _Line:
 
         parts = tuple((p[0], p[1], None if p[2] is None else place(p[2])) for p in self.parts)
         return _Line(self.text, self.score, place(self.quad), parts)
+
+
+def _detector_session(model: Path, threads: int) -> Any:
+    """The detector's ONNX Runtime session without the layout-changing (NCHWc) optimisations:
+    its peak on a 640-px page measured 322-328 MB against 370-391 MB, the same words, no
+    measurable CPU cost (docs/ocr.md)."""
+    import onnxruntime as ort
+
+    options = ort.SessionOptions()
+    options.log_severity_level = 4
+    options.intra_op_num_threads = threads
+    options.inter_op_num_threads = 1
+    options.enable_cpu_mem_arena = False
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_EXTENDED
+    return ort.InferenceSession(
+        str(model), sess_options=options, providers=["CPUExecutionProvider"]
+    )
 
 
 def _within_bounds(img: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
