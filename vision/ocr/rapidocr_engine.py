@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import importlib.util
 import logging
+import math
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +19,7 @@ import numpy as np
 
 from vision.boxes import Box, Word
 from vision.errors import MissingOcrEngine
+from vision.memory import trim_heap
 from vision.ocr.base import OcrEngine, OcrResult, PageSegMode
 
 # The models shipped inside the rapidocr 3.10 wheel (its config.yaml defaults).
@@ -29,6 +32,11 @@ DET_LIMIT_SIDE_PX = 736
 MAX_SIDE_PX = 2000
 # A crop shorter than this is enlarged before recognition (the recogniser works at 48 px).
 REC_MIN_HEIGHT_PX = 32
+# Lines recognised one at a time, not rapidocr's 6: its recogniser scores every position of a
+# line against 18,710 characters, so a batch of 6 wide lines (all padded to the widest) makes a
+# 47 MB output and several such buffers at once. One line at a time measured 397 against 672 MB
+# peak on a 640-px page, less CPU (no padding), the same words (docs/ocr.md).
+REC_BATCH = 1
 
 
 def _models_dir() -> Path | None:
@@ -70,6 +78,7 @@ class RapidOcrEngine(OcrEngine):
             "Det.model_path": str(folder / DET_MODEL),
             "Det.limit_side_len": DET_LIMIT_SIDE_PX,
             "Rec.model_path": str(folder / REC_MODEL),
+            "Rec.rec_batch_num": REC_BATCH,
             "Cls.model_path": str(folder / CLS_MODEL),
             "EngineConfig.onnxruntime.intra_op_num_threads": threads,
             "EngineConfig.onnxruntime.inter_op_num_threads": 1,
@@ -77,8 +86,10 @@ class RapidOcrEngine(OcrEngine):
         try:
             self._ocr: Any = RapidOCR(params=params)
             # load the models now, once, rather than on the first page
-            self._ocr._load_det_model()
+            detector: Any = self._ocr._load_det_model()
+            detector.session.session = _detector_session(folder / DET_MODEL, threads)
             self._ocr._load_rec_model()
+            trim_heap()  # loading parses the models in buffers it then frees
         except Exception as exc:  # onnxruntime raises many kinds on a bad model
             raise MissingOcrEngine(f"RapidOCR could not load its models: {exc}") from exc
         self._use_cls = use_angle_cls
@@ -99,26 +110,49 @@ class RapidOcrEngine(OcrEngine):
         img = _as_bgr(image)
         if psm in (PageSegMode.SINGLE_WORD, PageSegMode.SINGLE_LINE):
             return self._recognize_line(img)
+        lines: list[_Line] = []
         with self._lock:
-            # every option is passed each call: rapidocr keeps the last call's options
-            out = self._ocr(
-                img, use_det=True, use_cls=self._use_cls, use_rec=True, return_word_box=True
-            )
-        if out is None or not getattr(out, "txts", None):
-            return OcrResult([])
+            trim_heap()  # what earlier work freed, before the detector's peak
+            page, ratio = _within_bounds(img)
+            for y0, y1, core0, core1 in detection_strips(page.shape[0], page.shape[1]):
+                for line in self._read_region(page[y0:y1]):
+                    line = line.moved(y0, (1.0, 1.0))
+                    if core0 <= line.centre_y < core1:  # a line in two strips counts once
+                        lines.append(line.moved(0, ratio))
+                # the detector's and recogniser's freed buffers stay in the heap unless given
+                # back (100-250 MB after a page, docs/ocr.md)
+                trim_heap()
         words: list[Word] = []
-        word_results = getattr(out, "word_results", None) or ()
-        aligned = len(word_results) == len(out.txts)
-        for line_no, (text, score, quad) in enumerate(
-            zip(out.txts, out.scores, out.boxes, strict=True)
-        ):
-            line_box = _quad_box(quad)
-            parts = word_results[line_no] if aligned else ()
-            line_words = _words_from_parts(parts, line_no) if parts else []
-            if not line_words or " ".join(w.text for w in line_words).split() != text.split():
-                line_words = split_line(text, line_box, float(score) * 100, line_no)
+        for line_no, line in enumerate(lines):
+            line_box = _quad_box(line.quad)
+            line_words = _words_from_parts(line.parts, line_no) if line.parts else []
+            if not line_words or " ".join(w.text for w in line_words).split() != line.text.split():
+                line_words = split_line(line.text, line_box, line.score * 100, line_no)
             words.extend(line_words)
         return OcrResult(words)
+
+    def _read_region(self, img: np.ndarray) -> list[_Line]:
+        """Detection and recognition of one image (a page or one strip of it)."""
+        # every option is passed each call: rapidocr keeps the last call's options
+        out = self._ocr(
+            img, use_det=True, use_cls=self._use_cls, use_rec=True, return_word_box=True
+        )
+        txts = tuple(getattr(out, "txts", None) or ())
+        scores = tuple(getattr(out, "scores", None) or ())
+        found: Any = getattr(out, "boxes", None)
+        quads = list(found) if txts and found is not None else []
+        word_results = tuple(getattr(out, "word_results", None) or ())
+        del out  # it holds the image and every line's crop
+        aligned = len(word_results) == len(txts)
+        return [
+            _Line(
+                text,
+                float(score),
+                np.asarray(quad, dtype=float).reshape(-1, 2),
+                tuple(word_results[i]) if aligned and word_results[i] else (),
+            )
+            for i, (text, score, quad) in enumerate(zip(txts, scores, quads, strict=True))
+        ]
 
     def _recognize_line(self, img: np.ndarray) -> OcrResult:
         """Recognition alone on a crop holding one line or word (no detection)."""
@@ -140,6 +174,94 @@ class RapidOcrEngine(OcrEngine):
     def close(self) -> None:
         with self._lock:
             self._ocr = None
+
+
+# The detector's peak memory grows with its input: about 235 MB a megapixel over the engine's
+# ~190 MB (a 796 x 1609 receipt 609 MB, the 640-px pages ~410 MB). A page larger than this is
+# detected in horizontal strips that overlap by more than a line, each tall enough that the
+# detector scales it as it would the page.
+DET_STRIP_PIXELS = 800_000
+DET_MIN_SIDE_PX = DET_LIMIT_SIDE_PX  # the detector enlarges a page whose short side is shorter
+
+
+def detection_strips(height: int, width: int) -> list[tuple[int, int, int, int]]:
+    """(top, bottom, core top, core bottom) rows of the strips a page is detected in.
+
+    A line belongs to the strip whose core holds its centre; each strip reaches ``overlap``
+    rows beyond its core, so a line shorter than that is whole in the strip that keeps it."""
+    short = min(height, width)
+    det_scale = max(1.0, DET_MIN_SIDE_PX / max(short, 1))
+    det_pixels = height * width * det_scale**2
+    # a strip as short as the page's short side (or the detector's 736 px, where the page's is
+    # longer) is scaled by the detector as the page would be
+    min_rows = min(width, DET_MIN_SIDE_PX)
+    count = min(math.ceil(det_pixels / DET_STRIP_PIXELS), round(height / max(min_rows, 1)))
+    if count < 2 or height <= min_rows:
+        return [(0, height, 0, height)]
+    core = math.ceil(height / count)
+    overlap = max(64, width // 8)
+    strips = []
+    for k in range(count):
+        core0, core1 = k * core, min(height, (k + 1) * core)
+        if core0 >= core1:
+            break
+        top, bottom = max(0, core0 - overlap), min(height, core1 + overlap)
+        top = max(0, min(top, bottom - min_rows))
+        bottom = min(height, max(bottom, top + min_rows))
+        strips.append((top, bottom, core0, core1))
+    return strips
+
+
+@dataclass(frozen=True)
+class _Line:
+    text: str
+    score: float
+    quad: np.ndarray  # corner points (x, y)
+    parts: tuple[Any, ...]  # rapidocr's (text, score, quad) per word
+
+    @property
+    def centre_y(self) -> float:
+        return float(self.quad[:, 1].mean())
+
+    def moved(self, dy: float, ratio: tuple[float, float]) -> _Line:
+        """Shifted down by ``dy`` rows, then divided by ``ratio`` (x, y: back to the page)."""
+        shift = np.array([0.0, dy])
+        scale = np.array(ratio)
+
+        def place(quad: Any) -> np.ndarray:
+            return (np.asarray(quad, dtype=float).reshape(-1, 2) + shift) / scale
+
+        parts = tuple((p[0], p[1], None if p[2] is None else place(p[2])) for p in self.parts)
+        return _Line(self.text, self.score, place(self.quad), parts)
+
+
+def _detector_session(model: Path, threads: int) -> Any:
+    """The detector's ONNX Runtime session without the layout-changing (NCHWc) optimisations:
+    its peak on a 640-px page measured 322-328 MB against 370-391 MB, the same words, no
+    measurable CPU cost (docs/ocr.md)."""
+    import onnxruntime as ort
+
+    options = ort.SessionOptions()
+    options.log_severity_level = 4
+    options.intra_op_num_threads = threads
+    options.inter_op_num_threads = 1
+    options.enable_cpu_mem_arena = False
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_EXTENDED
+    return ort.InferenceSession(
+        str(model), sess_options=options, providers=["CPUExecutionProvider"]
+    )
+
+
+def _within_bounds(img: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
+    """The page as rapidocr would first resize it (long side at most MAX_SIDE_PX), and the
+    ratios (x, y) of that size to the page's."""
+    from rapidocr.utils.process_img import resize_image_within_bounds
+
+    h, w = img.shape[:2]
+    if max(h, w) <= MAX_SIDE_PX:
+        return img, (1.0, 1.0)
+    page = resize_image_within_bounds(img, 30, MAX_SIDE_PX)[0]
+    return page, (page.shape[1] / w, page.shape[0] / h)
 
 
 def _as_bgr(image: np.ndarray) -> np.ndarray:
