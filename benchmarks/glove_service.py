@@ -19,6 +19,7 @@ Prints one JSON document.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import signal
@@ -27,13 +28,17 @@ import subprocess
 import sys
 import tempfile
 import textwrap
+import threading
 import time
 from pathlib import Path
 from typing import Any
 
+from benchmarks.vm_pauses import overlap_s, rt_threads
+from drivers.glove import realtime
 from drivers.glove.client import ServiceAddress, connect_glove, observe_glove, socket_path_for
 from drivers.glove.settings import StimulationSettings
 from drivers.glove.sim_board import RemoteBus
+from drivers.glove.simulator import LONG_GAP_US
 
 ROOT = Path(__file__).resolve().parents[1]
 HOG = "while True:\n    pass\n"
@@ -53,9 +58,29 @@ def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
     home = Path(tempfile.mkdtemp(prefix="fe-hb-"))
     env = dict(os.environ, FINGEREYE_HOME=str(home), FINGEREYE_GLOVE_IDLE_EXIT_S="120")
     env.setdefault("OMP_THREAD_LIMIT", "1")
-    hog_procs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(hogs)]
     load_before = _loadavg()
+    # The machine's own pauses (a VM's host stopping its vCPUs), seen by a probe that only
+    # sleeps, in a process of its own: the board's gaps less these are the service's own.
+    pauses_path = home / "machine-pauses.json"
+    pause_probe = subprocess.Popen(
+        [sys.executable, "-m", "benchmarks.vm_pauses", "--raw", "--minutes", str(minutes + 0.5),
+         "--out", str(pauses_path)],
+        cwd=ROOT,
+    )  # fmt: skip
+    hog_procs = [subprocess.Popen([sys.executable, "-c", HOG]) for _ in range(hogs)]
+    # Other real-time threads on the machine at or above the heartbeat's priority (other
+    # glove services, boards and tests of the same shared machine): each second's CPU time.
+    rt_samples: list[tuple[float, dict[int, tuple[int, int, str, int]]]] = []
+    sampling = threading.Event()
+
+    def sample_rt() -> None:
+        while not sampling.wait(1.0):
+            rt_samples.append((time.monotonic(), rt_threads(realtime.FIFO_PRIORITY)))
+
+    sampler = threading.Thread(target=sample_rt, daemon=True)
+    sampler.start()
     runs: list[dict[str, Any]] = []
+    errors: list[str] = []
     end = time.monotonic() + minutes * 60
     try:
         time.sleep(2.0)
@@ -67,13 +92,27 @@ def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
                  "--seconds", f"{left:.1f}", "--wpm", "30"],
                 capture_output=True, text=True, env=env, cwd=ROOT, timeout=left + 300,
             )  # fmt: skip
-            if demo.returncode != 0:
-                return {"error": demo.stderr.strip()[-500:], "runs": runs}
+            if demo.returncode != 0:  # e.g. the watchdog tripped: the board's record says why
+                errors.append(f"{time.monotonic():.3f}: {demo.stderr.strip()[-200:]}")
+                if len(errors) > 5:
+                    break
+                continue  # the reading starts again (a new demo, the same service and board)
             runs.append(json.loads(demo.stdout))
         load_during = _loadavg()
+        ended_utc = time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())
     finally:
         for p in hog_procs:
             p.kill()
+    ended = time.monotonic()
+    sampling.set()
+    sampler.join(5)
+    pause_probe.terminate()  # it stops (if still running) and writes its record
+    pause_probe.wait(timeout=120)
+    machine = (
+        json.loads(pauses_path.read_text())
+        if pauses_path.exists()
+        else {"pauses": [], "steal_ms": None, "late_max_ms": None}
+    )
     run_dir = home / "run"
     address = ServiceAddress(socket_path_for(run_dir, None), spawn=False)
     with observe_glove(address) as observer:
@@ -82,7 +121,10 @@ def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
     gaps_ms = [g / 1000 for g in board["heartbeat_gaps_us"]]
     # each run's first gap after arming includes the open's impedance probe
     steady = gaps_ms[5:]
+    ours = {status["pid"], pause_probe.pid}
+    own = gaps_less_pauses(board.get("long_gaps", []), machine["pauses"], gaps_ms)
     return {
+        "demo_errors": errors,
         "minutes": minutes,
         "cpu_hogs": hogs,
         "demo_runs": len(runs),
@@ -95,15 +137,121 @@ def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
         "max_gap_after_first_5_ms": round(max(steady), 3) if steady else None,
         "gaps_over_20_ms": sum(g > 20 for g in gaps_ms),
         "watchdog_trips": board["watchdog_trips"],
+        "machine_pauses": {
+            "over_3_ms": sum(a < ended for a, _b in machine["pauses"]),
+            "over_10_ms": sum(b - a > 0.010 and a < ended for a, b in machine["pauses"]),
+            "longest_ms": round(max((b - a for a, b in machine["pauses"]), default=0) * 1000, 2),
+            "steal_ms": machine["steal_ms"],
+            "probe_late_max_ms": machine["late_max_ms"],
+        },
+        **own,
+        "late_wakes": late_wake_causes(status.get("late_wakes", []), machine["pauses"]),
+        "other_realtime": other_realtime(rt_samples, ours),
         # the service's own account of the long gaps (the current client's driver only)
         "slow_beats_last_run": status.get("slow_beats", [])[-20:],
         "slow_gc": status.get("slow_gc", [])[-20:],
-        "long_gaps": board.get("long_gaps", [])[-40:],
         "released_at_s": status.get("released_at_s", []),
         "realtime": status["realtime"],
         "loadavg_before": load_before,
         "loadavg_end": load_during,
+        "ended": ended_utc,
         "targets": {"max_gap_ms": 20, "p999_gap_ms": 10, "watchdog_trips": 0},
+    }
+
+
+def gaps_less_pauses(
+    long_gaps: list[list[float]], pauses: list[list[float]], gaps_ms: list[float]
+) -> dict[str, Any]:
+    """The board's gaps over 8 ms (end time, µs) less the time the machine was paused within
+    each: what the glove service itself made the board wait. The probe's pause windows start
+    at its deadline, up to one probe period after the pause began, so this over-counts the
+    service's share, never under-counts it."""
+    rows = []
+    for end_s, gap_us in long_gaps:
+        gap_s = gap_us / 1e6
+        paused_s = overlap_s(end_s - gap_s, end_s, pauses)
+        rows.append((end_s, gap_s * 1000, max(0.0, gap_s - paused_s) * 1000))
+    short = [g for g in gaps_ms if g * 1000 <= LONG_GAP_US]
+    complete = len(short) + len(rows) == len(gaps_ms)  # every long gap has its time
+    adjusted = short + [own for _e, _g, own in rows] if complete else []
+    return {
+        "max_gap_less_machine_pauses_ms": round(max(adjusted), 3) if adjusted else None,
+        "p999_gap_less_machine_pauses_ms": (
+            round(_quantile(adjusted, 0.999), 3) if adjusted else None
+        ),
+        "gaps_over_20_ms_less_machine_pauses": sum(own > 20 for _e, _g, own in rows),
+        "gaps_over_20_ms_in_a_machine_pause": sum(g > 20 >= own for _e, g, own in rows),
+        "long_gaps": [
+            {"end_s": round(e, 4), "gap_ms": round(g, 2), "less_pauses_ms": round(o, 2)}
+            for e, g, o in sorted(rows, key=lambda r: -r[1])[:25]
+        ],
+    }
+
+
+def late_wake_causes(wakes: list[dict[str, Any]], pauses: list[list[float]]) -> dict[str, Any]:
+    """The heartbeat thread's wakes over 2 ms late (``FINGEREYE_GLOVE_DIAG=1``), by cause:
+    the machine paused, the thread runnable behind another task, or woken and then waiting for
+    the interpreter lock (it ran more than once)."""
+    if not wakes:
+        return {"recorded": 0}
+    causes: dict[str, list[float]] = {
+        "machine_paused": [], "runqueue": [], "interpreter_lock": [], "other": []
+    }  # fmt: skip
+    for w in wakes:
+        if w.get("kind") == "beat":
+            continue  # listed below
+        t0, late_s = float(w["at_s"]), float(w["late_ms"]) / 1000
+        if overlap_s(t0, t0 + late_s, pauses) > 0.5 * late_s:
+            cause = "machine_paused"
+        elif float(w["runqueue_wait_ms"]) > 0.5 * late_s * 1000:
+            cause = "runqueue"
+        elif int(w["times_run"]) > 1:
+            cause = "interpreter_lock"
+        else:
+            cause = "other"
+        causes[cause].append(float(w["late_ms"]))
+    doc: dict[str, Any] = {"recorded": len(wakes)}
+    for cause, late in causes.items():
+        doc[cause] = {"wakes": len(late), "max_late_ms": max(late, default=0.0)}
+    doc["over_10_ms_not_paused"] = [
+        w for w in wakes
+        if float(w["late_ms"]) > 10
+        and overlap_s(float(w["at_s"]), float(w["at_s"]) + float(w["late_ms"]) / 1000, pauses)
+        <= 0.5 * float(w["late_ms"]) / 1000
+    ][:10]  # fmt: skip
+    doc["slow_beats"] = [w for w in wakes if w.get("kind") == "beat"][-10:]
+    return doc
+
+
+def other_realtime(
+    samples: list[tuple[float, dict[int, tuple[int, int, str, int]]]], ours: set[int]
+) -> dict[str, Any]:
+    """CPU time of the other processes' real-time threads at the heartbeat's priority or
+    above, from one-second samples: in all, and the busiest seconds (which can hold the
+    heartbeat runnable behind them, the 'runqueue' late wakes)."""
+    tick_ms = 1000 / os.sysconf("SC_CLK_TCK")
+    total: dict[str, float] = {}
+    busiest: list[tuple[float, float, str]] = []
+    for (_t0, before), (t1, after) in itertools.pairwise(samples):
+        second: dict[str, float] = {}
+        for tid, (pid, prio, command, ticks) in after.items():
+            if pid in ours or tid not in before:
+                continue
+            used = (ticks - before[tid][3]) * tick_ms
+            if used > 0:
+                key = f"FIFO {prio}: {command}"
+                second[key] = second.get(key, 0.0) + used
+                total[key] = total.get(key, 0.0) + used
+        if second:
+            key, used = max(second.items(), key=lambda kv: kv[1])
+            busiest.append((t1, used, key))
+    busiest.sort(key=lambda b: -b[1])
+    return {
+        "samples": len(samples),
+        "cpu_ms_by_process": dict(sorted(total.items(), key=lambda kv: -kv[1])[:10]),
+        "busiest_seconds": [
+            {"end_s": round(t, 2), "cpu_ms": round(u, 1), "who": k} for t, u, k in busiest[:10]
+        ],
     }
 
 

@@ -14,6 +14,7 @@ import collections
 import dataclasses
 import logging
 import math
+import os
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,12 +38,15 @@ from drivers.glove.events import (
 )
 from drivers.glove.hv_identification import NOMINAL, HvCalibration, identify_hv
 from drivers.glove.link import BoardLink
+from drivers.glove.realtime import other_threads_stacks, thread_schedstat
 from drivers.glove.settings import StimulationSettings
 from drivers.glove.telemetry import TelemetryRecorder
 
 log = logging.getLogger(__name__)
 
 HEARTBEAT_S = 0.02  # five heartbeats per 100 ms watchdog window
+LATE_WAKE_S = 0.002
+_DIAGNOSE = os.environ.get("FINGEREYE_GLOVE_DIAG") == "1"
 DISARM_ATTEMPTS = 3
 T = TypeVar("T")
 
@@ -93,6 +97,8 @@ class GloveDriver:
             maxlen=1000
         )
         self._service_every = max(1, round(HEARTBEAT_S / heartbeat_s))
+        # wakes of the heartbeat thread over 2 ms late, and why (FINGEREYE_GLOVE_DIAG=1 only)
+        self.late_wakes: collections.deque[dict[str, object]] = collections.deque(maxlen=5000)
         self._map = electrode_map
         self.identity: R.Identity | None = None
         self._lock = threading.RLock()
@@ -511,9 +517,13 @@ class GloveDriver:
         next_s = self.clock.now() + period
         # On a schedule of deadlines, not "period after the last one": the gaps the board sees
         # stay at the period instead of the period plus each beat's own time.
+        diagnose = _DIAGNOSE and self.clock.is_real
+        sched = thread_schedstat() if diagnose else None
         while not self._closing.wait(max(0.0, next_s - self.clock.now())):
             tick += 1
             started = self.clock.now()
+            if diagnose:
+                sched = self._note_late_wake(started - next_s, sched)
             full = tick % self._service_every == 0
             try:
                 if full:
@@ -528,8 +538,51 @@ class GloveDriver:
             now = self.clock.now()
             if now - started > period:
                 self.slow_beats.append((started, now - started, "service" if full else "beat"))
+            if diagnose:
+                sched = self._note_slow_beat(started, now - started, sched)
             if next_s < now - period:  # stalled (a suspended machine): no burst to catch up
                 next_s = now
+
+    def _note_late_wake(
+        self, late_s: float, before: tuple[int, int, int] | None
+    ) -> tuple[int, int, int] | None:
+        """Why a wake came late (``FINGEREYE_GLOVE_DIAG=1``): from the kernel's account of this
+        thread, the time it was runnable but not running (another task had the CPU) and how
+        often it ran (more than once: it woke, then slept again waiting for the interpreter
+        lock); more than 10 ms late, where the other threads stood."""
+        now = thread_schedstat()
+        if late_s > LATE_WAKE_S and before is not None and now is not None:
+            wake: dict[str, object] = {
+                "kind": "wake",
+                "at_s": round(self.clock.now() - late_s, 4),
+                "late_ms": round(late_s * 1000, 2),
+                "runqueue_wait_ms": round((now[1] - before[1]) / 1e6, 3),
+                "times_run": now[2] - before[2],
+            }
+            if late_s > 0.010:
+                wake["others"] = other_threads_stacks()
+            self.late_wakes.append(wake)
+        return now
+
+    def _note_slow_beat(
+        self, started: float, took_s: float, before: tuple[int, int, int] | None
+    ) -> tuple[int, int, int] | None:
+        """Why a beat took long (``FINGEREYE_GLOVE_DIAG=1``): as ``_note_late_wake``, for the
+        time from the wake to the end of the beat (its writes, its locks)."""
+        now = thread_schedstat()
+        if took_s > LATE_WAKE_S and before is not None and now is not None:
+            self.late_wakes.append(
+                {
+                    "kind": "beat",
+                    "at_s": round(started, 4),
+                    "late_ms": round(took_s * 1000, 2),
+                    "on_cpu_ms": round((now[0] - before[0]) / 1e6, 3),
+                    "runqueue_wait_ms": round((now[1] - before[1]) / 1e6, 3),
+                    "times_run": now[2] - before[2],
+                    "others": other_threads_stacks(),
+                }
+            )
+        return now
 
     def _beat(self) -> None:
         """The watchdog heartbeat alone, between two full services."""

@@ -11,6 +11,9 @@ import ctypes
 import logging
 import os
 import socket
+import sys
+import threading
+from pathlib import Path
 
 log = logging.getLogger(__name__)
 
@@ -20,10 +23,11 @@ MCL_CURRENT = 1
 MCL_FUTURE = 2
 
 
-def realtime_thread(priority: int = FIFO_PRIORITY, quiet: bool = False) -> bool:
-    """Put the calling thread on SCHED_FIFO; False (and a warning) where not allowed."""
+def realtime_thread(priority: int = FIFO_PRIORITY, quiet: bool = False, tid: int = 0) -> bool:
+    """Put the calling thread (or thread ``tid`` of this process) on SCHED_FIFO; False (and a
+    warning) where not allowed."""
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
     except (OSError, AttributeError) as exc:
         if not quiet:
             log.warning(
@@ -84,3 +88,33 @@ def watchdog_period_s() -> float | None:
         return int(usec) / 2e6
     except ValueError:
         return None
+
+
+def thread_schedstat() -> tuple[int, int, int] | None:
+    """The calling thread's (ns on a CPU, ns runnable but waiting for one, times run), from the
+    kernel (``/proc/thread-self/schedstat``); None where there is no such file."""
+    try:
+        with open("/proc/thread-self/schedstat") as f:
+            on_cpu, waiting, runs = f.read().split()[:3]
+        return int(on_cpu), int(waiting), int(runs)
+    except (OSError, ValueError):
+        return None
+
+
+def other_threads_stacks(depth: int = 4) -> list[str]:
+    """Where each other thread of this process stands: "name<file:line:function<..." (the
+    innermost frames), for a diagnostic."""
+    frames = sys._current_frames()
+    me = threading.get_ident()
+    out = []
+    for thread in threading.enumerate():
+        frame = frames.get(thread.ident or 0)
+        if frame is None or thread.ident == me:
+            continue
+        stack: list[str] = []
+        while frame is not None and len(stack) < depth:
+            code = frame.f_code
+            stack.append(f"{Path(code.co_filename).name}:{frame.f_lineno}:{code.co_name}")
+            frame = frame.f_back
+        out.append("<".join([thread.name, *stack]))
+    return out

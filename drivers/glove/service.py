@@ -112,6 +112,8 @@ class GloveService:
         self.slow_beats: collections.deque[tuple[float, float, str]] = collections.deque(
             maxlen=1000
         )  # when each client let go or was seen gone
+        # the heartbeat's late wakes and slow beats (FINGEREYE_GLOVE_DIAG=1), every client's
+        self.late_wakes: collections.deque[dict[str, object]] = collections.deque(maxlen=20_000)
 
     # ----------------------------------------------------------------- the driver
     @property
@@ -147,6 +149,13 @@ class GloveService:
         finally:
             if self.use_realtime:
                 realtime.realtime_thread(realtime.CLIENT_PRIORITY, quiet=True)
+                # the event thread open() started inherited the heartbeat's priority: it
+                # sends events to clients and must never be level with the heartbeat
+                events = driver._dispatch._thread
+                if events is not None and events.native_id is not None:
+                    realtime.realtime_thread(
+                        realtime.CLIENT_PRIORITY, quiet=True, tid=events.native_id
+                    )
         self.calibration = driver.calibration
         deadline = time.monotonic() + 1.0
         while not setup_ok and time.monotonic() < deadline:
@@ -160,6 +169,7 @@ class GloveService:
         if driver is not None:
             driver.close()  # outputs at zero, heartbeat stopped: the board disarmed
             self.slow_beats.extend(driver.slow_beats)
+            self.late_wakes.extend(driver.late_wakes)
 
     # ----------------------------------------------------------------- life cycle
     def listen(self) -> None:
@@ -543,7 +553,10 @@ class GloveService:
         return {
             "slow_beats": [*self.slow_beats, *([] if driver is None else driver.slow_beats)][-50:],
             "slow_gc": list(SLOW_GC)[-50:],
+            "late_wakes": [*self.late_wakes, *([] if driver is None else driver.late_wakes)],
             "pid": os.getpid(),
+            # the threads that run Python (the kernel's ids): the ones that can hold the GIL
+            "threads": {t.name: t.native_id for t in threading.enumerate()},
             "busy": self._owner is not None,
             "released_at_s": self.released_at_s[-10:],
             "realtime": self.realtime,

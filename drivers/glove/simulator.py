@@ -60,6 +60,9 @@ def _default_loads(count: int, seed: int) -> list[ElectrodeLoad]:
     ]
 
 
+LONG_GAP_US = 8_000  # heartbeat gaps whose end time is kept (long_gaps)
+
+
 class GloveSimulator:
     """The board's firmware and analogue side; satisfies :class:`drivers.bus.I2CBus`."""
 
@@ -113,7 +116,9 @@ class GloveSimulator:
         # every such gap (the latest million: 5.5 hours of heartbeats), and the watchdog's trips
         self.heartbeat_gaps_us: collections.deque[int] = collections.deque(maxlen=1_000_000)
         self.watchdog_trips = 0
-        self.long_gaps: collections.deque[tuple[float, int]] = collections.deque(maxlen=1000)
+        # (when it ended, µs) of each gap over 8 ms: benchmarks set them against the machine's
+        # own pauses (benchmarks.vm_pauses)
+        self.long_gaps: collections.deque[tuple[float, int]] = collections.deque(maxlen=5000)
         self.phase_width_us = 100
         self.pulse_rate_hz = 350
         self.burst_pulses = 6
@@ -346,7 +351,7 @@ class GloveSimulator:
                     gap_us = now - self._last_heartbeat_us
                     self.max_heartbeat_gap_us = max(self.max_heartbeat_gap_us, gap_us)
                     self.heartbeat_gaps_us.append(gap_us)
-                    if gap_us > 15_000:  # when the long ones ended (benchmarks look into them)
+                    if gap_us > LONG_GAP_US:
                         self.long_gaps.append((now / 1e6, gap_us))
                 self._last_heartbeat_value = value
                 self._last_heartbeat_us = now
