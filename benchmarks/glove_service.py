@@ -116,9 +116,11 @@ def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
     run_dir = home / "run"
     address = ServiceAddress(socket_path_for(run_dir, None), spawn=False)
     with observe_glove(address) as observer:
-        board = observer.board()
-        status = observer.request("status")
-    gaps_ms = [g / 1000 for g in board["heartbeat_gaps_us"]]
+        # more gaps than one protocol line carries: the service writes them to files
+        board = observer.request("board", path=str(home / "heartbeat-gaps.json"))
+        status = observer.request("status", late_wakes_path=str(home / "late-wakes.json"))
+    gaps_ms = [g / 1000 for g in json.loads(Path(board["heartbeat_gaps_path"]).read_text())]
+    late_wakes = json.loads((home / "late-wakes.json").read_text())
     # each run's first gap after arming includes the open's impedance probe
     steady = gaps_ms[5:]
     ours = {status["pid"], pause_probe.pid}
@@ -145,7 +147,7 @@ def heartbeat(minutes: float, hogs: int) -> dict[str, Any]:
             "probe_late_max_ms": machine["late_max_ms"],
         },
         **own,
-        "late_wakes": late_wake_causes(status.get("late_wakes", []), machine["pauses"]),
+        "late_wakes": late_wake_causes(late_wakes, machine["pauses"]),
         "other_realtime": other_realtime(rt_samples, ours),
         # the service's own account of the long gaps (the current client's driver only)
         "slow_beats_last_run": status.get("slow_beats", [])[-20:],

@@ -19,6 +19,7 @@ import argparse
 import collections
 import contextlib
 import gc
+import json
 import logging
 import os
 import signal
@@ -541,19 +542,24 @@ class GloveService:
             return starts
         return pulse_starts(self._sim(), *call)
 
-    def _board(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
-        """What the simulated board saw: heartbeat gaps (while armed), watchdog trips."""
+    def _board(self, _c: _Client, args: dict[str, Any]) -> dict[str, Any]:
+        """What the simulated board saw: heartbeats (while armed), the longest gap, watchdog
+        trips; every gap written to ``path`` when asked."""
+        path = None if not args.get("path") else str(args["path"])
         if isinstance(self.bus, RemoteBus):
-            doc: dict[str, Any] = self.bus.call("board")
+            doc: dict[str, Any] = self.bus.call("board", path)
             return doc
-        return board_summary(self._sim())
+        return board_summary(self._sim(), path)
 
-    def _status(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
+    def _status(self, _c: _Client, args: dict[str, Any]) -> dict[str, Any]:
         driver = self._driver
+        late_wakes = [*self.late_wakes, *([] if driver is None else driver.late_wakes)]
+        if args.get("late_wakes_path"):  # FINGEREYE_GLOVE_DIAG=1: too many for one reply
+            Path(str(args["late_wakes_path"])).write_text(json.dumps(late_wakes))
         return {
             "slow_beats": [*self.slow_beats, *([] if driver is None else driver.slow_beats)][-50:],
             "slow_gc": list(SLOW_GC)[-50:],
-            "late_wakes": [*self.late_wakes, *([] if driver is None else driver.late_wakes)],
+            "late_wakes": len(late_wakes),
             "pid": os.getpid(),
             # the threads that run Python (the kernel's ids): the ones that can hold the GIL
             "threads": {t.name: t.native_id for t in threading.enumerate()},

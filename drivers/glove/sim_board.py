@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import errno
+import json
 import os
 import socket
 import sys
@@ -74,14 +75,16 @@ def pulse_starts(sim: GloveSimulator, t0_s: float, t1_s: float) -> list[float]:
     return [r.start_us / 1e6 for r in sim.pulse_records(t0_s, t1_s)]
 
 
-def board_summary(sim: GloveSimulator) -> dict[str, Any]:
-    """What the board saw: each heartbeat gap while armed, watchdog trips, its clock."""
+def board_summary(sim: GloveSimulator, path: str | None = None) -> dict[str, Any]:
+    """What the board saw: heartbeats while armed, the longest gap, the gaps over 8 ms,
+    watchdog trips, its clock; every gap (µs, a JSON list) is written to ``path`` when given:
+    half an hour of heartbeats is more than one protocol line may carry."""
     with sim._lock:  # a consistent copy
         sim._advance(sim._now_us())  # a watchdog that expired since the last transfer
-        gaps = list(sim.heartbeat_gaps_us)
-        return {
+        gaps = list(sim.heartbeat_gaps_us) if path else None
+        doc: dict[str, Any] = {
             "max_heartbeat_gap_us": sim.max_heartbeat_gap_us,
-            "heartbeat_gaps_us": gaps,
+            "heartbeats": len(sim.heartbeat_gaps_us),
             "watchdog_trips": sim.watchdog_trips,
             "long_gaps": list(sim.long_gaps),
             "armed": sim.armed,
@@ -89,6 +92,10 @@ def board_summary(sim: GloveSimulator) -> dict[str, Any]:
             "fault_time_s": sim.fault_time_s,
             "now_s": sim.now_s(),
         }
+    if path:
+        Path(path).write_text(json.dumps(gaps), encoding="utf-8")
+        doc["heartbeat_gaps_path"] = path
+    return doc
 
 
 class RemoteBus:
@@ -181,7 +188,7 @@ class BoardServer:
             if method == "pulse_starts":
                 return {"r": pulse_starts(self.sim, *args)}
             if method == "board":
-                return {"r": board_summary(self.sim)}
+                return {"r": board_summary(self.sim, *args)}
             if method == "inject":
                 self.sim.inject(*args)
                 return {"r": None}
