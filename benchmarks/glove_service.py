@@ -7,7 +7,10 @@
 * heartbeat: the whole headless demo reads (``fingereye demo --headless``, through the glove
   service it starts) for M minutes while N Python busy loops (default: one per core) load the
   machine; the board simulator inside the service records every gap between heartbeats while
-  armed. Reports max, p99.9, p99, median and the watchdog's trips.
+  armed. Reports max, p99.9, p99, median and the watchdog's trips, as seen and less the
+  machine's own pauses (a probe from ``benchmarks.vm_pauses`` runs beside it), the other
+  real-time threads of the machine and, with ``FINGEREYE_GLOVE_DIAG=1`` in the environment,
+  why each late heartbeat was late.
 * latency: a client asks for a cell over the socket -> the first pulse of it on the board's
   schedule (the service's own simulator), N cells at 10 per second.
 * kills: a client SIGKILLed mid-cell (the last current after the service saw the close, and the
