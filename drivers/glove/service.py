@@ -553,13 +553,14 @@ class GloveService:
 
     def _status(self, _c: _Client, args: dict[str, Any]) -> dict[str, Any]:
         driver = self._driver
-        late_wakes = [*self.late_wakes, *([] if driver is None else driver.late_wakes)]
+        running = [] if driver is None else driver.late_wakes
         if args.get("late_wakes_path"):  # FINGEREYE_GLOVE_DIAG=1: too many for one reply
+            late_wakes = [*self.late_wakes, *running]
             Path(str(args["late_wakes_path"])).write_text(json.dumps(late_wakes))
         return {
             "slow_beats": [*self.slow_beats, *([] if driver is None else driver.slow_beats)][-50:],
             "slow_gc": list(SLOW_GC)[-50:],
-            "late_wakes": len(late_wakes),
+            "late_wakes": len(self.late_wakes) + len(running),
             "pid": os.getpid(),
             # the threads that run Python (the kernel's ids): the ones that can hold the GIL
             "threads": {t.name: t.native_id for t in threading.enumerate()},
