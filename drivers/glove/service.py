@@ -19,6 +19,7 @@ import argparse
 import collections
 import contextlib
 import gc
+import json
 import logging
 import os
 import signal
@@ -118,6 +119,8 @@ class GloveService:
         self.slow_beats: collections.deque[tuple[float, float, str]] = collections.deque(
             maxlen=1000
         )  # when each client let go or was seen gone
+        # the heartbeat's late wakes and slow beats (FINGEREYE_GLOVE_DIAG=1), every client's
+        self.late_wakes: collections.deque[dict[str, object]] = collections.deque(maxlen=20_000)
 
     # ----------------------------------------------------------------- the driver
     @property
@@ -153,6 +156,13 @@ class GloveService:
         finally:
             if self.use_realtime:
                 realtime.realtime_thread(realtime.CLIENT_PRIORITY, quiet=True)
+                # the event thread open() started inherited the heartbeat's priority: it
+                # sends events to clients and must never be level with the heartbeat
+                events = driver._dispatch._thread
+                if events is not None and events.native_id is not None:
+                    realtime.realtime_thread(
+                        realtime.CLIENT_PRIORITY, quiet=True, tid=events.native_id
+                    )
         self.calibration = driver.calibration
         deadline = time.monotonic() + 1.0
         while not setup_ok and time.monotonic() < deadline:
@@ -166,6 +176,7 @@ class GloveService:
         if driver is not None:
             driver.close()  # outputs at zero, heartbeat stopped: the board disarmed
             self.slow_beats.extend(driver.slow_beats)
+            self.late_wakes.extend(driver.late_wakes)
 
     # ----------------------------------------------------------------- life cycle
     def listen(self) -> None:
@@ -550,19 +561,28 @@ class GloveService:
             return starts
         return pulse_starts(self._sim(), *call)
 
-    def _board(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
-        """What the simulated board saw: heartbeat gaps (while armed), watchdog trips."""
+    def _board(self, _c: _Client, args: dict[str, Any]) -> dict[str, Any]:
+        """What the simulated board saw: heartbeats (while armed), the longest gap, watchdog
+        trips; every gap written to ``path`` when asked."""
+        path = None if not args.get("path") else str(args["path"])
         if isinstance(self.bus, RemoteBus):
-            doc: dict[str, Any] = self.bus.call("board")
+            doc: dict[str, Any] = self.bus.call("board", path)
             return doc
-        return board_summary(self._sim())
+        return board_summary(self._sim(), path)
 
-    def _status(self, _c: _Client, _a: dict[str, Any]) -> dict[str, Any]:
+    def _status(self, _c: _Client, args: dict[str, Any]) -> dict[str, Any]:
         driver = self._driver
+        running = [] if driver is None else driver.late_wakes
+        if args.get("late_wakes_path"):  # FINGEREYE_GLOVE_DIAG=1: too many for one reply
+            late_wakes = [*self.late_wakes, *running]
+            Path(str(args["late_wakes_path"])).write_text(json.dumps(late_wakes))
         return {
             "slow_beats": [*self.slow_beats, *([] if driver is None else driver.slow_beats)][-50:],
             "slow_gc": list(SLOW_GC)[-50:],
+            "late_wakes": len(self.late_wakes) + len(running),
             "pid": os.getpid(),
+            # the threads that run Python (the kernel's ids): the ones that can hold the GIL
+            "threads": {t.name: t.native_id for t in threading.enumerate()},
             "busy": self._owner is not None,
             "released_at_s": self.released_at_s[-10:],
             "realtime": self.realtime,
