@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from app.errors import BadInput
+from app.i18n import N_, _
 from app.reading.backend import CalibrationHost, CalibrationUnavailable
 from app.reading.phrases import milliamps
 from app.reading.profiles import ProfileSource, TuiProfile
@@ -29,7 +30,7 @@ log = logging.getLogger(__name__)
 
 METHODS = ("staircase", "bisection")
 ANSWER_TIMEOUT_S = 120.0  # as the session package's QueuedAnswers: an unattended run ends
-NOTHING_STORED = "nothing was stored"
+NOTHING_STORED = N_("nothing was stored")
 
 
 @dataclass(frozen=True)
@@ -54,17 +55,20 @@ class StoredCalibration:
         p = self.profile
         if p is None:
             if self.calibration_id is None:
-                return f"Not kept: no session log on this device keeps dot {self.electrode}'s."
-            return (
-                f"Kept for dot {self.electrode} in the session log; the profile keeps the"
-                " whole cell's limits."
-            )
+                return _("Not kept: no session log on this device keeps dot {dot}'s.").format(
+                    dot=self.electrode
+                )
+            return _(
+                "Kept for dot {dot} in the session log; the profile keeps the whole cell's limits."
+            ).format(dot=self.electrode)
         moved = (
-            f", was {milliamps(self.previous_intensity_ma)}"
+            _(", was {milliamps}").format(milliamps=milliamps(self.previous_intensity_ma))
             if p.intensity_ma != self.previous_intensity_ma
             else ""
         )
-        return f"Saved to profile {p.name}; its intensity is {milliamps(p.intensity_ma)}{moved}."
+        return _("Saved to profile {name}; its intensity is {milliamps}{moved}.").format(
+            name=p.name, milliamps=milliamps(p.intensity_ma), moved=moved
+        )
 
 
 class _Level:
@@ -228,34 +232,52 @@ class GuidedCalibration:
         except GloveError as exc:
             # The emergency stop (latched) or a fault ended a stimulus: the glove says which.
             why = "emergency" if self._stopped_by == "emergency" else "glove"
-            text = _stopped_phrase(why) if why == "emergency" else _wrap(f"stopped: {exc}")
+            text = (
+                _stopped_phrase(why)
+                if why == "emergency"
+                else _wrap(_("stopped: {reason}").format(reason=exc))
+            )
             return CalibrationOutcome(None, text, why)
         except CalibrationUnavailable as exc:
             return CalibrationOutcome(
-                None, f"Guided calibration is not possible here: {exc}.", "error"
+                None,
+                _("Guided calibration is not possible here: {reason}.").format(reason=exc),
+                "error",
             )
-        converged = "" if result.converged else " It did not fully converge: repeat it if unsure."
+        converged = (
+            "" if result.converged else " " + _("It did not fully converge: repeat it if unsure.")
+        )
         f = result.as_profile_fields()
-        where = "" if result.electrode is None else f" of dot {result.electrode}"
         threshold = milliamps(f["perception_threshold_ma"])
         comfort = milliamps(f["comfort_max_ma"])
-        return CalibrationOutcome(
-            result,
-            f"Calibration{where} done: perception threshold {threshold}, comfort maximum"
-            f" {comfort}, {len(result.trials)} trials.{converged}",
+        if result.electrode is None:
+            done = _(
+                "Calibration done: perception threshold {threshold}, comfort maximum {comfort},"
+                " {trials} trials."
+            )
+        else:
+            done = _(
+                "Calibration of dot {dot} done: perception threshold {threshold}, comfort"
+                " maximum {comfort}, {trials} trials."
+            )
+        text = done.format(
+            dot=result.electrode, threshold=threshold, comfort=comfort, trials=len(result.trials)
         )
+        return CalibrationOutcome(result, text + converged)
 
 
 def _wrap(what: str) -> str:
-    return f"Guided calibration {what}; {NOTHING_STORED}."
+    return _("Guided calibration {what}; {nothing_stored}.").format(
+        what=what, nothing_stored=_(NOTHING_STORED)
+    )
 
 
 def _stopped_phrase(why: str) -> str:
     return _wrap(
         {
-            "emergency": "stopped by the emergency stop",
-            "timeout": "stopped: no answer for 2 minutes",
-        }.get(why, "cancelled")
+            "emergency": _("stopped by the emergency stop"),
+            "timeout": _("stopped: no answer for 2 minutes"),
+        }.get(why, _("cancelled"))
     )
 
 
@@ -294,5 +316,5 @@ def finish(
     try:
         stored = store_outcome(outcome.result, profiles, profile_name, log_store)
     except BadInput as exc:
-        return f"{outcome.message} Not saved: {exc}", None
+        return f"{outcome.message} " + _("Not saved: {reason}").format(reason=exc), None
     return f"{outcome.message} {stored.phrase()}", stored.profile

@@ -19,6 +19,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
+from app.i18n import N_, _
 from app.sessions.access import ClinicianAccess
 from app.sessions.errors import CalibrationAborted
 from app.sessions.repository import clinician as repo
@@ -26,8 +27,8 @@ from app.sessions.stimulator import STOP_WORDS, AnswerSource, Stimulator
 from profiles.db import transaction
 
 FULL_CELL = 0b0011_1111  # dots 1-6: the whole fingertip for a whole-cell calibration
-FELT_PROMPT = "Did you feel it? Yes or no."
-COMFORT_PROMPT = "Is it comfortable? Yes or no."
+FELT_PROMPT = N_("Did you feel it? Yes or no.")  # translated when asked (``_``)
+COMFORT_PROMPT = N_("Is it comfortable? Yes or no.")
 
 
 @dataclass(frozen=True)
@@ -137,7 +138,7 @@ class _Session:
         self.stim.set_intensity_ma(intensity_ma, self.electrode)
         self.stim.present_cell(self.cell, self.present_s)
         prompt = FELT_PROMPT if phase == "threshold" else COMFORT_PROMPT
-        answer = self.answers.ask(prompt, ("yes", "no"))
+        answer = self.answers.ask(_(prompt), ("yes", "no"))
         if answer.text in STOP_WORDS:
             raise CalibrationAborted("calibration stopped")
         trial = Trial(phase, round(intensity_ma, 4), answer.text, answer.response_s)

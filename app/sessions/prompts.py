@@ -11,12 +11,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from app.i18n import N_, _
 from app.sessions import events as ev
 from drivers.speech.base import SpeechOutput
 
-QUESTION = "How comfortable is the stimulation? Press or say 1 to 5; 5 is very comfortable."
+#: Marked for the catalogue (``N_``) and translated when said, in the reader's language.
+QUESTION = N_("How comfortable is the stimulation? Press or say 1 to 5; 5 is very comfortable.")
 #: Without a microphone nothing hears a spoken answer: the question says only what works.
-QUESTION_KEYS = "How comfortable is the stimulation? Press 1 to 5; 5 is very comfortable."
+QUESTION_KEYS = N_("How comfortable is the stimulation? Press 1 to 5; 5 is very comfortable.")
 SPOKEN_NUMBERS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5}
 REMIND_AFTER_S = 30.0
 
@@ -51,13 +53,13 @@ class ComfortPrompter:
         if self.waiting:
             if not self._reminded and now - self.last_asked_s >= REMIND_AFTER_S:
                 self._reminded = True
-                self.speech.speak(self.question, interrupt=False)
+                self.speech.speak(_(self.question), interrupt=False)
             return False
         if now - self.last_asked_s >= self.interval_s:
             self.last_asked_s = now
             self.waiting = True
             self._reminded = False
-            self.speech.speak(self.question, interrupt=False)
+            self.speech.speak(_(self.question), interrupt=False)
             return True
         return False
 
@@ -70,7 +72,7 @@ class ComfortPrompter:
         self.record(r)
         self.waiting = False
         self.last_asked_s = self.clock()  # the next question comes a full interval later
-        self.speech.speak(f"Comfort {rating} noted.", interrupt=False)
+        self.speech.speak(_("Comfort {rating} noted.").format(rating=rating), interrupt=False)
         return r
 
 

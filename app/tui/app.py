@@ -145,6 +145,7 @@ class FingerEyeApp(App[int]):
         self._spoke_title = False
         self._background_started = False
         self._voice_started = False
+        self._page_read = threading.Event()
         self._held_news: list[str] = []
         self._stop_reading = threading.Event()
         self.clinician_unlocked = False  # the PIN was given in this run (Lock ends it)
@@ -173,6 +174,11 @@ class FingerEyeApp(App[int]):
         self._background_started = True
         self.load_page()
         self.present_words()
+        if self.voice is not None and not self._voice_started:
+            # the microphone is looked for now (no microphone is said at once, before the
+            # reader is busy with the keys); the decoder waits for the page (load_page)
+            self._voice_started = True
+            self.voice.start(self.notice, decoder_after=self._page_read)
 
     @work(thread=True, name="load-page", exit_on_error=False)
     def load_page(self) -> None:
@@ -186,9 +192,7 @@ class FingerEyeApp(App[int]):
             # The voice decoder's child (about 70 MB) starts once the page's OCR child (about
             # 65 MB) is gone, so the two never take memory at once (issue 12: the whole demo
             # in 200 MB); the keys work meanwhile.
-            if self.voice is not None and not self._voice_started:
-                self._voice_started = True
-                self.voice.start(self.notice)
+            self._page_read.set()
 
     @work(thread=True, name="present-words", exit_on_error=False)
     def present_words(self) -> None:

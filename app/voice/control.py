@@ -140,20 +140,35 @@ class VoiceControl:
         self._hold_timer: threading.Timer | None = None
         self._unsubscribe: Callable[[], None] | None = None
 
-    def start(self, notify: Callable[[str], None]) -> None:
-        self.notify = notify
-        threading.Thread(target=self._open, name="voice-open", daemon=True).start()
+    def start(
+        self, notify: Callable[[str], None], decoder_after: threading.Event | None = None
+    ) -> None:
+        """Find the microphone and start listening, in the background.
 
-    def _open(self) -> None:
+        No microphone is said at once (``notify``). The decoder's child starts once
+        ``decoder_after`` is set (the app sets it when the page's OCR child is gone, so the
+        two never take memory together); at once without it.
+        """
+        self.notify = notify
+        threading.Thread(
+            target=self._open, args=(decoder_after,), name="voice-open", daemon=True
+        ).start()
+
+    def _open(self, decoder_after: threading.Event | None = None) -> None:
         try:
-            start = getattr(self.recognizer, "start", None)
-            if start is not None and not self._closed:  # a decoder's child: it loads meanwhile
-                start()
             source = self.source or open_source()
             if isinstance(source, NullSource):
                 self.available = False
-                self.notify(NO_MICROPHONE)
+                self.notify(NO_MICROPHONE)  # at once: no decoder is started for nothing
                 return
+            if decoder_after is not None:
+                while not decoder_after.wait(0.2):
+                    if self._closed:
+                        source.close()
+                        return
+            start = getattr(self.recognizer, "start", None)
+            if start is not None and not self._closed:  # a decoder's child: it loads meanwhile
+                start()
             listener = self._factory(
                 source,
                 self._on_command,

@@ -213,7 +213,7 @@ async def test_control_q_says_goodbye_before_quitting() -> None:
 class _NoMicrophone:
     """A voice seam like VoiceControl on a machine without a microphone."""
 
-    def start(self, notify: object) -> None:
+    def start(self, notify: object, decoder_after: object = None) -> None:
         notify(NO_MICROPHONE)  # type: ignore[operator]
 
     def push_to_talk(self) -> str | None:
