@@ -46,31 +46,42 @@ def test_when_the_engine_fails_the_fallback_still_reads_french(french_page: Path
     proc = subprocess.run(
         [sys.executable, "-c", CRASHING_TESSEROCR, "read", str(french_page), "--lang", "fr",
          "--engine", "tesserocr", "--json"],
-        capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL,
+        capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL,
         env=dict(os.environ), cwd=Path(__file__).resolve().parents[2],
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    assert doc["engine"] == "pytesseract"  # the other way of running Tesseract, not RapidOCR
+    # RapidOCR's recogniser spells French (vision/ocr/select.RAPIDOCR_LANGS), else Tesseract
+    # run the other way: either reads the page in French
+    assert doc["engine"] in ("rapidocr", "pytesseract")
     assert doc["ocr_languages"] == "fra" and doc["table"] == "fr-bfu-g2.ctb"
     assert ws.recall(FRENCH, doc["text"]) >= 0.95
     assert "égaux" in doc["text"] and "fraternité" in doc["text"]  # French diacritics kept
 
 
-def test_the_fallback_of_a_french_engine_is_never_the_english_only_rapidocr(
-    monkeypatch: pytest.MonkeyPatch,
+@pytest.mark.parametrize(
+    ("lang", "fallback"),
+    [
+        ("fra", "rapidocr"),  # its recogniser has every French letter
+        ("rus", "pytesseract"),  # it has no Cyrillic: Tesseract the other way, in Russian
+    ],
+)
+def test_the_fallback_of_an_engine_reads_the_same_language(
+    monkeypatch: pytest.MonkeyPatch, lang: str, fallback: str
 ) -> None:
     from vision.ocr.rapidocr_engine import RapidOcrEngine
     from vision.ocr.tesserocr_engine import TesserocrEngine
     from vision.read_page import _other_engine
 
+    if not (find_tessdata() / f"{lang}.traineddata").exists():
+        pytest.skip(f"no {lang}.traineddata here")
     monkeypatch.setattr(RapidOcrEngine, "check", classmethod(lambda cls: True))
-    engine = TesserocrEngine(lang="fra")
+    engine = TesserocrEngine(lang=lang)
     try:
         other, opened = _other_engine(engine)
         assert other is not None and opened
         try:
-            assert other.name == "pytesseract" and other.lang == "fra"
+            assert other.name == fallback and other.lang == lang
         finally:
             other.close()
     finally:

@@ -20,7 +20,7 @@ import numpy as np
 from vision.boxes import Box, Word
 from vision.errors import MissingOcrEngine
 from vision.memory import trim_heap
-from vision.ocr.base import OcrEngine, OcrResult, PageSegMode
+from vision.ocr.base import DEFAULT_LANG, OcrEngine, OcrResult, PageSegMode
 
 # The models shipped inside the rapidocr 3.10 wheel (its config.yaml defaults).
 DET_MODEL = "PP-OCRv6_det_small.onnx"
@@ -57,7 +57,12 @@ def models_present() -> list[Path]:
 class RapidOcrEngine(OcrEngine):
     name = "rapidocr"
 
-    def __init__(self, threads: int = 1, use_angle_cls: bool = False) -> None:
+    def __init__(
+        self, threads: int = 1, use_angle_cls: bool = False, lang: str = DEFAULT_LANG
+    ) -> None:
+        # One model reads every Latin-script language it is offered for (select.RAPIDOCR_LANGS);
+        # ``lang`` records the reader's, as a Tesseract engine's does.
+        self.lang = lang
         if not self.check():
             raise MissingOcrEngine(
                 "RapidOCR is not installed or its models are missing: pip install rapidocr "

@@ -37,7 +37,7 @@ def open_engine(classes: tuple[type[OcrEngine], ...], lang: str = DEFAULT_LANG) 
         if cls is RapidOcrEngine and not rapidocr_reads(lang):
             continue
         try:
-            return cls() if cls is RapidOcrEngine else cls(lang=lang)  # type: ignore[call-arg]
+            return cls(lang=lang)  # type: ignore[call-arg]
         except MissingOcrEngine as exc:
             log.warning("OCR engine %s could not start: %s", cls.name, exc)
     return None
