@@ -8,7 +8,7 @@ service's locked memory. This keeps the same million in 4 MB.
 from __future__ import annotations
 
 from array import array
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 
 UINT32_MAX = 0xFFFF_FFFF
 
@@ -30,6 +30,10 @@ class IntRing:
             return
         self._values[self._next] = value
         self._next = (self._next + 1) % self.capacity
+
+    def extend(self, values: Iterable[int]) -> None:
+        for value in values:
+            self.append(value)
 
     def __len__(self) -> int:
         return len(self._values)
