@@ -25,6 +25,17 @@ _SAID = {
     Tracking.PAUSED: N_("paused"),
     Tracking.LOST: N_("lost the line"),
     Tracking.END: N_("end of page"),
+    Tracking.STOPPED: N_("stopped"),
+    Tracking.FAILED: N_("page could not be read"),
+    Tracking.DRIFT_ABOVE: N_("drifting above the line"),
+    Tracking.DRIFT_BELOW: N_("drifting below the line"),
+    Tracking.LINE_END: N_("end of the line"),
+    Tracking.FOUND: N_("found the line again"),
+    Tracking.CAMERA_DARK: N_("camera too dark"),
+    Tracking.CAMERA_BRIGHT: N_("camera dazzled"),
+    Tracking.CAMERA_BLURRED: N_("camera view blurred"),
+    Tracking.NO_PAGE: N_("no page under the camera"),
+    Tracking.NO_CAMERA: N_("no picture from the camera"),
 }
 
 
@@ -189,7 +200,7 @@ def event_phrase(event: ReadingEvent) -> str | None:
         return _("page ready, {count} words").format(count=st.word_count)
     if kind is EventKind.TRACKING:
         # Brief: the state alone ("drifting above the line"), or why the reading stopped.
-        return st.tracking.value + (f": {event.detail}" if event.detail else "")
+        return said(st.tracking) + (f": {event.detail}" if event.detail else "")
     if kind is EventKind.ERROR:
         return _("error: {detail}").format(detail=event.detail)
     return None  # WORD and SPELL: the word itself is presented (braille or speech)

@@ -77,3 +77,17 @@ def test_a_french_reader_hears_the_calibration_questions_in_french(french: None)
     assert _stopped_phrase("timeout") == (
         "Calibrage guidé arrêté : pas de réponse depuis 2 minutes ; rien n'a été enregistré."
     )
+
+
+def test_the_followers_states_are_said_in_the_readers_language(french: None) -> None:
+    """A finger drifting off its line is said in French to a French reader (it was English)."""
+    from app.reading.backend import EventKind, ReadingEvent, ReadingState, Tracking
+    from app.reading.phrases import event_phrase
+
+    def spoken(tracking: Tracking) -> str | None:
+        return event_phrase(ReadingEvent(EventKind.TRACKING, ReadingState(tracking=tracking)))
+
+    assert spoken(Tracking.DRIFT_ABOVE) == "au-dessus de la ligne"
+    assert spoken(Tracking.CAMERA_DARK) == "caméra trop sombre"
+    i18n.use("en")
+    assert spoken(Tracking.DRIFT_ABOVE) == "drifting above the line"
